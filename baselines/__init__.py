@@ -1,0 +1,1 @@
+"""Baselines: the correlative scan matcher, the 1D panoramic network, peers."""

@@ -1,0 +1,1 @@
+"""Data tools: the lidar simulator, readers for CARMEN logs and ROS bags, inspection."""

@@ -1,0 +1,70 @@
+"""Pieces shared by the command-line modules: common arguments and data loading.
+
+Command-line modules stay thin: they parse arguments with these helpers and
+call library functions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from gridodom.errors import GridodomError
+from gridodom.io import SPLITS, load_dataset, load_sequence
+from gridodom.scan import Sequence
+
+__all__ = ["add_eval_args", "load_sequences", "run_main"]
+
+
+def add_eval_args(p: argparse.ArgumentParser, default_split: str = "test") -> argparse.ArgumentParser:
+    """The arguments every evaluating command takes (DESIGN.md)."""
+    p.add_argument("--data", required=True, action="append",
+                   help="dataset folder (with manifest.json) or a single sequence .npz; repeatable")
+    p.add_argument("--split", default=default_split, choices=[*SPLITS, "all"],
+                   help=f"which split of a dataset folder to evaluate (default {default_split})")
+    p.add_argument("--sequence", action="append", default=None,
+                   help="evaluate only the named sequence(s); repeatable")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default runs/eval/<method>)")
+    p.add_argument("--max-steps", type=int, default=None, help="evaluate only the first N steps of each sequence")
+    p.add_argument("--skip", type=int, default=1, help="use every K-th scan (frame-skip study)")
+    p.add_argument("--no-plots", action="store_true", help="do not draw trajectory PNGs")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    return p
+
+
+def load_sequences(paths, split: str = "test", names=None) -> list[Sequence]:
+    """Sequences from dataset folders (the given split) and/or single sequence files."""
+    seqs: list[Sequence] = []
+    for p in paths:
+        p = Path(p)
+        if p.is_dir():
+            ds = load_dataset(p)
+            chosen = ds.names(split)
+            if not chosen and split != "all":
+                # a single-log import puts everything into one split; say so rather than return nothing
+                raise GridodomError(
+                    f"{p}: no sequence in split {split!r} (splits present: "
+                    f"{sorted({e.split for e in ds.entries})}); use --split all or another split"
+                )
+            seqs.extend(ds.load(n) for n in chosen)
+        else:
+            seqs.append(load_sequence(p))
+    if names:
+        missing = set(names) - {s.name for s in seqs}
+        if missing:
+            raise GridodomError(f"no sequence named {sorted(missing)} in {list(map(str, paths))}")
+        seqs = [s for s in seqs if s.name in set(names)]
+    return seqs
+
+
+def run_main(main, argv=None) -> int:
+    """Run ``main(argv)``; a GridodomError becomes a one-line message and exit code 2."""
+    try:
+        return int(main(argv) or 0)
+    except GridodomError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,252 @@
+"""Odometry metrics, defined once and used by every method (DESIGN.md, "Metrics").
+
+For reference poses ``P_0..P_N`` with ``T_i = inv(P_{i-1}) * P_i`` and
+estimates ``T^_1..T^_N``:
+
+- per-step error ``E_i = inv(T_i) * T^_i``: RMS of ``|E_i.xy|`` (m) and
+  ``|E_i.theta|`` (deg), mean absolute dx / dy / dtheta (the second paper's MAE),
+  failure rate (flagged by the method, or > 0.2 m, or > 5 deg error);
+- drift: ``P^_0 = P_0``, ``P^_i = P^_{i-1} * T^_i``; RMS over the trajectory
+  and the value at its end of the position and heading errors (the first
+  paper's Table 2), the end error also as % of path length;
+- segment drift (Geiger et al., "Are we ready for autonomous driving? The KITTI
+  vision benchmark suite", CVPR 2012, scaled to indoor paths): for segments of
+  2, 5, 10, 20 m of reference path starting every 10th pose, the error of the
+  estimated relative pose over the segment, in % of its length and deg/m;
+- covariance honesty: mean NEES ``E_i^T inv(Sigma_i) E_i`` (ideal 3) and the
+  share of steps inside the 95 % ellipse (chi-square, 3 dof: 7.815).
+
+Everything takes arrays and returns numbers; no file is opened here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gridodom import se2
+from gridodom.errors import ValidationError
+
+__all__ = [
+    "SEGMENT_LENGTHS_M",
+    "FAIL_TRANS_M",
+    "FAIL_ROT_DEG",
+    "CHI2_3DOF_95",
+    "StepResult",
+    "step_errors",
+    "chain",
+    "segment_drift",
+    "nees",
+    "sequence_row",
+    "summary_row",
+    "ROW_KEYS",
+]
+
+SEGMENT_LENGTHS_M = (2.0, 5.0, 10.0, 20.0)
+SEGMENT_START_EVERY = 10
+FAIL_TRANS_M = 0.2
+FAIL_ROT_DEG = 5.0
+CHI2_3DOF_95 = 7.815
+
+ROW_KEYS = (
+    "name", "steps", "path_length_m", "rms_trans_m", "rms_rot_deg", "mae_dx_m", "mae_dy_m",
+    "mae_dtheta_deg", "fail_rate", "flagged_rate", "drift_rms_m", "drift_rms_deg", "end_trans_m",
+    "end_rot_deg", "end_pct",
+    *[f"seg{int(L)}_{k}" for L in SEGMENT_LENGTHS_M for k in ("trans_pct", "rot_deg_per_m")],
+    "nees_mean", "cov95_coverage", "ms_per_pair", "pairs_per_s",
+)
+
+
+@dataclass
+class StepResult:
+    """What running one method over one sequence produced.
+
+    est_rel:  (N, 3) estimated relative poses T^_i (for a step the method
+              flagged as failed, the runner substitutes zero motion)
+    ref_poses:(N + 1, 3) reference poses P_0..P_N, or None
+    cov:      (N, 3, 3) covariances of T^_i, or None if the method gives none
+    flagged:  (N,) bool, steps the method itself reported as failed
+    timestamps: (N + 1,) seconds
+    seconds:  wall time spent estimating all N steps
+    """
+
+    name: str
+    est_rel: np.ndarray
+    timestamps: np.ndarray
+    ref_poses: np.ndarray | None = None
+    cov: np.ndarray | None = None
+    flagged: np.ndarray | None = None
+    seconds: float = float("nan")
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        n = len(self.est_rel)
+        self.est_rel = se2.as_pose(self.est_rel, f"{self.name}: est_rel").reshape(n, 3)
+        if not np.all(np.isfinite(self.est_rel)):
+            raise ValidationError(f"{self.name}: est_rel has non-finite values; flag those steps instead")
+        if self.ref_poses is not None and np.shape(self.ref_poses) != (n + 1, 3):
+            raise ValidationError(f"{self.name}: ref_poses shape {np.shape(self.ref_poses)} != {(n + 1, 3)}")
+        if self.cov is not None and np.shape(self.cov) != (n, 3, 3):
+            raise ValidationError(f"{self.name}: cov shape {np.shape(self.cov)} != {(n, 3, 3)}")
+        if self.flagged is None:
+            self.flagged = np.zeros(n, bool)
+        self.flagged = np.asarray(self.flagged, bool)
+
+    @property
+    def steps(self) -> int:
+        return len(self.est_rel)
+
+    def est_poses(self) -> np.ndarray:
+        """The chained estimate P^_0..P^_N, starting at the reference P_0 (or the origin)."""
+        start = self.ref_poses[0] if self.ref_poses is not None else se2.identity()
+        return se2.accumulate(start, self.est_rel)
+
+    def errors(self) -> np.ndarray:
+        """(N, 3) per-step errors E_i; requires reference poses."""
+        if self.ref_poses is None:
+            raise ValidationError(f"{self.name}: no reference poses, no errors")
+        return step_errors(se2.relative_steps(self.ref_poses), self.est_rel)
+
+
+def step_errors(ref_rel, est_rel) -> np.ndarray:
+    """``E_i = inv(T_i) * T^_i``: (N, 3), (N, 3) -> (N, 3)."""
+    return se2.relative(ref_rel, est_rel)
+
+
+def chain(start, est_rel) -> np.ndarray:
+    """``P^_0 = start``, ``P^_i = P^_{i-1} * T^_i``: (N + 1, 3)."""
+    return se2.accumulate(start, est_rel)
+
+
+def segment_drift(ref_poses, est_poses, length_m: float, start_every: int = SEGMENT_START_EVERY):
+    """Mean relative error over segments of ``length_m`` of reference path.
+
+    Returns (translation % of length, rotation deg per m, number of segments);
+    NaN figures when the path is shorter than ``length_m``.
+    """
+    ref = np.asarray(ref_poses, np.float64)
+    est = np.asarray(est_poses, np.float64)
+    dist = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ref[:, :2], axis=0), axis=1))])
+    starts = np.arange(0, len(ref), start_every)
+    ends = np.searchsorted(dist, dist[starts] + length_m, side="left")
+    ok = ends < len(ref)
+    starts, ends = starts[ok], ends[ok]
+    if len(starts) == 0:
+        return float("nan"), float("nan"), 0
+    ref_seg = se2.relative(ref[starts], ref[ends])
+    est_seg = se2.relative(est[starts], est[ends])
+    err = se2.relative(ref_seg, est_seg)
+    # KITTI divides by the nominal segment length, not the (slightly longer) actual one
+    trans = np.linalg.norm(err[:, :2], axis=1) / length_m * 100.0
+    rot = np.degrees(np.abs(err[:, 2])) / length_m
+    return float(trans.mean()), float(rot.mean()), int(len(starts))
+
+
+def nees(errors, cov):
+    """Per-step NEES ``E^T inv(Sigma) E`` for (N, 3) errors and (N, 3, 3) covariances.
+
+    Steps whose covariance is not positive definite (or non-finite) get NaN.
+    """
+    errors = np.asarray(errors, np.float64)
+    cov = np.asarray(cov, np.float64)
+    out = np.full(len(errors), np.nan)
+    good = np.all(np.isfinite(cov.reshape(len(cov), -1)), axis=1)
+    if good.any():
+        c = cov[good]
+        c = 0.5 * (c + np.swapaxes(c, 1, 2))
+        eig = np.linalg.eigvalsh(c)
+        pd = eig[:, 0] > 0
+        idx = np.flatnonzero(good)[pd]
+        sol = np.linalg.solve(c[pd], errors[idx][..., None])[..., 0]
+        out[idx] = np.einsum("ni,ni->n", errors[idx], sol)
+    return out
+
+
+def _rms(x) -> float:
+    x = np.asarray(x, np.float64)
+    return float(np.sqrt(np.mean(x**2))) if len(x) else float("nan")
+
+
+def _step_stats(err: np.ndarray, flagged: np.ndarray, cov: np.ndarray | None) -> dict:
+    """Figures over pooled steps: the part of a row that pools, not averages."""
+    trans = np.linalg.norm(err[:, :2], axis=1)
+    rot_deg = np.degrees(np.abs(err[:, 2]))
+    fail = flagged | (trans > FAIL_TRANS_M) | (rot_deg > FAIL_ROT_DEG)
+    row = {
+        "rms_trans_m": _rms(trans),
+        "rms_rot_deg": _rms(rot_deg),
+        "mae_dx_m": float(np.mean(np.abs(err[:, 0]))) if len(err) else float("nan"),
+        "mae_dy_m": float(np.mean(np.abs(err[:, 1]))) if len(err) else float("nan"),
+        "mae_dtheta_deg": float(np.mean(rot_deg)) if len(err) else float("nan"),
+        "fail_rate": float(np.mean(fail)) if len(err) else float("nan"),
+        "flagged_rate": float(np.mean(flagged)) if len(err) else float("nan"),
+        "nees_mean": float("nan"),
+        "cov95_coverage": float("nan"),
+    }
+    if cov is not None:
+        use = ~flagged
+        q = nees(err[use], cov[use])
+        q = q[np.isfinite(q)]
+        if len(q):
+            row["nees_mean"] = float(np.mean(q))
+            row["cov95_coverage"] = float(np.mean(q <= CHI2_3DOF_95))
+    return row
+
+
+def sequence_row(res: StepResult) -> dict:
+    """The DESIGN.md metrics ROW of one sequence (NaN where a figure is undefined)."""
+    row: dict = {k: float("nan") for k in ROW_KEYS}
+    row["name"] = res.name
+    row["steps"] = res.steps
+    if np.isfinite(res.seconds) and res.steps:
+        row["ms_per_pair"] = 1000.0 * res.seconds / res.steps
+        row["pairs_per_s"] = res.steps / res.seconds if res.seconds > 0 else float("nan")
+    if res.ref_poses is None or res.steps == 0:
+        row["path_length_m"] = float("nan")
+        return row
+    ref = res.ref_poses
+    err = res.errors()
+    row.update(_step_stats(err, res.flagged, res.cov))
+    path = float(np.linalg.norm(np.diff(ref[:, :2], axis=0), axis=1).sum())
+    row["path_length_m"] = path
+    est = res.est_poses()
+    pos_err = np.linalg.norm(est[:, :2] - ref[:, :2], axis=1)
+    head_err = np.degrees(np.abs(se2.wrap_angle(est[:, 2] - ref[:, 2])))
+    row["drift_rms_m"] = _rms(pos_err[1:])
+    row["drift_rms_deg"] = _rms(head_err[1:])
+    row["end_trans_m"] = float(pos_err[-1])
+    row["end_rot_deg"] = float(head_err[-1])
+    row["end_pct"] = float(100.0 * pos_err[-1] / path) if path > 0 else float("nan")
+    for L in SEGMENT_LENGTHS_M:
+        t, r, _ = segment_drift(ref, est, L)
+        row[f"seg{int(L)}_trans_pct"] = t
+        row[f"seg{int(L)}_rot_deg_per_m"] = r
+    return row
+
+
+def summary_row(results: list[StepResult], rows: list[dict] | None = None) -> dict:
+    """Pool all steps of all sequences (RMS over pooled steps); drift figures averaged."""
+    rows = rows if rows is not None else [sequence_row(r) for r in results]
+    out: dict = {k: float("nan") for k in ROW_KEYS}
+    out["name"] = "all"
+    out["steps"] = int(sum(r.steps for r in results))
+    with_ref = [r for r in results if r.ref_poses is not None and r.steps]
+    if with_ref:
+        err = np.concatenate([r.errors() for r in with_ref])
+        flagged = np.concatenate([r.flagged for r in with_ref])
+        cov = None
+        if all(r.cov is not None for r in with_ref):
+            cov = np.concatenate([r.cov for r in with_ref])
+        out.update(_step_stats(err, flagged, cov))
+        out["path_length_m"] = float(sum(row["path_length_m"] for row in rows if np.isfinite(row["path_length_m"])))
+    averaged = [k for k in ROW_KEYS if k.startswith(("drift_", "end_", "seg"))]
+    for k in averaged:
+        vals = np.array([row[k] for row in rows], np.float64)
+        vals = vals[np.isfinite(vals)]
+        out[k] = float(vals.mean()) if len(vals) else float("nan")
+    seconds = sum(r.seconds for r in results if np.isfinite(r.seconds))
+    if out["steps"] and seconds > 0:
+        out["ms_per_pair"] = 1000.0 * seconds / out["steps"]
+        out["pairs_per_s"] = out["steps"] / seconds
+    return out

@@ -1,0 +1,192 @@
+"""Files every evaluating command writes (DESIGN.md, "Files every evaluation writes").
+
+``write_evaluation(out, evaluation, ...)`` writes ``metrics.json``,
+``metrics.md``, ``trajectories/<seq>.tum`` / ``<seq>.ref.tum`` and a
+``trajectories/<seq>.png`` of the estimate over the reference with the scans
+drawn from the reference poses as a faint map. All writes are atomic.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from gridodom import se2
+from gridodom.evaluation import Evaluation
+from gridodom.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+from gridodom.metrics import ROW_KEYS
+from gridodom.scan import Sequence
+
+__all__ = ["machine_info", "tum_text", "markdown_table", "write_evaluation", "plot_trajectory",
+           "format_value"]
+
+
+def machine_info(device: str = "cpu") -> dict:
+    """CPU model, thread count and device, for stating speed figures."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    threads = os.cpu_count() or 1
+    try:
+        import torch
+
+        threads = torch.get_num_threads()
+        if device.startswith("cuda") and torch.cuda.is_available():
+            device = f"{device} ({torch.cuda.get_device_name(0)})"
+    except ImportError:
+        pass
+    try:
+        import numba
+
+        threads = min(threads, numba.get_num_threads()) if threads else numba.get_num_threads()
+    except ImportError:
+        pass
+    return {"cpu": cpu, "threads": int(threads), "device": device, "cores": os.cpu_count()}
+
+
+def tum_text(timestamps, poses) -> str:
+    """TUM trajectory lines ``t x y z qx qy qz qw`` (z = 0, rotation about z)."""
+    poses = se2.as_pose(poses).reshape(-1, 3)
+    half = poses[:, 2] / 2
+    lines = [
+        f"{t:.6f} {x:.6f} {y:.6f} 0.000000 0.000000 0.000000 {math.sin(h):.9f} {math.cos(h):.9f}"
+        for t, x, y, h in zip(np.asarray(timestamps, np.float64), poses[:, 0], poses[:, 1], half)
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def format_value(v, key: str = "") -> str:
+    if isinstance(v, str):
+        return v
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "-"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if key in ("fail_rate", "flagged_rate", "cov95_coverage"):
+        return f"{100 * v:.1f} %"
+    if key.endswith("_m") and "per" not in key and abs(v) < 10:
+        return f"{v:.4f}"
+    if key == "pairs_per_s" or key == "path_length_m":
+        return f"{v:.0f}" if v >= 100 else f"{v:.1f}"
+    return f"{v:.3g}" if abs(v) < 1000 else f"{v:.0f}"
+
+
+_MD_COLUMNS = (
+    ("name", "sequence"), ("steps", "steps"), ("path_length_m", "path m"),
+    ("rms_trans_m", "RMS m"), ("rms_rot_deg", "RMS deg"), ("mae_dx_m", "MAE dx m"),
+    ("mae_dy_m", "MAE dy m"), ("mae_dtheta_deg", "MAE dth deg"), ("fail_rate", "fail"),
+    ("drift_rms_m", "drift RMS m"), ("drift_rms_deg", "drift RMS deg"), ("end_trans_m", "end m"),
+    ("end_rot_deg", "end deg"), ("end_pct", "end %"), ("seg10_trans_pct", "seg10 %"),
+    ("seg10_rot_deg_per_m", "seg10 deg/m"), ("nees_mean", "NEES"), ("cov95_coverage", "cov95"),
+    ("ms_per_pair", "ms/pair"),
+)
+
+
+def markdown_table(rows: list[dict], columns=_MD_COLUMNS) -> str:
+    """A markdown table of metric rows."""
+    head = "| " + " | ".join(c[1] for c in columns) + " |"
+    sep = "|" + "|".join(" --- " for _ in columns) + "|"
+    body = ["| " + " | ".join(format_value(r.get(k), k) for k, _ in columns) + " |" for r in rows]
+    return "\n".join([head, sep, *body]) + "\n"
+
+
+def plot_trajectory(path, seq: Sequence, est_poses: np.ndarray, idx: np.ndarray, title: str,
+                    max_map_scans: int = 400, other: dict | None = None) -> Path:
+    """PNG of the estimate (and ``other`` named estimates) over the reference with a faint scan map."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 7), dpi=110)
+    if seq.poses is not None:
+        ref = seq.poses[idx]
+        step = max(1, len(idx) // max_map_scans)
+        pts = [se2.transform_points(seq.poses[i], seq.points(i)) for i in idx[::step]]
+        pts = np.concatenate(pts) if pts else np.zeros((0, 2))
+        ax.scatter(pts[:, 0], pts[:, 1], s=0.2, c="0.6", alpha=0.3, linewidths=0, rasterized=True)
+        ax.plot(ref[:, 0], ref[:, 1], "k-", lw=1.2, label="reference")
+    ax.plot(est_poses[:, 0], est_poses[:, 1], "-", color="tab:red", lw=1.0, label="estimate")
+    for k, (label, poses) in enumerate((other or {}).items()):
+        ax.plot(poses[:, 0], poses[:, 1], "-", lw=0.9, color=f"C{k + 2}", label=label)
+    ax.plot(est_poses[0, 0], est_poses[0, 1], "go", ms=5, label="start")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(title, fontsize=10)
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(True, lw=0.3)
+    fig.tight_layout()
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def write_evaluation(out, ev: Evaluation, sequences: list[Sequence], config: dict,
+                     device: str = "cpu", skip: int = 1, max_steps: int | None = None,
+                     plots: bool = True, extra: dict | None = None) -> Path:
+    """Write the DESIGN.md evaluation files for ``ev`` into folder ``out``."""
+    from gridodom.evaluation import select_indices
+
+    out = Path(out)
+    traj = out / "trajectories"
+    traj.mkdir(parents=True, exist_ok=True)
+    by_name = {s.name: s for s in sequences}
+    for res in ev.results:
+        seq = by_name[res.name]
+        est = res.est_poses()
+        atomic_write_text(traj / f"{res.name}.tum", tum_text(res.timestamps, est))
+        if res.ref_poses is not None:
+            atomic_write_text(traj / f"{res.name}.ref.tum", tum_text(res.timestamps, res.ref_poses))
+        if plots:
+            idx = select_indices(len(seq), skip, max_steps)
+            row = next(r for r in ev.rows if r["name"] == res.name)
+            title = (f"{ev.method} on {res.name}: RMS {format_value(row['rms_trans_m'], 'rms_trans_m')} m "
+                     f"/ {format_value(row['rms_rot_deg'])} deg, end {format_value(row['end_trans_m'], 'end_trans_m')} m")
+            plot_trajectory(traj / f"{res.name}.png", seq, est, idx, title)
+    machine = machine_info(device)
+    doc = {
+        "method": ev.method,
+        "config": config,
+        "machine": machine,
+        "skip": skip,
+        "max_steps": max_steps,
+        "sequences": [_clean(r) for r in ev.rows],
+        "summary": _clean(ev.summary),
+    }
+    if extra:
+        doc.update(extra)
+    atomic_write_json(out / "metrics.json", doc)
+    md = [f"# {ev.method}\n",
+          f"Machine: {machine['cpu']}, {machine['threads']} threads, device {machine['device']}; "
+          f"skip {skip}, max steps {max_steps or 'all'}.\n",
+          markdown_table([*ev.rows, ev.summary])]
+    atomic_write_text(out / "metrics.md", "\n".join(md))
+    return out
+
+
+def _clean(row: dict) -> dict:
+    """JSON has no NaN: undefined figures become null."""
+    out = {}
+    for k in ROW_KEYS:
+        v = row.get(k)
+        if isinstance(v, float) and not math.isfinite(v):
+            v = None
+        out[k] = v
+    for k, v in row.items():
+        if k not in out:
+            out[k] = v
+    return out
