@@ -126,7 +126,7 @@ def sequence_to_bytes(seq: Sequence) -> bytes:
             info = zipfile.ZipInfo(f"{key}.npy", date_time=(1980, 1, 1, 0, 0, 0))
             info.compress_type = zipfile.ZIP_DEFLATED
             b = io.BytesIO()
-            np.lib.format.write_array(b, np.ascontiguousarray(arr), allow_pickle=False)
+            np.lib.format.write_array(b, np.asarray(arr, order="C"), allow_pickle=False)
             zf.writestr(info, b.getvalue())
     return buf.getvalue()
 
