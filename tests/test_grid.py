@@ -18,7 +18,7 @@ def test_orientation_by_hand():
     rows, cols = g.cell_index(np.array([[0.2, 0.3], [4.5, 0.0], [0.0, 4.5], [-4.9, -4.9]]))
     # +x is to the right (growing column), +y is up (shrinking row)
     assert cols.tolist() == [5, 9, 5, 0]
-    assert rows.tolist() == [4, 4, 0, 9]
+    assert rows.tolist() == [4, 5, 0, 9]  # y = 0 is the top edge of row 5
 
 
 def test_round_trip_and_centre():
