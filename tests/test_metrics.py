@@ -147,3 +147,14 @@ def test_evaluate_and_write_files(tmp_path):
     assert (tmp_path / "trajectories" / "a.ref.tum").exists()
     assert (tmp_path / "trajectories" / "a.png").read_bytes()[:4] == b"\x89PNG"
     assert "| all |" in (tmp_path / "metrics.md").read_text()
+
+
+def test_floor_baselines():
+    from baselines.simple import RawOdometry, ZeroMotion
+
+    seq = make_sequence(20, beams=60)
+    zero = evaluate(ZeroMotion(), [seq], progress=False)
+    steps = se2.relative_steps(seq.poses)
+    assert zero.summary["rms_trans_m"] == pytest.approx(np.sqrt(np.mean(np.sum(steps[:, :2] ** 2, 1))))
+    odo = evaluate(RawOdometry(), [seq], progress=False)  # this sequence has no odometry: all flagged
+    assert odo.summary["flagged_rate"] == 1.0
