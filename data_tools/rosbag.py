@@ -1,0 +1,367 @@
+"""Reader for ROS 1 and ROS 2 bags (through the ``rosbags`` library): bag -> ``Sequence``.
+
+Reads ``sensor_msgs/msg/LaserScan`` messages of one topic and, optionally,
+reference poses from a ``nav_msgs/msg/Odometry``, ``geometry_msgs/msg/PoseStamped``
+(or ``PoseWithCovarianceStamped``) topic or from a ``tf2_msgs/msg/TFMessage``
+topic (one parent -> child edge, default ``odom -> base_link``, else
+``map -> base_link``). Works on ROS 1 ``.bag`` files and ROS 2 bag folders
+(sqlite3 or mcap storage).
+
+Conventions:
+
+- scan time = header stamp; beam i at ``angle_min + i * angle_increment``.
+- ranges below ``range_min`` or at/above ``range_max`` of their message, NaN
+  and inf are "no return" (the project's convention: at max = no return).
+- poses are interpolated to the scan stamps: linear in x, y, shortest arc in
+  theta (yaw from the quaternion). Scans outside the time range of the poses
+  are dropped and counted (warning). Scans are ordered by header stamp.
+- the scan is taken to be in the pose frame (``base_link``); pass
+  ``sensor_offset=(x, y, yaw)`` (pose of the laser in that frame) to move the
+  poses to the laser. Static tf is not looked up.
+
+``rosbags`` is the optional ``ros`` extra (``pip install 'gridodom[ros]'``);
+it is imported only when a bag is read.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from gridodom import se2
+from gridodom.cli import run_main
+from gridodom.errors import DataFormatError, GridodomError, ValidationError
+from gridodom.io import SPLITS, Dataset, write_dataset
+from gridodom.scan import SensorInfo, Sequence
+
+__all__ = [
+    "MissingDependencyError",
+    "SCAN_TYPE",
+    "POSE_TYPES",
+    "TF_TYPE",
+    "DEFAULT_TF_EDGES",
+    "quaternion_to_yaw",
+    "interpolate_poses",
+    "read_rosbag",
+    "import_rosbag",
+    "main",
+]
+
+SCAN_TYPE = "sensor_msgs/msg/LaserScan"
+TF_TYPE = "tf2_msgs/msg/TFMessage"
+POSE_TYPES = (
+    "nav_msgs/msg/Odometry",
+    "geometry_msgs/msg/PoseStamped",
+    "geometry_msgs/msg/PoseWithCovarianceStamped",
+    TF_TYPE,
+)
+DEFAULT_TF_EDGES = (("odom", "base_link"), ("map", "base_link"))
+
+
+class MissingDependencyError(GridodomError, ImportError):
+    """An optional dependency needed for this feature is not installed."""
+
+
+def _rosbags():
+    """The pieces of ``rosbags`` the reader uses, imported on first use."""
+    try:
+        from rosbags.highlevel import AnyReader, AnyReaderError
+        from rosbags.rosbag1 import ReaderError as Ros1ReaderError
+        from rosbags.rosbag2 import ReaderError as Ros2ReaderError
+        from rosbags.typesys import Stores, get_typestore
+    except ImportError as e:  # pragma: no cover - the test environment has rosbags
+        raise MissingDependencyError(
+            "reading ROS bags needs the optional 'rosbags' package: pip install 'gridodom[ros]' "
+            "(or pip install rosbags)"
+        ) from e
+    errors = (AnyReaderError, Ros1ReaderError, Ros2ReaderError, OSError, ValueError, KeyError)
+    return AnyReader, get_typestore(Stores.ROS2_HUMBLE), errors
+
+
+# ---------------------------------------------------------------------------- numeric helpers
+
+
+def quaternion_to_yaw(x, y, z, w) -> np.ndarray:
+    """Yaw (rad, rotation about z) of quaternions ``(x, y, z, w)``; broadcasts."""
+    x, y, z, w = (np.asarray(v, np.float64) for v in (x, y, z, w))
+    return se2.wrap_angle(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+
+
+def interpolate_poses(t_query, t, poses) -> tuple[np.ndarray, np.ndarray]:
+    """Poses (M, 3) sampled at sorted times ``t`` (M,), interpolated at ``t_query`` (K,).
+
+    Linear in x, y; theta along the shortest arc between neighbours. Returns
+    ``(poses_q (K, 3), inside (K,) bool)``; rows outside ``[t[0], t[-1]]`` are
+    NaN and ``inside`` False.
+    """
+    tq = np.asarray(t_query, np.float64)
+    t = np.asarray(t, np.float64)
+    p = se2.as_pose(poses, "poses").reshape(-1, 3)
+    if t.ndim != 1 or len(t) != len(p) or len(t) == 0:
+        raise ValidationError(f"interpolate_poses: need (M,) times and (M, 3) poses, M >= 1; got "
+                              f"{t.shape} and {p.shape}")
+    if np.any(np.diff(t) <= 0):
+        raise ValidationError("interpolate_poses: pose times must be strictly increasing")
+    out = np.full((len(tq), 3), np.nan)
+    inside = (tq >= t[0]) & (tq <= t[-1])
+    if len(t) == 1:
+        out[inside] = p[0]
+        return out, inside
+    i = np.clip(np.searchsorted(t, tq, side="right") - 1, 0, len(t) - 2)
+    a = ((tq - t[i]) / (t[i + 1] - t[i]))[:, None]
+    xy = p[i, :2] + a * (p[i + 1, :2] - p[i, :2])
+    dth = se2.wrap_angle(p[i + 1, 2] - p[i, 2])
+    th = se2.wrap_angle(p[i, 2] + a[:, 0] * dth)
+    out[inside] = np.column_stack([xy, th])[inside]
+    return out, inside
+
+
+# ---------------------------------------------------------------------------- reading
+
+
+def _stamp(header) -> float:
+    return float(header.stamp.sec) + 1e-9 * float(header.stamp.nanosec)
+
+
+def _frame(name: str) -> str:
+    return name.lstrip("/")
+
+
+def _pose_of(msg, msgtype: str) -> np.ndarray:
+    pose = msg.pose.pose if msgtype in ("nav_msgs/msg/Odometry",
+                                        "geometry_msgs/msg/PoseWithCovarianceStamped") else msg.pose
+    q = pose.orientation
+    return np.array([pose.position.x, pose.position.y, float(quaternion_to_yaw(q.x, q.y, q.z, q.w))])
+
+
+def _topics_text(topics: dict[str, str]) -> str:
+    return ", ".join(f"{k} ({v})" for k, v in sorted(topics.items())) or "none"
+
+
+def _samples_to_arrays(samples: list[tuple[float, np.ndarray]], what: str):
+    if not samples:
+        raise DataFormatError(f"{what}: no pose messages")
+    samples.sort(key=lambda s: s[0])
+    t = np.array([s[0] for s in samples])
+    p = np.array([s[1] for s in samples])
+    keep = np.r_[np.diff(t) > 0, True]  # equal stamps: keep the last
+    bad = ~np.all(np.isfinite(p), axis=1)
+    if bad.any():
+        raise DataFormatError(f"{what}: non-finite pose at stamp {t[np.flatnonzero(bad)[0]]}")
+    return t[keep], p[keep]
+
+
+def read_rosbag(path, scan_topic: str, pose_topic: str | None = None, *,
+                odom_topic: str | None = None, tf_parent: str | None = None,
+                tf_child: str | None = None, name: str | None = None,
+                sensor_offset=None) -> Sequence:
+    """Scans of ``scan_topic`` in a ROS 1 / ROS 2 bag as a ``Sequence``.
+
+    pose_topic: Odometry / PoseStamped / PoseWithCovarianceStamped / TFMessage
+    topic for the reference poses (None: no poses). odom_topic: the same kinds,
+    stored as ``odometry``. tf_parent / tf_child: the edge read from a tf topic
+    (default odom -> base_link, else map -> base_link). sensor_offset:
+    (x, y, yaw) of the laser in the pose frame; poses are moved to the laser.
+    """
+    AnyReader, typestore, bag_errors = _rosbags()
+    path = Path(path)
+    if not path.exists():
+        raise DataFormatError(f"{path}: no such bag file or folder")
+    try:
+        reader = AnyReader([path], default_typestore=typestore)
+        reader.open()
+    except bag_errors as e:
+        raise DataFormatError(f"{path}: not a readable ROS bag ({type(e).__name__}: {e})") from e
+    try:
+        topics = {c.topic: c.msgtype for c in reader.connections}
+        wanted = {"scan": scan_topic, "pose": pose_topic, "odom": odom_topic}
+        for role, topic in wanted.items():
+            if topic is None:
+                continue
+            if topic not in topics:
+                raise DataFormatError(f"{path}: {role} topic {topic!r} not in the bag; topics present: "
+                                      f"{_topics_text(topics)}")
+            ok = (SCAN_TYPE,) if role == "scan" else POSE_TYPES
+            if topics[topic] not in ok:
+                raise DataFormatError(f"{path}: {role} topic {topic!r} has type {topics[topic]}, "
+                                      f"expected one of {list(ok)}")
+        conns = [c for c in reader.connections if c.topic in {t for t in wanted.values() if t}]
+        scans: list[tuple] = []  # (stamp, ranges, angles, range_min, range_max, increment)
+        frames: set[str] = set()
+        samples: dict[str, list] = {"pose": [], "odom": []}
+        tf_edges: dict[tuple[str, str], list] = {}
+        for conn, _, raw in reader.messages(connections=conns):
+            try:
+                msg = reader.deserialize(raw, conn.msgtype)
+            except bag_errors as e:
+                raise DataFormatError(f"{path}: cannot decode a {conn.msgtype} message on {conn.topic} "
+                                      f"({type(e).__name__}: {e})") from e
+            if conn.topic == scan_topic:
+                scans.append(_scan_of(msg, path))
+                frames.add(msg.header.frame_id)
+                continue
+            for role in ("pose", "odom"):
+                if conn.topic != wanted[role]:
+                    continue
+                if conn.msgtype == TF_TYPE:
+                    for tr in msg.transforms:
+                        q = tr.transform.rotation
+                        p = np.array([tr.transform.translation.x, tr.transform.translation.y,
+                                      float(quaternion_to_yaw(q.x, q.y, q.z, q.w))])
+                        key = (_frame(tr.header.frame_id), _frame(tr.child_frame_id))
+                        tf_edges.setdefault((role,) + key, []).append((_stamp(tr.header), p))
+                else:
+                    samples[role].append((_stamp(msg.header), _pose_of(msg, conn.msgtype)))
+    except bag_errors as e:
+        if isinstance(e, DataFormatError):
+            raise
+        raise DataFormatError(f"{path}: error while reading the bag ({type(e).__name__}: {e})") from e
+    finally:
+        reader.close()
+    if not scans:
+        raise DataFormatError(f"{path}: topic {scan_topic!r} holds no messages")
+
+    extra: dict = {"format": "rosbag", "source_file": str(path), "scan_topic": scan_topic,
+                   "scan_frames": sorted(frames)}
+    scans.sort(key=lambda s: s[0])
+    t_scan = np.array([s[0] for s in scans])
+    keep = np.ones(len(scans), bool)
+    series = {}
+    for role in ("pose", "odom"):
+        topic = wanted[role]
+        if topic is None:
+            continue
+        if topics[topic] == TF_TYPE:
+            edge = _choose_edge(path, topic, role, tf_edges, tf_parent, tf_child)
+            t, p = _samples_to_arrays(tf_edges[(role,) + edge], f"{path}: {topic} {edge[0]}->{edge[1]}")
+            extra[f"{role}_source"] = {"topic": topic, "type": TF_TYPE, "parent": edge[0], "child": edge[1]}
+        else:
+            t, p = _samples_to_arrays(samples[role], f"{path}: {topic}")
+            extra[f"{role}_source"] = {"topic": topic, "type": topics[topic]}
+        q, inside = interpolate_poses(t_scan, t, p)
+        series[role] = q
+        dropped = int(np.sum(keep & ~inside))
+        extra[f"dropped_outside_{role}_range"] = dropped
+        if dropped:
+            warnings.warn(f"{path}: {dropped} scans outside the time range of {topic} "
+                          f"({t[0]:.3f} .. {t[-1]:.3f} s) dropped", stacklevel=2)
+        keep &= inside
+    if not keep.any():
+        raise DataFormatError(f"{path}: no scan of {scan_topic!r} lies inside the time range of the poses")
+    idx = np.flatnonzero(keep)
+    poses = series.get("pose")
+    odometry = series.get("odom")
+    if sensor_offset is not None:
+        off = se2.as_pose(sensor_offset, "sensor_offset").reshape(3)
+        poses = None if poses is None else se2.compose(poses, off)
+        odometry = None if odometry is None else se2.compose(odometry, off)
+        extra["sensor_offset"] = off.tolist()
+    b = max(len(scans[i][1]) for i in idx)
+    ranges = np.full((len(idx), b), np.nan, np.float32)
+    angles = np.full((len(idx), b), np.nan, np.float32)
+    for k, i in enumerate(idx):
+        m = len(scans[i][1])
+        ranges[k, :m] = scans[i][1]
+        angles[k, :m] = scans[i][2]
+    # limits arrive as float32: round away the float32 -> float64 tails (0.1 -> 0.100000001)
+    rmin = round(min(scans[i][3] for i in idx), 6)
+    rmax = round(max(scans[i][4] for i in idx), 6)
+    fov = float(np.median([min(2 * np.pi, len(scans[i][2]) * abs(scans[i][5])) for i in idx]))
+    dt = np.diff(t_scan[idx])
+    sensor = SensorInfo(
+        name=f"ROS LaserScan {scan_topic}",
+        fov_rad=fov if fov > 0 else 2 * np.pi,
+        min_range_m=max(0.0, rmin),
+        max_range_m=rmax,
+        rate_hz=float(1.0 / np.median(dt)) if dt.size and np.median(dt) > 0 else None,
+        source=f"ROS bag {path.name}, topic {scan_topic}",
+        licence="as stated by the bag's publisher",
+    )
+    return Sequence(
+        name or re.sub(r"[^A-Za-z0-9._-]+", "_", path.stem).lstrip(".") or "rosbag",
+        ranges, angles, t_scan[idx], sensor,
+        None if poses is None else poses[idx],
+        None if odometry is None else odometry[idx],
+        extra,
+    )
+
+
+def _scan_of(msg, path: Path):
+    """(stamp, ranges (n,) with no-returns as NaN, angles (n,), range_min, range_max, increment)."""
+    t = _stamp(msg.header)
+    r = np.asarray(msg.ranges, np.float64).copy()
+    n = len(r)
+    if n == 0:
+        raise DataFormatError(f"{path}: LaserScan at stamp {t} has no ranges")
+    rmin, rmax, inc = float(msg.range_min), float(msg.range_max), float(msg.angle_increment)
+    if not (np.isfinite(rmax) and rmax > 0 and np.isfinite(rmin) and rmin < rmax):
+        raise DataFormatError(f"{path}: LaserScan at stamp {t}: invalid range_min/range_max {rmin}, {rmax}")
+    if not (np.isfinite(inc) and inc != 0 and np.isfinite(msg.angle_min)):
+        raise DataFormatError(f"{path}: LaserScan at stamp {t}: invalid angle_min/angle_increment "
+                              f"{msg.angle_min}, {inc}")
+    with np.errstate(invalid="ignore"):
+        r[~np.isfinite(r) | (r < rmin) | (r >= rmax)] = np.nan
+    angles = float(msg.angle_min) + np.arange(n) * inc
+    return t, r, angles, rmin, rmax, inc
+
+
+def _choose_edge(path, topic, role, tf_edges, parent, child) -> tuple[str, str]:
+    have = sorted({(p, c) for (r, p, c) in tf_edges if r == role})
+    if parent is not None or child is not None:
+        want = [(_frame(parent or "odom"), _frame(child or "base_link"))]
+    else:
+        want = list(DEFAULT_TF_EDGES)
+    for edge in want:
+        if edge in have:
+            return edge
+    raise DataFormatError(
+        f"{path}: tf topic {topic!r} has no transform "
+        f"{' or '.join(f'{p}->{c}' for p, c in want)}; edges present: "
+        f"{', '.join(f'{p}->{c}' for p, c in have) or 'none'} (choose with tf_parent / tf_child)"
+    )
+
+
+def import_rosbag(path, out, scan_topic: str, pose_topic: str | None = None, split: str = "test",
+                  **read_kwargs) -> Dataset:
+    """Read a bag and write it as a one-sequence dataset folder at ``out``."""
+    if split not in SPLITS:
+        raise ValidationError(f"split {split!r} not in {SPLITS}")
+    seq = read_rosbag(path, scan_topic, pose_topic, **read_kwargs)
+    return write_dataset(out, [(seq, split)], description=f"ROS bag {Path(path).name}",
+                         source={"reader": "data_tools.rosbag", "bag": str(path), "scan_topic": scan_topic,
+                                 "pose_topic": pose_topic})
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m data_tools.rosbag", description=__doc__.split("\n")[0])
+    p.add_argument("bag", type=Path, help="ROS 1 .bag file or ROS 2 bag folder")
+    p.add_argument("--scan-topic", required=True, help="sensor_msgs/LaserScan topic")
+    p.add_argument("--pose-topic", default=None,
+                   help="reference poses: Odometry, PoseStamped or TFMessage topic (e.g. /odom, /tf)")
+    p.add_argument("--odom-topic", default=None, help="optional odometry topic stored as odometry")
+    p.add_argument("--tf-parent", default=None, help="parent frame of the tf edge (default odom, else map)")
+    p.add_argument("--tf-child", default=None, help="child frame of the tf edge (default base_link)")
+    p.add_argument("--sensor-offset", type=float, nargs=3, default=None, metavar=("X", "Y", "YAW"),
+                   help="pose of the laser in the pose frame (m, m, rad)")
+    p.add_argument("--out", type=Path, required=True, help="dataset folder to write")
+    p.add_argument("--name", default=None, help="sequence name (default: the bag name)")
+    p.add_argument("--split", default="test", choices=SPLITS, help="split of the sequence (default test)")
+    args = p.parse_args(argv)
+    ds = import_rosbag(args.bag, args.out, args.scan_topic, args.pose_topic, split=args.split,
+                       odom_topic=args.odom_topic, tf_parent=args.tf_parent, tf_child=args.tf_child,
+                       name=args.name, sensor_offset=args.sensor_offset)
+    from data_tools.inspect import format_table, summarize
+
+    seq = ds.load(ds.names()[0])
+    print(f"wrote {args.out} ({seq.name}, split {args.split})")
+    print(format_table([summarize(seq, args.split)]), end="")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_main(main))

@@ -1,0 +1,218 @@
+"""ROS bag reader: tiny ROS 1 / ROS 2 (sqlite3, mcap) bags written with rosbags' own writers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rosbags")
+
+from rosbags.rosbag1 import Writer as Writer1  # noqa: E402
+from rosbags.rosbag2 import StoragePlugin  # noqa: E402
+from rosbags.rosbag2 import Writer as Writer2  # noqa: E402
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: E402
+
+from data_tools import rosbag  # noqa: E402
+from data_tools.rosbag import interpolate_poses, quaternion_to_yaw, read_rosbag  # noqa: E402
+from gridodom import se2  # noqa: E402
+from gridodom.errors import DataFormatError, ValidationError  # noqa: E402
+from gridodom.io import load_dataset  # noqa: E402
+
+D = np.radians
+SCAN_T = [0.5, 1.0, 1.5, 2.0, 2.5, 3.5]  # first and last lie outside the poses' time range
+POSE_T = [1.0, 2.0, 3.0]
+POSES = [(0.0, 0.0, D(0)), (1.0, 2.0, D(170)), (3.0, 2.0, D(-170))]
+# expected at the kept scan stamps 1.0, 1.5, 2.0, 2.5; 170 -> -170 deg passes through 180 deg
+EXPECTED = [(0.0, 0.0, 0.0), (0.5, 1.0, D(85)), (1.0, 2.0, D(170)), (2.0, 2.0, D(180))]
+RANGES = [0.1, 1.0, 5.0, 6.0, np.inf, 2.5, np.nan]  # range_min 0.2, range_max 5.0
+VALID = [False, True, False, False, False, True, False]
+ANGLE_MIN, ANGLE_INC = -1.2, 0.4
+
+
+class Bag:
+    """Writes the same content into a ROS 1 bag or a ROS 2 bag (sqlite3 / mcap)."""
+
+    def __init__(self, path, kind):
+        self.kind = kind
+        self.ts = get_typestore(Stores.ROS1_NOETIC if kind == "ros1" else Stores.ROS2_HUMBLE)
+        if kind == "ros1":  # the noetic store lacks tf2_msgs: register it from its definition
+            self.ts.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms",
+                                                "tf2_msgs/msg/TFMessage"))
+            self.w = Writer1(path)
+        else:
+            plugin = StoragePlugin.MCAP if kind == "mcap" else StoragePlugin.SQLITE3
+            self.w = Writer2(path, version=9, storage_plugin=plugin)
+        self.conns = {}
+        self.path = path
+
+    def __enter__(self):
+        self.w.open()
+        return self
+
+    def __exit__(self, *exc):
+        self.w.close()
+
+    def T(self, name):
+        return self.ts.types[name]
+
+    def header(self, t, frame):
+        kw = {"seq": 0} if self.kind == "ros1" else {}
+        sec = int(np.floor(t))
+        stamp = self.T("builtin_interfaces/msg/Time")(sec=sec, nanosec=int(round((t - sec) * 1e9)))
+        return self.T("std_msgs/msg/Header")(stamp=stamp, frame_id=frame, **kw)
+
+    def write(self, topic, msg, t):
+        msgtype = msg.__msgtype__
+        if topic not in self.conns:
+            self.conns[topic] = self.w.add_connection(topic, msgtype, typestore=self.ts)
+        data = (self.ts.serialize_ros1 if self.kind == "ros1" else self.ts.serialize_cdr)(msg, msgtype)
+        self.w.write(self.conns[topic], int(t * 1e9), data)
+
+    def pose(self, p):
+        T = self.T
+        q = T("geometry_msgs/msg/Quaternion")(x=0.0, y=0.0, z=np.sin(p[2] / 2), w=np.cos(p[2] / 2))
+        return T("geometry_msgs/msg/Pose")(position=T("geometry_msgs/msg/Point")(x=p[0], y=p[1], z=0.0),
+                                           orientation=q)
+
+    def scan(self, t, ranges=RANGES):
+        return self.T("sensor_msgs/msg/LaserScan")(
+            header=self.header(t, "laser"), angle_min=ANGLE_MIN, angle_max=ANGLE_MIN + ANGLE_INC * (len(ranges) - 1),
+            angle_increment=ANGLE_INC, time_increment=0.0, scan_time=0.1, range_min=0.2, range_max=5.0,
+            ranges=np.array(ranges, np.float32), intensities=np.array([], np.float32))
+
+    def odometry(self, t, p):
+        T = self.T
+        cov = np.zeros(36)
+        return T("nav_msgs/msg/Odometry")(
+            header=self.header(t, "odom"), child_frame_id="base_link",
+            pose=T("geometry_msgs/msg/PoseWithCovariance")(pose=self.pose(p), covariance=cov),
+            twist=T("geometry_msgs/msg/TwistWithCovariance")(
+                twist=T("geometry_msgs/msg/Twist")(linear=T("geometry_msgs/msg/Vector3")(x=0.0, y=0.0, z=0.0),
+                                                   angular=T("geometry_msgs/msg/Vector3")(x=0.0, y=0.0, z=0.0)),
+                covariance=cov))
+
+    def pose_stamped(self, t, p):
+        return self.T("geometry_msgs/msg/PoseStamped")(header=self.header(t, "map"), pose=self.pose(p))
+
+    def tf(self, t, edges):
+        T = self.T
+        trs = []
+        for parent, child, p in edges:
+            q = T("geometry_msgs/msg/Quaternion")(x=0.0, y=0.0, z=np.sin(p[2] / 2), w=np.cos(p[2] / 2))
+            tr = T("geometry_msgs/msg/Transform")(translation=T("geometry_msgs/msg/Vector3")(x=p[0], y=p[1], z=0.0),
+                                                  rotation=q)
+            trs.append(T("geometry_msgs/msg/TransformStamped")(header=self.header(t, parent),
+                                                               child_frame_id=child, transform=tr))
+        return T("tf2_msgs/msg/TFMessage")(transforms=trs)
+
+
+def make_bag(tmp_path, kind, name="bag", pose_kind="odom"):
+    path = tmp_path / (f"{name}.bag" if kind == "ros1" else name)
+    with Bag(path, kind) as b:
+        for t, p in zip(POSE_T, POSES, strict=True):
+            if pose_kind == "odom":
+                b.write("/odom", b.odometry(t, p), t)
+            elif pose_kind == "pose":
+                b.write("/pose", b.pose_stamped(t, p), t)
+            else:  # tf: the wanted edge and a distractor in each message
+                b.write("/tf", b.tf(t, [("/map", "odom", (10.0, 0.0, 0.0)), ("odom", "base_link", p)]), t)
+        for t in SCAN_T:
+            # the scan at 2.0 s has two beams fewer: padded in the sequence
+            b.write("/scan", b.scan(t, RANGES[:5] if t == 2.0 else RANGES), t)
+    return path
+
+
+def assert_expected(seq):
+    assert len(seq) == 4 and seq.num_beams == 7
+    np.testing.assert_allclose(seq.timestamps, [1.0, 1.5, 2.0, 2.5])
+    np.testing.assert_allclose(seq.poses[:, :2], np.array(EXPECTED)[:, :2], atol=1e-9)
+    np.testing.assert_allclose(se2.wrap_angle(seq.poses[:, 2] - np.array(EXPECTED)[:, 2]), 0, atol=1e-9)
+    np.testing.assert_allclose(seq.angles[0], ANGLE_MIN + ANGLE_INC * np.arange(7), atol=1e-6)
+    np.testing.assert_array_equal(np.isfinite(seq.ranges[0]), VALID)
+    np.testing.assert_allclose(seq.ranges[0, [1, 5]], [1.0, 2.5])
+    assert np.isnan(seq.angles[2, 5:]).all() and np.isfinite(seq.angles[2, :5]).all()  # padding
+    assert (seq.sensor.min_range_m, seq.sensor.max_range_m) == (0.2, 5.0)
+
+
+@pytest.mark.parametrize("kind", ["ros1", "sqlite3", "mcap"])
+def test_scans_and_odometry_poses(tmp_path, kind):
+    path = make_bag(tmp_path, kind)
+    with pytest.warns(UserWarning, match=r"2 scans outside the time range of /odom \(1\.000 \.\. 3\.000 s\) dropped"):
+        seq = read_rosbag(path, "/scan", "/odom")
+    assert_expected(seq)
+    assert seq.extra["dropped_outside_pose_range"] == 2
+    assert seq.extra["pose_source"] == {"topic": "/odom", "type": "nav_msgs/msg/Odometry"}
+    assert seq.name == "bag" and seq.extra["scan_frames"] == ["laser"]
+
+
+@pytest.mark.parametrize("kind", ["ros1", "sqlite3"])
+def test_tf_poses(tmp_path, kind):
+    path = make_bag(tmp_path, kind, pose_kind="tf")
+    with pytest.warns(UserWarning, match="2 scans outside"):
+        seq = read_rosbag(path, "/scan", "/tf")
+    assert_expected(seq)  # odom -> base_link, the default edge
+    assert seq.extra["pose_source"]["parent"] == "odom"
+    with pytest.warns(UserWarning):
+        seq = read_rosbag(path, "/scan", "/tf", tf_parent="map", tf_child="odom")  # leading '/' ignored
+    np.testing.assert_allclose(seq.poses, [[10.0, 0.0, 0.0]] * 4)
+    with pytest.raises(DataFormatError, match=r"no transform world->base_link; edges present: "
+                                              r"map->odom, odom->base_link"):
+        read_rosbag(path, "/scan", "/tf", tf_parent="world")
+
+
+def test_pose_stamped_odometry_topic_and_sensor_offset(tmp_path):
+    path = make_bag(tmp_path, "sqlite3", pose_kind="pose")
+    with pytest.warns(UserWarning):
+        seq = read_rosbag(path, "/scan", "/pose", odom_topic="/pose", sensor_offset=(0.1, 0.0, 0.0))
+    # the laser 0.1 m ahead of the base: at 85 deg heading that is (0.1 cos 85, 0.1 sin 85)
+    np.testing.assert_allclose(seq.poses[1, :2], [0.5 + 0.1 * np.cos(D(85)), 1.0 + 0.1 * np.sin(D(85))])
+    np.testing.assert_allclose(seq.odometry, seq.poses)
+
+
+def test_no_pose_topic_keeps_every_scan(tmp_path):
+    seq = read_rosbag(make_bag(tmp_path, "mcap"), "/scan")
+    assert len(seq) == 6 and seq.poses is None
+    assert seq.sensor.rate_hz == pytest.approx(2.0)  # median stamp step 0.5 s
+
+
+def test_errors_name_the_topics(tmp_path):
+    path = make_bag(tmp_path, "ros1")
+    with pytest.raises(DataFormatError, match=r"scan topic '/nope' not in the bag; topics present: "
+                                              r"/odom \(nav_msgs/msg/Odometry\), /scan \(sensor_msgs/msg/LaserScan\)"):
+        read_rosbag(path, "/nope")
+    with pytest.raises(DataFormatError, match=r"scan topic '/odom' has type nav_msgs/msg/Odometry"):
+        read_rosbag(path, "/odom")
+    with pytest.raises(DataFormatError, match=r"pose topic '/scan' has type sensor_msgs/msg/LaserScan"):
+        read_rosbag(path, "/scan", "/scan")
+    with pytest.raises(DataFormatError, match="no such bag"):
+        read_rosbag(tmp_path / "missing.bag", "/scan")
+    (tmp_path / "fake.bag").write_bytes(b"not a bag at all")
+    with pytest.raises(DataFormatError, match="not a readable ROS bag"):
+        read_rosbag(tmp_path / "fake.bag", "/scan")
+
+
+def test_quaternion_to_yaw_by_hand():
+    h = np.sqrt(0.5)
+    assert quaternion_to_yaw(0, 0, h, h) == pytest.approx(np.pi / 2)
+    assert quaternion_to_yaw(0, 0, 0, 1) == 0.0
+    assert quaternion_to_yaw(1, 0, 0, 0) == pytest.approx(0.0)  # roll of 180 deg: no yaw
+    assert quaternion_to_yaw(0, 0, 1, 0) == pytest.approx(-np.pi)  # yaw 180 deg, wrapped to [-pi, pi)
+
+
+def test_interpolate_poses_by_hand():
+    q, inside = interpolate_poses([0.0, 1.0, 1.25, 3.0, 9.0], [1.0, 2.0, 3.0], POSES)
+    np.testing.assert_array_equal(inside, [False, True, True, True, False])
+    np.testing.assert_allclose(q[2], [0.25, 0.5, D(42.5)])
+    np.testing.assert_allclose(q[3], POSES[2])
+    assert np.isnan(q[0]).all()
+    with pytest.raises(ValidationError, match="strictly increasing"):
+        interpolate_poses([1.0], [1.0, 1.0], POSES[:2])
+
+
+def test_cli(tmp_path, capsys):
+    path = make_bag(tmp_path, "sqlite3")
+    with pytest.warns(UserWarning):
+        rc = rosbag.main([str(path), "--scan-topic", "/scan", "--pose-topic", "/odom",
+                          "--out", str(tmp_path / "ds"), "--name", "toy"])
+    assert rc == 0 and "| toy | test | 4 | 7 |" in capsys.readouterr().out
+    assert_expected(load_dataset(tmp_path / "ds").load("toy"))
