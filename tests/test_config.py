@@ -4,7 +4,14 @@ from dataclasses import dataclass, field
 
 import pytest
 
-from gridodom.config import apply_overrides, from_dict, load_config, parse_override, save_config, to_dict
+from gridodom.config import (
+    apply_overrides,
+    from_dict,
+    load_config,
+    parse_override,
+    save_config,
+    to_dict,
+)
 from gridodom.errors import ConfigError
 
 

@@ -1,0 +1,445 @@
+"""Every method on every benchmark: the drift comparison tables and plots.
+
+``python -m gridodom.compare --config configs/benchmark.yaml [--out results] [--quick]``
+
+Steps:
+
+1. make sure each benchmark's data set exists (build it with the command its
+   config names, e.g. the simulator or the CARMEN importer);
+2. make sure each method can be built: a learned method whose checkpoint is
+   missing is trained first with the command its config names, or its row says
+   why it is absent;
+3. run every method on every benchmark through ``gridodom.evaluation`` (one
+   evaluation loop, one set of metrics) and keep each run's files
+   (``metrics.json``, trajectories) under ``runs/compare/<benchmark>/<method>/``;
+4. write per-benchmark tables (markdown and CSV), the first paper's Table 2
+   layout, the frame-skip study (error against step length), trajectory
+   overlays and a bar chart of per-step error and speed into ``results/``.
+
+Methods are named in the config by a factory ``"module:callable"`` that
+returns a ``PairEstimator``, so gridodom never imports ``baselines``: the
+config says where each method lives.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import importlib
+import io
+import math
+import subprocess
+import sys
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gridodom.cli import load_sequences, run_main
+from gridodom.config import load_config, save_config, to_dict
+from gridodom.errors import ConfigError, GridodomError
+from gridodom.evaluation import evaluate, select_indices
+from gridodom.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+from gridodom.report import format_value, machine_info, write_evaluation
+
+__all__ = ["BenchmarkSpec", "MethodSpec", "SkipStudy", "CompareConfig", "compare", "main"]
+
+
+@dataclass
+class BenchmarkSpec:
+    name: str  # e.g. "sim", "freiburg-079"
+    data: str  # dataset folder (relative to the working directory)
+    split: str = "test"  # which split of the data set to evaluate ("all" for a single log)
+    build: list[str] = field(default_factory=list)  # `python -m ...` arguments that build the data when missing
+    skip: int = 1  # use every K-th scan
+    max_steps: int | None = None  # evaluate only the first N steps of each sequence
+    methods: list[str] = field(default_factory=list)  # only these methods (empty: all)
+    description: str = ""  # one line for the table's heading
+    table2: bool = False  # also write the first paper's Table 2 layout for this benchmark
+
+
+@dataclass
+class MethodSpec:
+    name: str  # row name in the tables
+    factory: str  # "module:callable" returning a PairEstimator
+    args: dict = field(default_factory=dict)  # keyword arguments of the factory
+    checkpoint: str = ""  # file the method needs (passed as args["checkpoint"]); trained when missing
+    train: list[str] = field(default_factory=list)  # `python -m ...` arguments that make the checkpoint
+    benchmarks: list[str] = field(default_factory=list)  # only on these benchmarks (empty: all)
+    description: str = ""
+
+
+@dataclass
+class SkipStudy:
+    benchmarks: list[str] = field(default_factory=list)  # benchmarks to take every 1, 2, 4, 8 scans of
+    skips: list[int] = field(default_factory=lambda: [1, 2, 4, 8])
+    methods: list[str] = field(default_factory=list)  # only these methods (empty: all)
+    max_steps: int | None = None
+
+
+@dataclass
+class CompareConfig:
+    out: str = "results"  # tables and plots
+    runs: str = "runs/compare"  # per-run evaluation folders
+    benchmarks: list[BenchmarkSpec] = field(default_factory=list)
+    methods: list[MethodSpec] = field(default_factory=list)
+    skip_study: SkipStudy = field(default_factory=SkipStudy)
+    quick_max_steps: int = 40  # --quick: steps per sequence
+    quick_benchmarks: list[str] = field(default_factory=list)  # --quick: only these (empty: all)
+    plots: bool = True
+
+
+TABLE_COLUMNS = (
+    ("method", "method"), ("steps", "steps"), ("rms_trans_m", "RMS m"), ("rms_rot_deg", "RMS deg"),
+    ("mae_dx_m", "MAE dx m"), ("mae_dy_m", "MAE dy m"), ("mae_dtheta_deg", "MAE dth deg"),
+    ("fail_rate", "fail"), ("drift_rms_m", "drift RMS m"), ("drift_rms_deg", "drift RMS deg"),
+    ("end_trans_m", "end m"), ("end_rot_deg", "end deg"), ("end_pct", "end %"),
+    ("seg2_trans_pct", "seg2 %"), ("seg5_trans_pct", "seg5 %"), ("seg10_trans_pct", "seg10 %"),
+    ("seg20_trans_pct", "seg20 %"), ("seg2_rot_deg_per_m", "seg2 deg/m"),
+    ("seg5_rot_deg_per_m", "seg5 deg/m"), ("seg10_rot_deg_per_m", "seg10 deg/m"),
+    ("seg20_rot_deg_per_m", "seg20 deg/m"), ("nees_mean", "NEES"), ("cov95_coverage", "cov95"),
+    ("ms_per_pair", "ms/pair"), ("pairs_per_s", "pairs/s"), ("parameters", "params"),
+)
+
+
+def resolve_factory(spec: str):
+    """``"package.module:attr.attr"`` -> the callable it names."""
+    if ":" not in spec:
+        raise ConfigError(f"factory {spec!r}: expected 'module:callable'")
+    mod, attr = spec.split(":", 1)
+    try:
+        obj = importlib.import_module(mod)
+    except ImportError as e:
+        raise ConfigError(f"factory {spec!r}: cannot import {mod} ({e})") from e
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise ConfigError(f"factory {spec!r}: {obj!r} has no attribute {part!r}")
+        obj = getattr(obj, part)
+    return obj
+
+
+def _python_m(args: list[str], log) -> None:
+    cmd = [sys.executable, "-m", *args]
+    log("running: " + " ".join(cmd))
+    res = subprocess.run(cmd)
+    if res.returncode != 0:
+        raise GridodomError(f"command failed with exit code {res.returncode}: {' '.join(cmd)}")
+
+
+def ensure_data(b: BenchmarkSpec, log=print) -> Path:
+    path = Path(b.data)
+    if not (path / "manifest.json").is_file() and not path.is_file():
+        if not b.build:
+            raise GridodomError(f"benchmark {b.name}: {path} missing and no build command configured")
+        _python_m(b.build, log)
+        if not (path / "manifest.json").is_file():
+            raise GridodomError(f"benchmark {b.name}: build command did not produce {path}/manifest.json")
+    return path
+
+
+def build_method(m: MethodSpec, allow_train: bool, log=print):
+    """The estimator of ``m`` or a reason string why it is absent."""
+    args = dict(m.args)
+    if m.checkpoint:
+        ck = Path(m.checkpoint)
+        if not ck.is_file():
+            if not m.train:
+                return None, f"checkpoint {ck} missing (no training command configured)"
+            if not allow_train:
+                return None, f"checkpoint {ck} missing; train it with `python -m {' '.join(m.train)}`"
+            try:
+                _python_m(m.train, log)
+            except GridodomError as e:
+                return None, f"training failed: {e}"
+            if not ck.is_file():
+                return None, f"training did not write {ck}"
+        args["checkpoint"] = str(ck)
+    try:
+        return resolve_factory(m.factory)(**args), ""
+    except ImportError as e:
+        return None, f"not installed ({e})"
+    except Exception as e:  # noqa: BLE001 - one broken method must not stop the comparison
+        log(f"{m.name}: cannot build: {type(e).__name__}: {e}")
+        return None, f"cannot build: {type(e).__name__}: {e}"
+
+
+def _row(method: str, summary: dict, est) -> dict:
+    r = {"method": method, **summary}
+    r["parameters"] = getattr(est, "num_parameters", None)
+    return r
+
+
+def _cell(v, key):
+    if key == "parameters":
+        return "-" if v is None else f"{int(v):,}"
+    return format_value(v, key)
+
+
+def table_markdown(rows: list[dict], columns=TABLE_COLUMNS) -> str:
+    head = "| " + " | ".join(c[1] for c in columns) + " |"
+    sep = "|" + "|".join(" --- " for _ in columns) + "|"
+    body = []
+    for r in rows:
+        if r.get("absent"):
+            body.append("| " + r["method"] + " | " + f"absent: {r['absent']}" + " |" * (len(columns) - 1))
+        else:
+            body.append("| " + " | ".join(_cell(r.get(k), k) for k, _ in columns) + " |")
+    return "\n".join([head, sep, *body]) + "\n"
+
+
+def table_csv(rows: list[dict], columns=TABLE_COLUMNS) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow([k for k, _ in columns] + ["absent"])
+    for r in rows:
+        vals = []
+        for k, _ in columns:
+            v = r.get(k)
+            vals.append("" if v is None or (isinstance(v, float) and not math.isfinite(v)) else v)
+        w.writerow(vals + [r.get("absent", "")])
+    return buf.getvalue()
+
+
+def table2_markdown(per_seq: dict[str, list[dict]], methods: list[str]) -> str:
+    """The first paper's Table 2: RMS drift and end-of-trajectory error per test trajectory."""
+    head = "| trajectory | " + " | ".join(f"{m} RMS (m, deg) | {m} end (m, deg)" for m in methods) + " |"
+    sep = "|" + "|".join(" --- " for _ in range(1 + 2 * len(methods))) + "|"
+    names = []
+    for m in methods:
+        for r in per_seq.get(m, []):
+            if r["name"] not in names:
+                names.append(r["name"])
+    body = []
+    for n in names:
+        cells = [n]
+        for m in methods:
+            r = next((x for x in per_seq.get(m, []) if x["name"] == n), None)
+            if r is None:
+                cells += ["-", "-"]
+            else:
+                cells.append(f"{_cell(r['drift_rms_m'], 'drift_rms_m')}, {_cell(r['drift_rms_deg'], 'x')}")
+                cells.append(f"{_cell(r['end_trans_m'], 'end_trans_m')}, {_cell(r['end_rot_deg'], 'x')}")
+        body.append("| " + " | ".join(cells) + " |")
+    return "\n".join([head, sep, *body]) + "\n"
+
+
+def _png(fig) -> bytes:
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def plot_overlay(path: Path, seq, trajectories: dict[str, np.ndarray], idx, title: str) -> None:
+    """Every method's chained trajectory over the reference, with a faint scan map."""
+    from gridodom.report import plot_trajectory
+
+    names = list(trajectories)
+    first = trajectories[names[0]]
+    plot_trajectory(path, seq, first, idx, title, other={n: trajectories[n] for n in names[1:]})
+
+
+def plot_bars(path: Path, rows: list[dict], title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = [r for r in rows if not r.get("absent") and r.get("rms_trans_m") is not None]
+    if not rows:
+        return
+    names = [r["method"] for r in rows]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4), dpi=100)
+    for ax, key, label in zip(axes, ("rms_trans_m", "rms_rot_deg", "ms_per_pair"),
+                              ("per-step RMS [m]", "per-step RMS [deg]", "ms per pair (log)")):
+        vals = [r.get(key) if r.get(key) is not None else np.nan for r in rows]
+        ax.bar(range(len(vals)), vals, color=[f"C{i}" for i in range(len(vals))])
+        ax.set_xticks(range(len(vals)), names, rotation=40, ha="right", fontsize=8)
+        ax.set_title(label, fontsize=9)
+        if key == "ms_per_pair":
+            ax.set_yscale("log")
+        ax.grid(True, axis="y", lw=0.3)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    atomic_write_bytes(path, _png(fig))
+
+
+def plot_skip_study(path: Path, study: dict[str, dict[str, list[tuple[float, dict]]]]) -> None:
+    """Per benchmark: per-step RMS (m, deg) against mean step length, one line per method."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    benches = list(study)
+    if not benches:
+        return
+    fig, axes = plt.subplots(len(benches), 2, figsize=(11, 3.8 * len(benches)), dpi=100, squeeze=False)
+    for bi, b in enumerate(benches):
+        for k, (key, label) in enumerate((("rms_trans_m", "per-step RMS [m]"), ("rms_rot_deg", "per-step RMS [deg]"))):
+            ax = axes[bi, k]
+            for mi, (m, pts) in enumerate(study[b].items()):
+                pts = sorted(pts, key=lambda p: p[0])
+                xs = [p[0] for p in pts]
+                ys = [p[1].get(key) if p[1].get(key) is not None else np.nan for p in pts]
+                ax.plot(xs, ys, "o-", color=f"C{mi}", label=m, lw=1.2, ms=4)
+            ax.set_xlabel("mean reference step length [m]")
+            ax.set_ylabel(label)
+            ax.set_yscale("log")
+            ax.set_title(f"{b}: error against step length (skip 1, 2, 4, 8)", fontsize=9)
+            ax.grid(True, lw=0.3, which="both")
+            ax.legend(fontsize=7)
+    fig.tight_layout()
+    atomic_write_bytes(path, _png(fig))
+
+
+def _mean_step_m(sequences, skip: int, max_steps) -> float:
+    lens = []
+    for s in sequences:
+        if s.poses is None:
+            continue
+        idx = select_indices(len(s), skip, max_steps)
+        lens.append(np.linalg.norm(np.diff(s.poses[idx, :2], axis=0), axis=1))
+    return float(np.concatenate(lens).mean()) if lens else float("nan")
+
+
+def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, command: str = "",
+            config_path: str = "", log=print) -> dict:
+    """Run the comparison; returns {benchmark: rows}. Writes tables and plots into ``cfg.out``."""
+    out = Path(cfg.out)
+    runs = Path(cfg.runs)
+    out.mkdir(parents=True, exist_ok=True)
+    machine = machine_info("cpu")
+    methods = {m.name: m for m in cfg.methods}
+    if len(methods) != len(cfg.methods):
+        raise ConfigError("method names in the config must be unique")
+    benches = [b for b in cfg.benchmarks if not (quick and cfg.quick_benchmarks and b.name not in cfg.quick_benchmarks)]
+    built: dict[str, tuple] = {}
+    for m in cfg.methods:
+        built[m.name] = build_method(m, allow_train, log)
+        if built[m.name][1]:
+            log(f"{m.name}: absent ({built[m.name][1]})")
+    stamp = time.strftime("%Y-%m-%d %H:%M")
+    provenance = (f"Written by `{command}` (config `{config_path}`) on {stamp}; machine: {machine['cpu']}, "
+                  f"{machine['threads']} threads, device {machine['device']}.")
+    results: dict[str, list[dict]] = {}
+    index = ["# Benchmark results\n", provenance + "\n"]
+    for b in benches:
+        try:
+            path = ensure_data(b, log)
+            seqs = load_sequences([path], b.split)
+        except GridodomError as e:
+            log(f"benchmark {b.name} skipped: {e}")
+            index.append(f"- {b.name}: skipped ({e})\n")
+            continue
+        max_steps = cfg.quick_max_steps if quick else b.max_steps
+        rows, per_seq, trajs = [], {}, {}
+        for name, m in methods.items():
+            if (b.methods and name not in b.methods) or (m.benchmarks and b.name not in m.benchmarks):
+                continue
+            est, why = built[name]
+            if est is None:
+                rows.append({"method": name, "absent": why})
+                continue
+            log(f"== {b.name}: {name}")
+            try:
+                ev = evaluate(est, seqs, b.skip, max_steps, progress=True, log=log)
+            except Exception as e:  # noqa: BLE001
+                traceback.print_exc()
+                rows.append({"method": name, "absent": f"evaluation failed: {type(e).__name__}: {e}"})
+                continue
+            write_evaluation(runs / b.name / name, ev, seqs, {"method": to_dict(m), "benchmark": to_dict(b)},
+                             skip=b.skip, max_steps=max_steps, plots=False)
+            rows.append(_row(name, ev.summary, est))
+            per_seq[name] = ev.rows
+            for r in ev.results:
+                trajs.setdefault(r.name, {})[name] = r.est_poses()
+        results[b.name] = rows
+        heading = f"# {b.name}: {b.description}\n\n{provenance} Split `{b.split}`, skip {b.skip}, " \
+                  f"max steps {max_steps or 'all'}; {len(seqs)} sequence(s), " \
+                  f"{sum(len(s) for s in seqs)} scans.\n\n"
+        atomic_write_text(out / f"{b.name}.md", heading + table_markdown(rows))
+        atomic_write_text(out / f"{b.name}.csv", table_csv(rows))
+        index.append(f"- [{b.name}]({b.name}.md): {b.description}\n")
+        if b.table2:
+            shown = [m for m in per_seq if m in ("gridnet", "seed001", "csm-exhaustive", "csm-bnb", "hybrid")]
+            atomic_write_text(out / f"{b.name}-table2.md",
+                              f"# {b.name}: the first paper's Table 2 layout\n\n{provenance}\n\n"
+                              "RMS drift over the trajectory and end-of-trajectory error (position m, heading deg).\n\n"
+                              + table2_markdown(per_seq, shown))
+        if cfg.plots:
+            plot_bars(out / f"{b.name}-bars.png", rows, f"{b.name}: per-step error and speed")
+            for s in seqs:
+                if s.name in trajs:
+                    idx = select_indices(len(s), b.skip, max_steps)
+                    plot_overlay(out / "trajectories" / f"{b.name}-{s.name}.png", s, trajs[s.name], idx,
+                                 f"{b.name} / {s.name}: all methods")
+    # frame-skip study
+    st = cfg.skip_study
+    study: dict[str, dict[str, list]] = {}
+    skip_rows = []
+    for bname in st.benchmarks:
+        b = next((x for x in benches if x.name == bname), None)
+        if b is None:
+            continue
+        try:
+            seqs = load_sequences([ensure_data(b, log)], b.split)
+        except GridodomError as e:
+            log(f"skip study {bname} skipped: {e}")
+            continue
+        max_steps = cfg.quick_max_steps if quick else st.max_steps
+        for name, (est, _) in built.items():
+            if est is None or (st.methods and name not in st.methods):
+                continue
+            if (b.methods and name not in b.methods) or (methods[name].benchmarks and bname not in methods[name].benchmarks):
+                continue
+            for k in st.skips:
+                log(f"== skip study {bname}: {name}, skip {k}")
+                try:
+                    ev = evaluate(est, seqs, k, max_steps, progress=True, log=log)
+                except Exception as e:  # noqa: BLE001
+                    log(f"{name} skip {k} failed: {e}")
+                    continue
+                step = _mean_step_m(seqs, k, max_steps)
+                study.setdefault(bname, {}).setdefault(name, []).append((step, ev.summary))
+                skip_rows.append({"benchmark": bname, "skip": k, "mean_step_m": step, **_row(name, ev.summary, est)})
+    if skip_rows:
+        cols = (("benchmark", "benchmark"), ("skip", "skip"), ("mean_step_m", "mean step m"), *TABLE_COLUMNS)
+        atomic_write_text(out / "frame-skip.md", "# Frame-skip study\n\n" + provenance + "\n\n"
+                          + table_markdown(skip_rows, cols))
+        atomic_write_text(out / "frame-skip.csv", table_csv(skip_rows, cols))
+        index.append("- [frame-skip](frame-skip.md): every 1, 2, 4, 8 scans\n")
+        if cfg.plots:
+            plot_skip_study(out / "frame-skip.png", study)
+    atomic_write_text(out / "index.md", "".join(index))
+    save_config(out / "benchmark-config.yaml", cfg)
+    atomic_write_json(out / "summary.json", {"provenance": provenance, "machine": machine, "benchmarks": results,
+                                             "skip_study": skip_rows})
+    return results
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m gridodom.compare", description=__doc__.split("\n")[0])
+    p.add_argument("--config", default="configs/benchmark.yaml")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config field")
+    p.add_argument("--out", default=None, help="tables and plots folder (default: config's out)")
+    p.add_argument("--quick", action="store_true", help="few steps per sequence: a smoke run in minutes")
+    p.add_argument("--no-train", action="store_true", help="do not train missing checkpoints; mark them absent")
+    a = p.parse_args(argv)
+    cfg = load_config(CompareConfig, a.config, a.set)
+    if a.out:
+        cfg.out = a.out
+    command = "python -m gridodom.compare " + " ".join(argv if argv is not None else sys.argv[1:])
+    res = compare(cfg, quick=a.quick, allow_train=not a.no_train, command=command.strip(), config_path=a.config)
+    for bench, rows in res.items():
+        print(f"\n## {bench}\n")
+        print(table_markdown(rows, TABLE_COLUMNS[:13]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_main(main))

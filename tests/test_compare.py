@@ -1,0 +1,53 @@
+"""The comparison command on a tiny data set with the floor baselines."""
+
+import json
+
+import pytest
+import yaml
+
+from gridodom.compare import CompareConfig, compare, resolve_factory
+from gridodom.config import from_dict
+from gridodom.errors import ConfigError
+from gridodom.io import write_dataset
+from tests.synthetic import make_sequence
+
+
+def test_resolve_factory():
+    from baselines.simple import ZeroMotion
+
+    assert resolve_factory("baselines.simple:ZeroMotion") is ZeroMotion
+    with pytest.raises(ConfigError, match="has no attribute"):
+        resolve_factory("baselines.simple:Nope")
+    with pytest.raises(ConfigError, match="expected 'module:callable'"):
+        resolve_factory("baselines.simple")
+
+
+def test_compare_writes_tables_and_marks_absent(tmp_path):
+    seqs = [(make_sequence(30, beams=90, seed=k, name=f"t{k}"), "test") for k in range(2)]
+    write_dataset(tmp_path / "ds", seqs)
+    cfg = from_dict(CompareConfig, {
+        "out": str(tmp_path / "results"), "runs": str(tmp_path / "runs"),
+        "benchmarks": [{"name": "tiny", "data": str(tmp_path / "ds"), "table2": True, "description": "two rooms"}],
+        "methods": [
+            {"name": "zero-motion", "factory": "baselines.simple:ZeroMotion"},
+            {"name": "raw-odometry", "factory": "baselines.simple:RawOdometry"},
+            {"name": "gridnet", "factory": "gridodom.odometer:NetworkEstimator.from_checkpoint",
+             "checkpoint": str(tmp_path / "missing.pt")},
+        ],
+        "skip_study": {"benchmarks": ["tiny"], "skips": [1, 2]},
+    })
+    res = compare(cfg, allow_train=False, log=lambda *a: None)
+    rows = {r["method"]: r for r in res["tiny"]}
+    assert rows["zero-motion"]["rms_trans_m"] > 0.05
+    assert rows["raw-odometry"]["flagged_rate"] == 1.0  # synthetic data carry no odometry
+    assert "missing" in rows["gridnet"]["absent"]
+    md = (tmp_path / "results" / "tiny.md").read_text()
+    assert "| zero-motion |" in md and "absent: checkpoint" in md
+    assert (tmp_path / "results" / "tiny.csv").read_text().startswith("method,steps")
+    assert (tmp_path / "results" / "tiny-bars.png").exists()
+    assert (tmp_path / "results" / "frame-skip.png").exists()
+    assert (tmp_path / "results" / "trajectories" / "tiny-t0.png").exists()
+    assert (tmp_path / "runs" / "tiny" / "zero-motion" / "metrics.json").exists()
+    summary = json.loads((tmp_path / "results" / "summary.json").read_text())
+    assert {r["skip"] for r in summary["skip_study"]} == {1, 2}
+    assert yaml.safe_load((tmp_path / "results" / "benchmark-config.yaml").read_text())["benchmarks"][0]["name"] == "tiny"
