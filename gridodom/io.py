@@ -31,6 +31,7 @@ import json
 import os
 import tempfile
 import zipfile
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -52,6 +53,7 @@ __all__ = [
     "Dataset",
     "write_dataset",
     "load_dataset",
+    "MANIFEST",
 ]
 
 SEQUENCE_FORMAT = "gridodom-sequence"
@@ -70,6 +72,10 @@ def atomic_write_bytes(path, data: bytes) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        # mkstemp makes the file 0600; give it the permissions an ordinary open() would
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
@@ -235,9 +241,12 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-def write_dataset(root, sequences: list[tuple[Sequence, str]], description: str = "",
+def write_dataset(root, sequences: Iterable[tuple[Sequence, str]], description: str = "",
                   source: dict | None = None) -> Dataset:
     """Write ``(sequence, split)`` pairs as a dataset folder at ``root``.
+
+    ``sequences`` is read once and may be a generator, so that only one
+    sequence needs to be in memory at a time.
 
     Sequence files are written first, the manifest last (atomically), so a
     folder whose manifest exists is complete.

@@ -86,3 +86,13 @@ def test_parse_override_yaml_values():
     assert load_config(Root, None, ["train.lr=1e-3"]).train.lr == 1e-3  # YAML 1.1 reads this as text
     assert parse_override("a=") == (["a"], "")
     assert apply_overrides({"a": {"b": 1}}, ["a.c=2"]) == {"a": {"b": 1, "c": 2}}
+
+
+def test_fixed_length_tuple_fields():
+    @dataclass
+    class Span:
+        scans: tuple[int, int] = (1, 2)
+
+    assert from_dict(Span, {"scans": [400, 600]}).scans == (400, 600)
+    with pytest.raises(ConfigError, match="expected 2 values"):
+        from_dict(Span, {"scans": [1, 2, 3]})
