@@ -31,8 +31,9 @@ def room_segments(width=8.0, height=6.0, seed=0, n_boxes=4):
     return np.array(segs, np.float64)
 
 
-def raycast(pose, angles, segments, circles=np.zeros((0, 3)), max_range=12.0):
+def raycast(pose, angles, segments, circles=None, max_range=12.0):
     """Exact ranges from ``pose`` (3,) along beam ``angles`` (B,); inf where nothing is hit."""
+    circles = np.zeros((0, 3)) if circles is None else circles
     pose = np.asarray(pose, np.float64)
     a = pose[2] + np.asarray(angles, np.float64)
     d = np.stack([np.cos(a), np.sin(a)], 1)  # (B, 2)

@@ -1,0 +1,138 @@
+"""``python -m baselines.csm evaluate|bench``: the correlative scan matcher on sequences.
+
+    python -m baselines.csm evaluate --data DIR [--split test] [--out DIR] [--max-steps N]
+        [--skip K] [--method bnb|exhaustive] [--resolution-m R] [--sigma-m S]
+        [--linear-window-m W] [--angular-window-deg A] [--no-refine]
+        [--config configs/csm.yaml] [--set matcher.k=v] [--karto]
+    python -m baselines.csm bench --data DIR [--pairs N] [--exhaustive-pairs N] [--no-karto]
+
+``evaluate`` writes the DESIGN.md evaluation files into OUT (default
+runs/eval/csm-<method>) and, with ``--karto``, the Karto peer's on the same
+steps into OUT/karto/. ``bench`` prints the speed table of ``bench.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from baselines.csm.config import METHODS, CSMConfig
+from gridodom.cli import add_eval_args, load_sequences, run_main
+from gridodom.config import load_config, save_config, to_dict
+from gridodom.errors import GridodomError
+from gridodom.evaluation import Evaluation, evaluate
+from gridodom.report import markdown_table, write_evaluation
+
+__all__ = ["main", "resolve_config", "run_evaluation"]
+
+# command-line sugar for the most used matcher options: flag -> config key
+_MATCHER_FLAGS = {
+    "method": "method",
+    "resolution_m": "resolution_m",
+    "sigma_m": "sigma_m",
+    "linear_window_m": "linear_window_m",
+    "angular_window_deg": "angular_window_deg",
+}
+
+
+def resolve_config(args) -> CSMConfig:
+    """Config file < ``--set`` < the explicit flags."""
+    overrides = list(args.set or [])
+    for flag, key in _MATCHER_FLAGS.items():
+        v = getattr(args, flag, None)
+        if v is not None:
+            overrides.append(f"matcher.{key}={v}")
+    if getattr(args, "no_refine", False):
+        overrides.append("matcher.refine=false")
+    return load_config(CSMConfig, args.config, overrides)
+
+
+def run_evaluation(sequences, config: CSMConfig, skip: int = 1, max_steps: int | None = None,
+                   karto: bool = False, progress: bool = True, log=print) -> dict[str, Evaluation]:
+    """Evaluate the CSM (and, with ``karto``, the Karto peer) on the same steps: name -> Evaluation."""
+    from baselines.csm.odometry import CSMOdometry
+
+    out = {config.matcher.name: evaluate(CSMOdometry(config.matcher), sequences, skip, max_steps,
+                                         progress=progress, log=log)}
+    if karto:
+        from baselines.peers.karto import KartoOdometry
+
+        out["karto"] = evaluate(KartoOdometry(config.karto), sequences, skip, max_steps,
+                                progress=progress, log=log)
+    return out
+
+
+def _evaluate_cmd(args) -> int:
+    cfg = resolve_config(args)
+    seqs = load_sequences(args.data, args.split, args.sequence)
+    if not seqs:
+        raise GridodomError(f"no sequence to evaluate in {args.data} (split {args.split})")
+    out = args.out or Path("runs/eval") / cfg.matcher.name
+    if args.karto:
+        from baselines.peers.karto import karto_available
+
+        if not karto_available():
+            raise GridodomError("--karto needs the optional package karto-scanmatcher "
+                                "(pip install karto-scanmatcher)")
+    evs = run_evaluation(seqs, cfg, args.skip, args.max_steps, args.karto, not args.no_progress)
+    rows = []
+    for name, ev in evs.items():
+        folder = Path(out) if name != "karto" else Path(out) / "karto"
+        section = to_dict(cfg.matcher) if name != "karto" else to_dict(cfg.karto)
+        write_evaluation(folder, ev, seqs, section, "cpu", args.skip, args.max_steps, not args.no_plots)
+        save_config(folder / "config.yaml", cfg)
+        rows.append({**ev.summary, "name": name})
+    print(markdown_table(rows), end="")
+    print(f"wrote {out}")
+    return 0
+
+
+def _bench_cmd(args) -> int:
+    from baselines.csm.bench import bench_table, run_bench
+
+    cfg = load_config(CSMConfig, args.config, args.set)
+    seqs = load_sequences(args.data, args.split, args.sequence)
+    rows = run_bench(seqs[0], cfg, pairs=args.pairs, exhaustive_pairs=args.exhaustive_pairs,
+                     skip=args.skip, karto=not args.no_karto, log=print)
+    print(bench_table(rows), end="")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m baselines.csm", description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    ev = sub.add_parser("evaluate", help="run the matcher over sequences and write metrics")
+    add_eval_args(ev)
+    ev.add_argument("--config", type=Path, default=None, help="YAML config (e.g. configs/csm.yaml)")
+    ev.add_argument("--set", action="append", default=None, metavar="KEY=VALUE",
+                    help="override a config key, e.g. matcher.sigma_m=0.02; repeatable")
+    ev.add_argument("--method", choices=METHODS, default=None, help="search (default: config, bnb)")
+    ev.add_argument("--resolution-m", dest="resolution_m", type=float, default=None)
+    ev.add_argument("--sigma-m", dest="sigma_m", type=float, default=None)
+    ev.add_argument("--linear-window-m", dest="linear_window_m", type=float, default=None)
+    ev.add_argument("--angular-window-deg", dest="angular_window_deg", type=float, default=None)
+    ev.add_argument("--no-refine", action="store_true", help="no sub-cell refinement")
+    ev.add_argument("--karto", action="store_true", help="also run the Karto peer into OUT/karto/")
+    b = sub.add_parser("bench", help="speed table: exhaustive vs branch and bound vs Karto")
+    b.add_argument("--data", required=True, action="append", help="dataset folder or sequence .npz")
+    b.add_argument("--split", default="all")
+    b.add_argument("--sequence", action="append", default=None)
+    b.add_argument("--config", type=Path, default=None)
+    b.add_argument("--set", action="append", default=None, metavar="KEY=VALUE")
+    b.add_argument("--pairs", type=int, default=50, help="scan pairs timed per setting (bnb, Karto)")
+    b.add_argument("--exhaustive-pairs", type=int, default=5, help="pairs timed for the exhaustive search")
+    b.add_argument("--skip", type=int, default=1, help="pair scan i with scan i + skip")
+    b.add_argument("--no-karto", action="store_true")
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.command == "evaluate":
+        return _evaluate_cmd(args)
+    return _bench_cmd(args)
+
+
+if __name__ == "__main__":
+    sys.exit(run_main(main))

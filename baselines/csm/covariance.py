@@ -1,0 +1,91 @@
+"""Covariance of a correlative match from the score distribution (Olson 2009, Sec. IV).
+
+Olson treats the scores over the search volume as an (unnormalised)
+distribution of the pose, ``p(x_i) ~ exp(beta * (S_i - S_best))`` with the
+score ``S`` in "points" (sum of per-point likelihoods), and takes its moments:
+
+    u = sum_i p_i x_i / sum_i p_i,    Sigma = sum_i p_i (x_i - u)(x_i - u)^T / sum_i p_i
+
+Candidates with ``p < truncation * p(best)`` are left out; the branch and
+bound finds all the others without scoring the whole volume (so a long
+corridor, whose scores stay high along it, gets its long ellipse). The lattice
+itself adds ``step^2 / 12`` per axis. The result is expressed in the frame
+of the estimate (the metrics' error ``E = inv(T) * T^``) and calibrated:
+
+    Sigma_out = scale * Sigma + diag(floor_m^2, floor_m^2, floor_rad^2)
+
+``beta``, ``scale`` and the floors are stored in the config (configs/csm.yaml
+records where their values came from).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from baselines.csm.lookup import QMAX
+from baselines.csm.search import SearchWindow
+
+__all__ = ["score_drop", "score_threshold", "score_covariance", "uniform_covariance", "to_local_frame", "calibrate"]
+
+
+def score_drop(beta: float, truncation: float) -> int:
+    """Largest integer score drop below the best whose weight is at least ``truncation`` of the best's."""
+    return int(np.floor(np.log(1.0 / truncation) / beta * QMAX))  # log(1/truncation) / beta points
+
+
+def score_threshold(best_score: int, beta: float, truncation: float) -> int:
+    """Lowest integer score whose weight is at least ``truncation`` of the best's."""
+    return int(best_score - score_drop(beta, truncation))
+
+
+def lattice_variance(window: SearchWindow) -> np.ndarray:
+    """diag(res^2, res^2, step^2) / 12: the spread of a pose known only to a lattice cell."""
+    r, a = window.resolution_m, window.angular_step_rad
+    return np.diag([r * r, r * r, a * a]) / 12.0
+
+
+def score_covariance(cands: np.ndarray, window: SearchWindow, beta: float) -> np.ndarray:
+    """Moments of ``exp(beta (S - S_max))`` over candidates (n, 4) ``(k, dr, dc, score)``.
+
+    Indices are shifted (>= 0) like ``search.best_of_volume``; the covariance is
+    of (x, y, theta) in the reference frame, plus the lattice variance.
+    """
+    cands = np.asarray(cands, np.int64).reshape(-1, 4)
+    if len(cands) == 0:
+        return lattice_variance(window)
+    s = cands[:, 3].astype(np.float64) / QMAX
+    w = np.exp(beta * (s - s.max()))
+    x = np.stack([
+        (cands[:, 2] - window.linear_cells) * window.resolution_m,
+        -(cands[:, 1] - window.linear_cells) * window.resolution_m,
+        (cands[:, 0] - window.angular_steps) * window.angular_step_rad,
+    ], axis=1)
+    w = w / w.sum()
+    u = w @ x
+    d = x - u
+    cov = (d * w[:, None]).T @ d
+    return 0.5 * (cov + cov.T) + lattice_variance(window)
+
+
+def uniform_covariance(window: SearchWindow) -> np.ndarray:
+    """The covariance of a pose spread uniformly over the whole window ("don't know")."""
+    n = window.num_offsets
+    r, a = window.resolution_m, window.angular_step_rad
+    return np.diag([(n * r) ** 2, (n * r) ** 2, (window.num_angles * a) ** 2]) / 12.0
+
+
+def to_local_frame(cov: np.ndarray, theta: float) -> np.ndarray:
+    """Covariance of (x, y, theta) in the parent frame -> in the frame of a pose with heading theta.
+
+    The metrics' error ``E = inv(T) * T^`` rotates the translation error by
+    ``-theta``; to first order ``Sigma_E = J Sigma J^T`` with ``J = diag(R(-theta), 1)``.
+    """
+    c, s = np.cos(theta), np.sin(theta)
+    j = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    return j @ cov @ j.T
+
+
+def calibrate(cov: np.ndarray, scale: float, floor_m: float, floor_deg: float) -> np.ndarray:
+    """``scale * cov + diag(floor_m^2, floor_m^2, floor_rad^2)``."""
+    f = np.radians(floor_deg)
+    return scale * np.asarray(cov) + np.diag([floor_m**2, floor_m**2, f * f])

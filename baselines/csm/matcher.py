@@ -1,0 +1,156 @@
+"""``match(reference, query, init, config) -> Match``: one correlative scan match.
+
+Olson, "Real-time correlative scan matching", ICRA 2009. Steps:
+1. points of both scans (range limits, query decimation); too few: failed match;
+2. the search window around ``init`` (default: zero motion, no prior);
+3. the reference's likelihood field (``lookup``) and, for branch and bound,
+   its max pyramid;
+4. the query discretised per heading; the best lattice candidate by exhaustive
+   search or by exact branch and bound (``search``);
+5. a best mean likelihood below ``min_score_ratio``: failed (no overlap);
+6. the covariance from the score distribution (``covariance``);
+7. optional sub-cell refinement (``refine``).
+
+The returned pose is the query's pose in the reference frame (DESIGN.md:
+a query point ``p`` maps into the reference frame as ``R(theta) p + t``).
+Bad shapes raise ValidationError; bad *data* (empty scans, no overlap) gives
+``Match.ok = False`` with a finite pose and covariance, never an exception.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from baselines.csm import covariance as cv
+from baselines.csm.config import MatcherConfig
+from baselines.csm.lookup import QMAX, build_likelihood_field, max_pyramid
+from baselines.csm.refine import refine_pose
+from baselines.csm.search import (
+    SearchWindow,
+    best_of_volume,
+    branch_and_bound,
+    discretize,
+    exhaustive_scores,
+    search_window,
+    volume_above,
+)
+from gridodom import se2
+from gridodom.errors import ValidationError
+from gridodom.scan import Scan
+
+__all__ = ["Match", "match", "scan_points", "MAX_QUERY_POINTS"]
+
+MAX_QUERY_POINTS = 65_000  # QMAX * points must fit the int32 score
+
+
+@dataclass(frozen=True)
+class Match:
+    """Result of one match; ``pose`` and ``covariance`` are always finite."""
+
+    pose: np.ndarray  # (3,) query pose in the reference frame (refined if enabled)
+    covariance: np.ndarray  # (3, 3) in the frame of ``pose`` (error E = inv(T) * T^)
+    score: float  # best mean likelihood per query point, in [0, 1]
+    ok: bool
+    reason: str = ""  # why ok is False
+    lattice_pose: np.ndarray = field(default_factory=lambda: np.zeros(3))  # best lattice candidate
+    lattice_index: tuple[int, int, int] = (0, 0, 0)  # (k, dr, dc) shifted indices
+    lattice_score: int = -1  # integer score (units of 1 / QMAX points)
+    refined: bool = False
+    num_points: int = 0  # query points used
+    candidates: int = 0  # lattice candidates in the window
+    evaluated: int = 0  # candidate (or bound) scores computed
+    window: SearchWindow | None = None
+
+
+def _as_points(x, name: str) -> np.ndarray:
+    if isinstance(x, Scan):
+        return x.points()
+    p = np.asarray(x, np.float64)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise ValidationError(f"match: {name} must be a Scan or an (M, 2) point array, got shape {p.shape}")
+    return p[np.all(np.isfinite(p), axis=1)]
+
+
+def scan_points(x, config: MatcherConfig, query: bool, name: str = "scan") -> np.ndarray:
+    """Valid points (M, 2) after the range limits and, for the query, the decimation."""
+    p = _as_points(x, name)
+    r = np.hypot(p[:, 0], p[:, 1])
+    keep = r >= config.min_range_m
+    if config.max_range_m > 0:
+        keep &= r <= config.max_range_m
+    p = p[keep]
+    if query:
+        if config.beam_stride > 1:
+            p = p[:: config.beam_stride]
+        if config.voxel_m > 0 and len(p):
+            keys = np.floor(p / config.voxel_m).astype(np.int64)
+            _, first = np.unique(keys, axis=0, return_index=True)
+            p = p[np.sort(first)]  # the first point of each voxel, in scan order
+    return np.ascontiguousarray(p)
+
+
+def _failed(reason: str, init, window: SearchWindow | None, n: int = 0, score=0.0, **kw) -> Match:
+    """A failed match: the initial guess, with the whole window's covariance."""
+    cov = cv.uniform_covariance(window) if window is not None else np.diag([1.0, 1.0, 1.0])
+    return Match(pose=np.array(init, np.float64), covariance=cov, score=float(score), ok=False,
+                 reason=reason, lattice_pose=np.array(init, np.float64), num_points=n,
+                 window=window, **kw)
+
+
+def match(reference, query, init=None, config: MatcherConfig | None = None) -> Match:
+    """Match ``query`` against ``reference`` (Scans or (M, 2) points in their robot frames).
+
+    ``init`` (3,) centres the search window (e.g. an odometry increment); None
+    means zero motion. Returns the query's pose in the reference frame.
+    """
+    cfg = config or MatcherConfig()
+    init = np.zeros(3) if init is None else se2.as_pose(init, "match: init").reshape(3).copy()
+    if not np.all(np.isfinite(init)):
+        raise ValidationError(f"match: init must be finite, got {init}")
+    ref = scan_points(reference, cfg, query=False, name="reference")
+    qry = scan_points(query, cfg, query=True, name="query")
+    if len(qry) > MAX_QUERY_POINTS:
+        raise ValidationError(f"match: query has {len(qry)} points (> {MAX_QUERY_POINTS}); decimate it "
+                              "(voxel_m or beam_stride)")
+    window = search_window(qry, cfg.resolution_m, cfg.linear_window_m, cfg.angular_window_deg,
+                           cfg.angular_step_deg, init, cfg.bnb_depth, cfg.bnb_angular_levels)
+    if len(ref) < cfg.min_points or len(qry) < cfg.min_points:
+        return _failed(f"too few points (reference {len(ref)}, query {len(qry)}; need {cfg.min_points})",
+                       init, window, len(qry), candidates=window.num_candidates)
+    fld = build_likelihood_field(ref, cfg.resolution_m, cfg.sigma_m, window.pad_cells,
+                                 cfg.kernel_cutoff_sigmas, cfg.segment_max_gap_m)
+    vol = leaves = None
+    complete = False
+    drop = cv.score_drop(cfg.covariance_beta, cfg.covariance_truncation)  # the covariance's cut
+    if cfg.method == "exhaustive":
+        vol = exhaustive_scores(fld, discretize(qry, window, fld), window)
+        best, idx = best_of_volume(vol)
+        evaluated = window.num_candidates
+    else:
+        pyr = max_pyramid(fld.table, window.pyramid_depth)
+        best, idx, evaluated, leaves, complete = branch_and_bound(
+            pyr, qry, window, fld, drop, cfg.covariance_max_candidates)
+    ratio = best / (QMAX * len(qry)) if best > 0 else 0.0
+    k, dr, dc = idx[0] - window.angular_steps, idx[1] - window.linear_cells, idx[2] - window.linear_cells
+    lattice = window.pose(k, dr, dc)
+    if ratio < cfg.min_score_ratio:
+        return _failed(f"no overlap: best mean likelihood {ratio:.3f} < {cfg.min_score_ratio}", init, window,
+                       len(qry), ratio, lattice_index=idx, lattice_score=best,
+                       candidates=window.num_candidates, evaluated=evaluated)
+    if vol is not None:
+        leaves, complete = volume_above(vol, best - drop, cfg.covariance_max_candidates)
+    cov = cv.score_covariance(leaves, window, cfg.covariance_beta) if complete else cv.uniform_covariance(window)
+
+    pose, refined = lattice, False
+    if cfg.refine:
+        pose, refined = refine_pose(fld, qry, lattice, 1.5 * window.resolution_m,
+                                    1.5 * window.angular_step_rad)
+    pose = pose.copy()
+    pose[2] = float(se2.wrap_angle(pose[2]))
+    cov = cv.calibrate(cv.to_local_frame(cov, pose[2]), cfg.covariance_scale, cfg.covariance_floor_m,
+                       cfg.covariance_floor_deg)
+    return Match(pose=pose, covariance=cov, score=float(ratio), ok=True, lattice_pose=lattice,
+                 lattice_index=idx, lattice_score=int(best), refined=refined, num_points=len(qry),
+                 candidates=window.num_candidates, evaluated=int(evaluated), window=window)

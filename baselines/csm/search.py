@@ -1,0 +1,514 @@
+"""Searching the window of candidate poses: exhaustive (the reference) and exact branch and bound.
+
+E. Olson, "Real-time correlative scan matching", ICRA 2009; the branch and
+bound over precomputed max-pooled grids follows W. Hess et al., "Real-time
+loop closure in 2D LIDAR SLAM", ICRA 2016 (Cartographer's
+FastCorrelativeScanMatcher2D), extended here to branch over headings too.
+
+Steps (each a function, testable alone):
+1. ``search_window``: the lattice of candidates around the initial guess:
+   headings ``init.theta + k * step`` (``|k| <= K``, the step small enough that
+   the farthest query point moves about one cell) and translations
+   ``init.xy + (dc * res, -dr * res)`` with ``|dr|, |dc| <= L`` cells;
+2. ``discretize``: the query rotated by every heading, moved by ``init.xy`` and
+   cut to table cells; points that cannot reach the reference at any offset
+   are dropped (they score 0 everywhere, so nothing changes);
+3. score candidates: candidate ``(k, dr, dc)`` scores ``sum_j T[r_kj + dr, c_kj + dc]``,
+   an exact integer;
+4. pick the best: the highest score, ties to the smallest ``(k, dr, dc)`` in
+   lexicographic order (shifted indices ``k + K``, ``dr + L``, ``dc + L``), in
+   both searches.
+
+Branch and bound. A node is a block of ``2^a`` headings and ``2^h x 2^h``
+offsets. Between the block's representative heading ``k_c`` and any heading
+of the block a point at range ``rho`` moves by at most
+``E = ceil(rho_max * 2 sin(span * step / 2) / res)`` cells, so every candidate
+of the node puts point ``j`` inside the ``(2^h + 2E)``-cell square that starts
+``E`` cells before its cell at ``k_c`` shifted by the block's first offset; the
+max-pooled grid of the next power of two bounds it. The sum of those bounds is
+an upper bound of every candidate in the node; at ``a = h = 0`` it is the
+exact score. A node is pruned when its bound is below the best score, or equal
+to it while its smallest index is not smaller than the best's: with that rule
+the search returns the exhaustive search's answer exactly, whatever order it
+visits nodes in. Headings are discretised lazily, only where a node needs them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+from baselines.csm.lookup import LikelihoodField
+
+__all__ = ["SearchWindow", "QueryCells", "search_window", "discretize", "exhaustive_scores", "best_of_volume",
+           "branch_and_bound", "volume_above", "auto_angular_step"]
+
+
+def _ceil_log2(n: int) -> int:
+    return max(int(n) - 1, 0).bit_length()
+
+
+@dataclass(frozen=True)
+class SearchWindow:
+    """The lattice of candidate poses around ``init`` (relative pose of query in reference)."""
+
+    init: np.ndarray  # (3,) window centre
+    resolution_m: float  # linear step
+    linear_cells: int  # L: offsets -L..L cells in rows and columns
+    angular_step_rad: float
+    angular_steps: int  # K: headings init.theta + k * step, k = -K..K
+    depth: int  # spatial levels of the branch and bound: top blocks of 2^(depth - 1) offsets
+    angular_levels: int = 0  # top blocks of 2^angular_levels headings (0: headings one by one)
+    max_range_m: float = 0.0  # farthest query point (bounds how far a heading change moves a point)
+
+    @property
+    def angles(self) -> np.ndarray:
+        """(2K + 1,) heading offsets in radians."""
+        return np.arange(-self.angular_steps, self.angular_steps + 1) * self.angular_step_rad
+
+    @property
+    def num_angles(self) -> int:
+        return 2 * self.angular_steps + 1
+
+    @property
+    def num_offsets(self) -> int:
+        return 2 * self.linear_cells + 1
+
+    @property
+    def num_candidates(self) -> int:
+        return self.num_angles * self.num_offsets**2
+
+    def angular_blur_cells(self) -> np.ndarray:
+        """(2^angular_levels + 1,) E[s]: cells a point can move when the heading changes by s steps."""
+        s = np.arange((1 << self.angular_levels) + 1)
+        chord = 2.0 * self.max_range_m * np.sin(0.5 * s * self.angular_step_rad)
+        e = np.ceil(chord / self.resolution_m + 1e-9).astype(np.int64)  # + guard against rounding
+        e[0] = 0
+        return e
+
+    @property
+    def top_blur_cells(self) -> int:
+        """E of a top node: its representative heading is at most 2^(a - 1) steps from the others."""
+        if self.angular_levels == 0:
+            return 0
+        return int(self.angular_blur_cells()[1 << (self.angular_levels - 1)])
+
+    @property
+    def pyramid_depth(self) -> int:
+        """Levels of the max pyramid the branch and bound needs."""
+        return _ceil_log2((1 << (self.depth - 1)) + 2 * self.top_blur_cells) + 1
+
+    @property
+    def pad_cells(self) -> int:
+        """Margin the lookup table needs so that no lookup of either search leaves it."""
+        return 2 * self.linear_cells + 2 * self.top_blur_cells + (1 << (self.pyramid_depth - 1)) + 1
+
+    def pose(self, k: int, dr: int, dc: int) -> np.ndarray:
+        """Relative pose of lattice index (k, dr, dc) (offsets, not shifted indices)."""
+        return np.array([self.init[0] + dc * self.resolution_m, self.init[1] - dr * self.resolution_m,
+                         self.init[2] + k * self.angular_step_rad])
+
+
+def auto_angular_step(resolution_m: float, max_range_m: float) -> float:
+    """Heading step (rad) that moves a point at ``max_range_m`` by one cell (Hess et al., eq. 7)."""
+    d = max(float(max_range_m), resolution_m)
+    # a hair under the exact step, so that s steps move that point by a hair under s cells and the
+    # branch and bound's heading blur (a ceiling with a guard against rounding) is s, not s + 1
+    return float(np.arccos(1.0 - resolution_m**2 / (2.0 * d * d))) * (1.0 - 1e-6)
+
+
+def search_window(query_points, resolution_m: float, linear_window_m: float, angular_window_deg: float,
+                  angular_step_deg: float = 0.0, init=None, depth: int = 0,
+                  angular_levels: int = -1) -> SearchWindow:
+    """Search parameters for a query (M, 2); ``angular_step_deg`` 0, ``depth`` 0, ``angular_levels`` -1: auto."""
+    init = np.zeros(3) if init is None else np.asarray(init, np.float64).reshape(3)
+    pts = np.asarray(query_points, np.float64).reshape(-1, 2)
+    far = float(np.max(np.hypot(pts[:, 0], pts[:, 1]))) if len(pts) else 0.0
+    if angular_step_deg > 0:
+        step = np.radians(angular_step_deg)
+    else:
+        step = auto_angular_step(resolution_m, far if far > 0 else 1.0)
+    window = np.radians(angular_window_deg)
+    k = int(np.ceil(window / step - 1e-9)) if window > 0 else 0
+    lin = int(np.ceil(linear_window_m / resolution_m - 1e-9))
+    if depth <= 0:
+        # top blocks of about half the window (a few top nodes per heading), at most 32 cells:
+        # coarser bounds are too loose to prune (measured on freiburg-079)
+        depth = 1
+        while (1 << (depth - 1)) < (2 * lin + 1 + 1) // 2 and depth < 6:
+            depth += 1
+    if angular_levels < 0:
+        # heading blocks whose blur E stays within half the top spatial block: the top bound then uses
+        # the next pyramid level, and headings and offsets are split in step (auto step: E ~ 2^(a - 1))
+        half = (1 << (depth - 1)) // 2
+        a = 0
+        while (1 << (a + 1)) <= 2 * k + 1:
+            trial = SearchWindow(init, float(resolution_m), lin, float(step), k, int(depth), a + 1, far)
+            if trial.top_blur_cells > max(half, 1):
+                break
+            a += 1
+        angular_levels = a
+    return SearchWindow(init, float(resolution_m), lin, float(step), k, int(depth), int(angular_levels), far)
+
+
+@dataclass(frozen=True)
+class QueryCells:
+    """The query cut to table cells, per heading ``k`` (A headings, at most M entries each).
+
+    Entry ``j < counts[k]`` of heading ``k`` is the table cell with flat index
+    ``flat[k, j] = row * width + col`` and multiplicity ``weights[k, j]``:
+    consecutive points of the scan falling into the same cell are merged
+    (exact: the score is a sum), which saves work where beams are denser than
+    the cells. Entries at ``j >= counts[k]`` are unused (not initialised).
+    """
+
+    flat: np.ndarray  # (A, M) int32
+    weights: np.ndarray  # (A, M) int32
+    counts: np.ndarray  # (A,) int64
+    width: int  # table columns
+
+    @property
+    def num_entries(self) -> int:
+        return int(self.counts.sum())
+
+    @property
+    def num_points(self) -> np.ndarray:
+        """(A,) query points per heading that can reach the reference."""
+        return np.array([int(self.weights[k, : self.counts[k]].sum()) for k in range(len(self.counts))])
+
+    def cells(self, k: int) -> np.ndarray:
+        """(counts[k], 2) (row, col) of heading ``k``'s entries."""
+        f = self.flat[k, : self.counts[k]].astype(np.int64)
+        return np.stack([f // self.width, f % self.width], axis=1)
+
+
+@nb.njit(cache=True)
+def _heading_map(angles, init, affine):
+    """(A, 6): per heading, (row, col) = (rx x + ry y + r0, cx x + cy y + c0) of a query point (x, y)."""
+    out = np.empty((angles.shape[0], 6))
+    for k in range(angles.shape[0]):
+        th = init[2] + angles[k]
+        c, s = np.cos(th), np.sin(th)
+        # affine @ (R(th) p + init.xy)
+        out[k, 0] = affine[0, 0] * c + affine[0, 1] * s
+        out[k, 1] = -affine[0, 0] * s + affine[0, 1] * c
+        out[k, 2] = affine[0, 0] * init[0] + affine[0, 1] * init[1] + affine[0, 2]
+        out[k, 3] = affine[1, 0] * c + affine[1, 1] * s
+        out[k, 4] = -affine[1, 0] * s + affine[1, 1] * c
+        out[k, 5] = affine[1, 0] * init[0] + affine[1, 1] * init[1] + affine[1, 2]
+    return out
+
+
+@nb.njit(cache=True)
+def _cut_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ur, uc):
+    """Cells of heading ``k`` into ``flat[k]``, ``wts[k]``; returns the entry count."""
+    rx, ry, r0, cx, cy, c0 = hmap[k, 0], hmap[k, 1], hmap[k, 2], hmap[k, 3], hmap[k, 4], hmap[k, 5]
+    m = px.shape[0]
+    # pass 1 (branch-free, SIMD): cells, with everything outside the bounds sent to -1
+    for j in range(m):
+        u = rx * px[j] + ry * py[j] + r0
+        v = cx * px[j] + cy * py[j] + c0
+        inside = (u >= lo_r) & (u < hi_r) & (v >= lo_c) & (v < hi_c)
+        # lo >= 0, so inside the bounds truncation is floor
+        ur[j] = np.int32(u) if inside else -1
+        uc[j] = np.int32(v)
+    # pass 2: keep the inside ones, merging runs of consecutive points in one cell
+    n = 0
+    last = -1
+    for j in range(m):
+        if ur[j] < 0:
+            continue
+        f = ur[j] * width + uc[j]
+        if f == last:
+            wts[k, n - 1] += 1
+        else:
+            flat[k, n] = f
+            wts[k, n] = 1
+            n += 1
+            last = f
+    return n
+
+
+@nb.njit(cache=True)
+def _discretize(px, py, hmap, lo_r, hi_r, lo_c, hi_c, width):
+    a_n, m = hmap.shape[0], px.shape[0]
+    flat = np.empty((a_n, m), np.int32)
+    wts = np.empty((a_n, m), np.int32)
+    counts = np.zeros(a_n, np.int64)
+    ur = np.empty(m, np.int32)
+    uc = np.empty(m, np.int32)
+    for k in range(a_n):
+        counts[k] = _cut_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ur, uc)
+    return flat, wts, counts
+
+
+def _keep_bounds(field: LikelihoodField, reach: int):
+    """Table-coordinate bounds of the points kept: those within ``reach`` cells of the blurred reference."""
+    h, w = field.table.shape
+    lo = field.pad_cells - reach
+    if lo < 0:
+        raise ValueError(f"discretize: the field's pad ({field.pad_cells}) is smaller than the reach ({reach})")
+    if h * w >= 2**31:
+        raise ValueError(f"discretize: table of {h} x {w} cells is too large for int32 cell indices")
+    return lo, h - lo, lo, w - lo
+
+
+def _xy(query_points):
+    pts = np.asarray(query_points, np.float64).reshape(-1, 2)
+    return np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
+
+
+def discretize(query_points, window: SearchWindow, field: LikelihoodField) -> QueryCells:
+    """The query (M, 2) rotated by every heading of ``window``, moved by ``init.xy``, cut to cells."""
+    px, py = _xy(query_points)
+    hmap = _heading_map(window.angles, np.asarray(window.init, np.float64), field.affine)
+    w = field.table.shape[1]
+    flat, wts, counts = _discretize(px, py, hmap, *_keep_bounds(field, window.linear_cells), w)
+    return QueryCells(flat, wts, counts, int(w))
+
+
+@nb.njit(parallel=True, cache=True)
+def _exhaustive(table, flat, wts, counts, lin):
+    a_n = flat.shape[0]
+    width = table.shape[1]
+    n = 2 * lin + 1
+    vol = np.zeros((a_n, n, n), np.int32)
+    for k in nb.prange(a_n):
+        acc = vol[k]
+        for j in range(counts[k]):
+            r0 = flat[k, j] // width - lin
+            c0 = flat[k, j] % width - lin
+            wj = wts[k, j]
+            for dr in range(n):
+                trow = table[r0 + dr, c0:c0 + n]
+                arow = acc[dr]
+                if wj == 1:
+                    for dc in range(n):
+                        arow[dc] += trow[dc]
+                else:
+                    for dc in range(n):
+                        arow[dc] += wj * trow[dc]
+    return vol
+
+
+def exhaustive_scores(field: LikelihoodField, cells: QueryCells, window: SearchWindow) -> np.ndarray:
+    """Every candidate's score: (A, 2L + 1, 2L + 1) int32, index (k + K, dr + L, dc + L)."""
+    if cells.width != field.table.shape[1]:
+        raise ValueError("exhaustive_scores: cells were cut for another table")
+    return _exhaustive(field.table, cells.flat, cells.weights, cells.counts, window.linear_cells)
+
+
+def best_of_volume(vol: np.ndarray) -> tuple[int, tuple[int, int, int]]:
+    """Best score and its (k, dr, dc) indices (shifted, >= 0); ties to the first in C order."""
+    flat = int(np.argmax(vol))  # argmax returns the first maximum: the lexicographic tie-break
+    idx = np.unravel_index(flat, vol.shape)
+    return int(vol.reshape(-1)[flat]), (int(idx[0]), int(idx[1]), int(idx[2]))
+
+
+@nb.njit(cache=True, inline="always")
+def _less(k0, r0, c0, k1, r1, c1):
+    """Lexicographic (k0, r0, c0) < (k1, r1, c1)."""
+    if k0 != k1:
+        return k0 < k1
+    if r0 != r1:
+        return r0 < r1
+    return c0 < c1
+
+
+@nb.njit(cache=True, inline="always")
+def _ceil_log2_nb(n):
+    g = 0
+    while (1 << g) < n:
+        g += 1
+    return g
+
+
+@nb.njit(cache=True)
+def _bnb(levels, width, px, py, hmap, bounds, lin, a_top, h_top, blur, margin, cap):
+    """Best-first depth-first branch and bound over (heading block, offset block) nodes.
+
+    With ``margin >= 0`` a node also survives while its bound is >= best - margin,
+    and leaves scoring >= best - margin are kept (up to ``cap``; then
+    ``complete`` is False and the search goes on as a plain one). The best is
+    exact either way.
+    """
+    a_n = hmap.shape[0]
+    m = px.shape[0]
+    lo_r, hi_r, lo_c, hi_c = bounds[0], bounds[1], bounds[2], bounds[3]
+    flat = np.empty((a_n, m), np.int32)
+    wts = np.empty((a_n, m), np.int32)
+    counts = np.full(a_n, -1, np.int64)  # -1: heading not cut yet
+    ur = np.empty(m, np.int32)
+    uc = np.empty(m, np.int32)
+    evaluated = 0
+
+    def bound(k0, a, h, r0, c0):
+        # representative heading and blur of the block [k0, k0 + 2^a) (clipped to the window)
+        if a == 0:
+            kc, e = k0, 0
+        else:
+            kend = min(k0 + (1 << a), a_n) - 1
+            kc = min(k0 + (1 << (a - 1)), kend)
+            e = blur[max(kc - k0, kend - kc)]
+        if counts[kc] < 0:
+            counts[kc] = _cut_heading(kc, px, py, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ur, uc)
+        lev = levels[_ceil_log2_nb((1 << h) + 2 * e)]
+        off = (r0 - e) * width + (c0 - e)
+        s = 0
+        for j in range(counts[kc]):
+            s += wts[kc, j] * lev[flat[kc, j] + off]
+        return s
+
+    s_top = 1 << h_top
+    b_top = 1 << a_top
+    n_ang = (a_n + b_top - 1) // b_top
+    n_off = (2 * lin + 1 + s_top - 1) // s_top
+    n_top = n_ang * n_off * n_off
+    top = np.empty(n_top, np.int64)
+    for q in range(n_top):
+        ka, i, j = q // (n_off * n_off), (q // n_off) % n_off, q % n_off
+        top[q] = bound(ka * b_top, a_top, h_top, -lin + i * s_top, -lin + j * s_top)
+    evaluated += n_top
+    # ascending score, and among equal scores descending index: the stack then pops the best score
+    # with the smallest index first (any order gives the same answer; this one prunes ties sooner)
+    key = np.empty(n_top, np.int64)
+    for q in range(n_top):
+        key[q] = top[q] * n_top + (n_top - 1 - q)
+    order = np.argsort(key)
+    scap = n_top + 4 * (a_top + h_top) + 8
+    st_k = np.empty(scap, np.int64)
+    st_a = np.empty(scap, np.int64)
+    st_h = np.empty(scap, np.int64)
+    st_r = np.empty(scap, np.int64)
+    st_c = np.empty(scap, np.int64)
+    st_s = np.empty(scap, np.int64)
+    sp = 0
+    for q in range(n_top):
+        f = order[q]
+        st_k[sp] = (f // (n_off * n_off)) * b_top
+        st_a[sp] = a_top
+        st_h[sp] = h_top
+        st_r[sp] = -lin + ((f // n_off) % n_off) * s_top
+        st_c[sp] = -lin + (f % n_off) * s_top
+        st_s[sp] = top[f]
+        sp += 1
+    collect = margin >= 0
+    complete = True
+    out = np.empty((cap if collect else 0, 4), np.int64)
+    n_out = 0
+    best = -1
+    bk, br, bc = 0, 0, 0
+    ch_s = np.empty(4, np.int64)
+    ch_k = np.empty(4, np.int64)
+    ch_r = np.empty(4, np.int64)
+    ch_c = np.empty(4, np.int64)
+    while sp > 0:
+        sp -= 1
+        k0, a, h, r0, c0, sc = st_k[sp], st_a[sp], st_h[sp], st_r[sp], st_c[sp], st_s[sp]
+        better = sc > best or (sc == best and _less(k0, r0, c0, bk, br, bc))
+        if not better and not (collect and sc >= best - margin):
+            continue
+        if a == 0 and h == 0:
+            if collect and sc >= best - margin:
+                if n_out == cap:  # full: drop what fell below the cut since, then give up if still full
+                    keep = 0
+                    for q in range(n_out):
+                        if out[q, 3] >= max(best, sc) - margin:
+                            out[keep] = out[q]
+                            keep += 1
+                    n_out = keep
+                    if n_out == cap:
+                        collect = False
+                        complete = False
+                if collect:
+                    out[n_out, 0] = k0
+                    out[n_out, 1] = r0
+                    out[n_out, 2] = c0
+                    out[n_out, 3] = sc
+                    n_out += 1
+            if better:
+                best, bk, br, bc = sc, k0, r0, c0
+            continue
+        # split headings while they blur more than half the offset block, else split offsets
+        split_heading = a > 0 and (h == 0 or blur[1 << (a - 1)] * 2 >= (1 << h))
+        nc = 0
+        if split_heading:
+            half = 1 << (a - 1)
+            for t in range(2):
+                kk = k0 + t * half
+                if kk >= a_n:
+                    continue
+                ch_k[nc], ch_r[nc], ch_c[nc] = kk, r0, c0
+                ch_s[nc] = bound(kk, a - 1, h, r0, c0)
+                nc += 1
+            na, nh = a - 1, h
+        else:
+            half = 1 << (h - 1)
+            for t in range(4):
+                rr = r0 + (t // 2) * half
+                cc = c0 + (t % 2) * half
+                if rr > lin or cc > lin:
+                    continue
+                ch_k[nc], ch_r[nc], ch_c[nc] = k0, rr, cc
+                ch_s[nc] = bound(k0, a, h - 1, rr, cc)
+                nc += 1
+            na, nh = a, h - 1
+        evaluated += nc
+        # insertion sort, ascending; equal scores: the larger index is pushed first, popped later
+        for p in range(1, nc):
+            vs, vk, vr, vc = ch_s[p], ch_k[p], ch_r[p], ch_c[p]
+            q = p
+            while q > 0 and ch_s[q - 1] >= vs:
+                ch_s[q], ch_k[q], ch_r[q], ch_c[q] = ch_s[q - 1], ch_k[q - 1], ch_r[q - 1], ch_c[q - 1]
+                q -= 1
+            ch_s[q], ch_k[q], ch_r[q], ch_c[q] = vs, vk, vr, vc
+        for p in range(nc):
+            st_k[sp], st_a[sp], st_h[sp], st_r[sp], st_c[sp], st_s[sp] = ch_k[p], na, nh, ch_r[p], ch_c[p], ch_s[p]
+            sp += 1
+    keep = 0
+    for q in range(n_out):  # the leaves within the margin of the final best
+        if out[q, 3] >= best - margin:
+            out[keep] = out[q]
+            keep += 1
+    return best, bk, br, bc, evaluated, out[:keep], complete
+
+
+def branch_and_bound(pyr: np.ndarray, query_points, window: SearchWindow, field: LikelihoodField,
+                     margin: int = -1, cap: int = 0):
+    """Exact best candidate by branch and bound over the max pyramid ``pyr`` of ``field``'s table.
+
+    ``pyr`` is ``max_pyramid(field.table, window.pyramid_depth)``. Returns (best
+    score, (k, dr, dc) shifted indices like ``best_of_volume``, number of node
+    bounds computed, leaves, complete). With ``margin >= 0`` the same search also
+    returns every candidate scoring ``>= best - margin`` as rows (k, dr, dc,
+    score) (shifted indices, unsorted; at most ``cap``, else ``complete`` is
+    False), the input of the covariance.
+    """
+    depth, h, w = pyr.shape
+    if depth != window.pyramid_depth:
+        raise ValueError(f"branch_and_bound: pyramid depth {depth} != window.pyramid_depth {window.pyramid_depth}")
+    if (h, w) != field.table.shape:
+        raise ValueError("branch_and_bound: the pyramid is not of this field's table")
+    px, py = _xy(query_points)
+    hmap = _heading_map(window.angles, np.asarray(window.init, np.float64), field.affine)
+    bounds = np.array(_keep_bounds(field, window.linear_cells + window.top_blur_cells), np.int64)
+    best, k, r, c, ev, leaves, complete = _bnb(
+        pyr.reshape(depth, h * w), w, px, py, hmap, bounds, window.linear_cells, window.angular_levels,
+        window.depth - 1, window.angular_blur_cells(), int(margin), max(int(cap), 1))
+    lin = window.linear_cells
+    leaves = leaves.copy()
+    leaves[:, 1:3] += lin
+    return int(best), (int(k), int(r + lin), int(c + lin)), int(ev), leaves, bool(complete)
+
+
+def volume_above(vol: np.ndarray, threshold: int, cap: int):
+    """Candidates scoring ``>= threshold`` in an exhaustive volume: (n, 4) rows (k, dr, dc, score), complete."""
+    idx = np.argwhere(vol >= threshold)
+    if len(idx) > cap:
+        return np.zeros((0, 4), np.int64), False
+    out = np.empty((len(idx), 4), np.int64)
+    out[:, :3] = idx
+    out[:, 3] = vol[idx[:, 0], idx[:, 1], idx[:, 2]]
+    return out, True

@@ -1,0 +1,1 @@
+"""Adapters for public peers (optional extras), run through the same evaluation."""

@@ -1,0 +1,192 @@
+"""``baselines.csm.match`` and ``CSMOdometry``: known motions recovered, failures flagged, covariance shape."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from baselines.csm import CSMOdometry, MatcherConfig, match
+from baselines.csm.covariance import score_threshold, to_local_frame
+from baselines.csm.lookup import QMAX
+from gridodom import se2
+from gridodom.errors import ConfigError, ValidationError
+from gridodom.evaluation import PairEstimator, evaluate
+from gridodom.scan import Scan
+from tests.synthetic import make_sequence
+
+FAST = MatcherConfig(resolution_m=0.03, sigma_m=0.03, linear_window_m=0.25, angular_window_deg=8.0)
+
+
+@pytest.fixture(scope="module")
+def seq():
+    return make_sequence(n=12, beams=360, fov_deg=360.0, step_m=0.1, turn_deg=3.0, seed=4)
+
+
+@pytest.mark.parametrize("method", ["bnb", "exhaustive"])
+def test_known_motion_within_one_cell_and_one_step(seq, method):
+    cfg = dataclasses.replace(FAST, method=method, refine=False)
+    T = se2.relative_steps(seq.poses)
+    for i in range(1, len(seq)):
+        m = match(seq.scan(i - 1), seq.scan(i), None, cfg)
+        assert m.ok, m.reason
+        err = m.lattice_pose - T[i - 1]
+        assert np.abs(err[:2]).max() <= cfg.resolution_m, (i, err)
+        assert abs(err[2]) <= m.window.angular_step_rad, (i, err)
+
+
+def test_refinement_goes_below_the_cell(seq):
+    T = se2.relative_steps(seq.poses)
+    err_l, err_r = [], []
+    for i in range(1, len(seq)):
+        m = match(seq.scan(i - 1), seq.scan(i), None, FAST)
+        assert m.ok and m.refined
+        err_l.append(np.linalg.norm(se2.relative(T[i - 1], m.lattice_pose)[:2]))
+        err_r.append(np.linalg.norm(se2.relative(T[i - 1], m.pose)[:2]))
+    assert np.mean(err_r) < 0.5 * np.mean(err_l)
+    assert np.max(err_r) < 0.3 * FAST.resolution_m
+
+
+def test_methods_give_same_match_and_covariance(seq):
+    for i in (1, 5, 9):
+        a = match(seq.scan(i - 1), seq.scan(i), None, dataclasses.replace(FAST, method="exhaustive"))
+        b = match(seq.scan(i - 1), seq.scan(i), None, dataclasses.replace(FAST, method="bnb"))
+        assert a.lattice_index == b.lattice_index and a.lattice_score == b.lattice_score
+        np.testing.assert_allclose(a.pose, b.pose)
+        np.testing.assert_allclose(a.covariance, b.covariance, rtol=1e-9, atol=1e-15)
+        assert b.evaluated < a.evaluated
+
+
+def test_points_and_scans_are_the_same_input(seq):
+    a = match(seq.scan(2), seq.scan(3), None, FAST)
+    b = match(seq.points(2), seq.points(3), None, FAST)
+    np.testing.assert_array_equal(a.pose, b.pose)
+
+
+def test_init_centres_the_window(seq):
+    ref = seq.scan(0)
+    motion = np.array([0.7, 0.3, 0.4])
+    q = se2.transform_points(se2.inverse(motion), ref.points())
+    assert not np.allclose(match(ref, q, None, FAST).pose, motion, atol=0.05)
+    m = match(ref, q, motion + [0.08, -0.05, 0.05], FAST)
+    np.testing.assert_allclose(m.pose, motion, atol=0.01)
+
+
+def _corridor(length, spacing=0.05, half_width=1.01):
+    # (1.01, not 1.0: walls exactly on cell edges would tie two rows and blur y by a cell)
+    x = np.arange(-length / 2, length / 2 + 1e-9, spacing)
+    return np.concatenate([np.stack([x, np.full_like(x, half_width)], 1),
+                           np.stack([x, np.full_like(x, -half_width)], 1)])
+
+
+def test_corridor_has_large_variance_along_it():
+    ref = _corridor(20.0)
+    qry = _corridor(6.0)
+    raw = dict(covariance_scale=1.0, covariance_floor_m=0.0, covariance_floor_deg=0.0)  # the score's shape
+    cfg = MatcherConfig(resolution_m=0.05, sigma_m=0.05, linear_window_m=0.5, angular_window_deg=2.0,
+                        refine=False, **raw)
+    m = match(ref, qry, None, cfg)
+    assert m.ok
+    sx, sy = np.sqrt(m.covariance[0, 0]), np.sqrt(m.covariance[1, 1])
+    # along the corridor the score is flat over the whole window: about uniform over 1.05 m
+    assert sx > 0.2
+    assert sx > 15 * sy and sy < 0.02
+    # a room (walls across too) pins x down as well
+    room = np.concatenate([ref, _corridor(2.0, half_width=3.0)[:, ::-1]])
+    m2 = match(room, np.concatenate([qry, _corridor(2.0, half_width=3.0)[:, ::-1]]), None, cfg)
+    assert np.sqrt(m2.covariance[0, 0]) < 0.2 * sx
+    # the calibrated default keeps the shape: still far longer along the corridor
+    cal = match(ref, qry, None, dataclasses.replace(cfg, **{k: getattr(MatcherConfig(), k) for k in raw}))
+    assert np.sqrt(cal.covariance[0, 0]) > 5 * np.sqrt(cal.covariance[1, 1])
+
+
+def test_covariance_frame_and_calibration():
+    c = np.diag([4.0, 1.0, 0.5])
+    local = to_local_frame(c, np.pi / 2)  # x of the parent is -y of a frame turned by 90 deg
+    np.testing.assert_allclose(local, np.diag([1.0, 4.0, 0.5]), atol=1e-12)
+    # beta = 1, truncation e^-2: keep candidates within 2 points of the best
+    assert score_threshold(10 * QMAX, 1.0, np.exp(-2.0)) == 8 * QMAX
+    seq = make_sequence(n=3, beams=180)
+    base = match(seq.scan(0), seq.scan(1), None, dataclasses.replace(
+        FAST, covariance_scale=1.0, covariance_floor_m=0.0, covariance_floor_deg=0.0))
+    cal = match(seq.scan(0), seq.scan(1), None, dataclasses.replace(
+        FAST, covariance_scale=4.0, covariance_floor_m=0.02, covariance_floor_deg=1.0))
+    expect = 4.0 * base.covariance + np.diag([0.02**2, 0.02**2, np.radians(1.0) ** 2])
+    np.testing.assert_allclose(cal.covariance, expect, rtol=1e-9)
+
+
+@pytest.mark.parametrize("method", ["bnb", "exhaustive"])
+def test_too_few_points_fails_cleanly(seq, method):
+    cfg = dataclasses.replace(FAST, method=method)
+    few = seq.points(1)[:5]
+    for m in (match(seq.scan(0), few, None, cfg), match(few, seq.scan(0), None, cfg),
+              match(np.zeros((0, 2)), np.zeros((0, 2)), None, cfg)):
+        assert not m.ok and "too few" in m.reason
+        assert np.all(np.isfinite(m.pose)) and np.all(np.isfinite(m.covariance))
+
+
+@pytest.mark.parametrize("method", ["bnb", "exhaustive"])
+def test_no_overlap_fails_cleanly(seq, method):
+    cfg = dataclasses.replace(FAST, method=method)
+    far = seq.points(1) + np.array([50.0, 0.0])
+    m = match(seq.scan(0), far, None, cfg)
+    assert not m.ok and "no overlap" in m.reason
+    assert np.all(np.isfinite(m.pose)) and np.all(np.isfinite(m.covariance))
+
+
+def test_empty_scan_object_fails_cleanly():
+    empty = Scan(np.full(50, np.nan, np.float32), np.linspace(-1, 1, 50).astype(np.float32))
+    m = match(empty, empty, None, FAST)
+    assert not m.ok
+
+
+def test_bad_shapes_raise():
+    with pytest.raises(ValidationError, match="query"):
+        match(np.zeros((10, 2)), np.zeros((10, 3)))
+    with pytest.raises(ValidationError, match="init"):
+        match(np.zeros((10, 2)), np.zeros((10, 2)), init=[0.0, np.nan, 0.0])
+    with pytest.raises(ConfigError, match="method"):
+        MatcherConfig(method="nope")
+    with pytest.raises(ConfigError, match="resolution_m"):
+        MatcherConfig(resolution_m=0.0)
+
+
+def test_range_cap_and_decimation(seq):
+    cap = dataclasses.replace(FAST, max_range_m=2.0)
+    m = match(seq.scan(0), seq.scan(1), None, cap)
+    full = match(seq.scan(0), seq.scan(1), None, FAST)
+    assert m.num_points < full.num_points
+    assert np.max(np.hypot(*seq.points(1).T)) > 2.0
+    vox = match(seq.scan(0), seq.scan(1), None, dataclasses.replace(FAST, voxel_m=0.2))
+    stride = match(seq.scan(0), seq.scan(1), None, dataclasses.replace(FAST, beam_stride=3))
+    assert vox.num_points < full.num_points and stride.num_points == -(-full.num_points // 3)
+    T = se2.relative_steps(seq.poses)[0]
+    for r in (m, vox, stride):
+        assert r.ok
+        assert np.linalg.norm(r.pose[:2] - T[:2]) < 0.03
+
+
+def test_odometry_estimator_through_evaluate(seq):
+    est = CSMOdometry(FAST)
+    assert isinstance(est, PairEstimator) and est.name == "csm-bnb"
+    assert CSMOdometry(dataclasses.replace(FAST, method="exhaustive")).name == "csm-exhaustive"
+    ev = evaluate(est, [seq], progress=False)
+    s = ev.summary
+    assert s["steps"] == len(seq) - 1
+    assert s["fail_rate"] == 0.0
+    assert s["rms_trans_m"] < 0.01 and s["rms_rot_deg"] < 0.3
+    assert np.isfinite(s["nees_mean"])
+    # a failed pair inside a sequence is flagged, not raised
+    bad = seq.subset(slice(0, 4), name="holes")
+    r = bad.ranges.copy()
+    r[2, :] = np.nan
+    holes = dataclasses.replace(bad, ranges=r)
+    ev2 = evaluate(est, [holes], progress=False)
+    assert ev2.results[0].flagged.tolist() == [False, True, True]
+
+
+def test_odometry_prior_is_used_only_when_asked(seq):
+    odo = seq.poses + np.array([0.0, 0.0, 0.0])
+    s2 = dataclasses.replace(seq, odometry=odo)
+    assert CSMOdometry(FAST).initial_guess(s2, 0, 1) is None
+    g = CSMOdometry(dataclasses.replace(FAST, use_odometry_prior=True)).initial_guess(s2, 0, 1)
+    np.testing.assert_allclose(g, se2.relative(odo[0], odo[1]))
