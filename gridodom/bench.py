@@ -1,0 +1,152 @@
+"""Speed benchmark: ``python -m gridodom.bench [--checkpoint C | --model NAME] [--pairs N]``.
+
+Measures, on this machine with the stated thread count:
+
+1. rasterization: scans/s for 360-beam scans of a 10 m x 8 m rectangular room
+   (``raster.rasterize``, numba, parallel over scans);
+2. batched inference including rasterization: pairs/s of
+   ``NetworkEstimator.estimate_pairs`` in fp32 and bf16;
+3. training: pairs/s of forward + backward + AdamW steps including
+   rasterization and augmentation, fp32 and bf16 autocast.
+
+A fresh model with random weights times the same as a trained one, so no
+checkpoint is needed. Not a test: timings depend on the load of the machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+import torch
+
+from gridodom.cli import run_main
+from gridodom.encoders import Encoder, GridEncoder
+from gridodom.grid import GridSpec
+from gridodom.models import count_parameters, get_model, model_entry
+from gridodom.odometer import NetworkEstimator, bf16_supported
+from gridodom.raster import rasterize
+from gridodom.report import machine_info
+
+__all__ = ["room_scans", "bench_raster", "bench_inference", "bench_training", "main"]
+
+
+def room_scans(n: int, beams: int = 360, seed: int = 0, width_m: float = 10.0, height_m: float = 8.0):
+    """(n, beams) ranges and angles of a robot wandering in a rectangular room (exact ray casts)."""
+    rng = np.random.default_rng(seed)
+    angles = np.broadcast_to(-np.pi + np.arange(beams) * (2 * np.pi / beams), (n, beams))
+    x = rng.uniform(-width_m / 2 + 1, width_m / 2 - 1, n)[:, None]
+    y = rng.uniform(-height_m / 2 + 1, height_m / 2 - 1, n)[:, None]
+    th = rng.uniform(-np.pi, np.pi, n)[:, None]
+    c, s = np.cos(angles + th), np.sin(angles + th)
+    with np.errstate(divide="ignore"):
+        tx = np.where(c > 0, (width_m / 2 - x) / c, (-width_m / 2 - x) / c)
+        ty = np.where(s > 0, (height_m / 2 - y) / s, (-height_m / 2 - y) / s)
+    r = np.minimum(np.abs(tx), np.abs(ty))
+    return r.astype(np.float32), angles.astype(np.float32).copy()
+
+
+def _rate(fn, items: int, repeats: int = 3) -> float:
+    """Best items/s over ``repeats`` calls after one warm-up call."""
+    fn()
+    best = 0.0
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        best = max(best, items / (time.perf_counter() - t))
+    return best
+
+
+def bench_raster(spec: GridSpec, n: int = 4096, beams: int = 360) -> float:
+    """Scans per second of ``rasterize`` (output buffer reused, as the loaders do)."""
+    r, a = room_scans(n, beams)
+    out = np.empty((n, spec.size_cells, spec.size_cells), np.uint8)
+    return _rate(lambda: rasterize(r, a, spec, out=out), n)
+
+
+def bench_inference(model, encoder: Encoder, pairs: int = 1024, precision: str = "fp32",
+                    batch_size: int = 256) -> float:
+    """Pairs per second of batched estimation, rasterization included."""
+    est = NetworkEstimator(model, encoder, np.zeros(3), np.ones(3), precision=precision, batch_size=batch_size)
+    r, a = room_scans(pairs + 1)
+    return _rate(lambda: est.estimate_pairs(r[:-1], a[:-1], r[1:], a[1:]), pairs, repeats=2)
+
+
+def bench_training(model, encoder: Encoder, steps: int = 6, batch_size: int = 64, amp: bool = True) -> float:
+    """Training pairs per second (rasterize + forward + backward + AdamW step)."""
+    from gridodom.models import split_output
+
+    model = model.train()
+    if len(encoder.input_shape) == 3:
+        model = model.to(memory_format=torch.channels_last)
+    opt = torch.optim.AdamW(model.parameters(), lr=1e-4)
+    r, a = room_scans(batch_size + 1)
+    buf = np.empty((batch_size, *encoder.input_shape), encoder.input_dtype)
+    y = torch.zeros(batch_size, 3)
+
+    def one():
+        x = torch.from_numpy(encoder.encode(r[:-1], a[:-1], r[1:], a[1:], out=buf))
+        if x.ndim == 4:
+            x = x.contiguous(memory_format=torch.channels_last)
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=amp):
+            out = model(x)
+        loss = (split_output(out.float(), model.uncertainty)[0] - y).abs().mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+
+    one()
+    t = time.perf_counter()
+    for _ in range(steps):
+        one()
+    return steps * batch_size / (time.perf_counter() - t)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m gridodom.bench", description=__doc__.split("\n")[0])
+    p.add_argument("--checkpoint", default=None, help="time this checkpoint's model (default: a fresh --model)")
+    p.add_argument("--model", default="gridnet", help="registered model to time when no checkpoint is given")
+    p.add_argument("--pairs", type=int, default=1024, help="pairs per inference measurement")
+    p.add_argument("--train-steps", type=int, default=6, help="training steps to time (0 = skip)")
+    p.add_argument("--threads", type=int, default=0, help="torch threads (0 = all cores)")
+    p.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    args = p.parse_args(argv)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    if args.checkpoint:
+        from gridodom.checkpoint import load_checkpoint
+        from gridodom.odometer import model_from_checkpoint
+
+        model, encoder = model_from_checkpoint(load_checkpoint(args.checkpoint))
+        name = load_checkpoint(args.checkpoint)["model"]["name"]
+    else:
+        if model_entry(args.model).encoder != "grid":
+            raise SystemExit("without --checkpoint only grid models can be timed")
+        encoder = GridEncoder()
+        model, name = get_model(args.model, input_shape=encoder.input_shape), args.model
+    spec = encoder.spec if isinstance(encoder, GridEncoder) else GridSpec()
+    res = {"machine": machine_info("cpu"), "model": name, "parameters": count_parameters(model),
+           "raster_scans_per_s": bench_raster(spec)}
+    precisions = ["fp32", "bf16"] if bf16_supported() else ["fp32"]
+    for prec in precisions:
+        res[f"inference_pairs_per_s_{prec}"] = bench_inference(model, encoder, args.pairs, prec)
+    if args.train_steps:
+        for amp in ([False, True] if bf16_supported() else [False]):
+            key = "train_pairs_per_s_" + ("bf16" if amp else "fp32")
+            res[key] = bench_training(model, encoder, args.train_steps, amp=amp)
+    m = res["machine"]
+    print(f"{name} ({res['parameters']:,} parameters) on {m['cpu']}, {m['threads']} threads")
+    for k, v in res.items():
+        if k.endswith("_per_s") or "_per_s_" in k:
+            print(f"  {k:32s} {v:10.0f}")
+    if args.json:
+        from gridodom.io import atomic_write_json
+
+        atomic_write_json(args.json, res)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_main(main))

@@ -1,0 +1,102 @@
+"""Checkpoints: plain containers of tensors, loaded with ``torch.load(weights_only=True)``.
+
+A checkpoint (nanoGPT style) holds everything needed to rebuild the model
+and its input, to turn its outputs into poses and covariances, and to resume
+training exactly:
+
+- ``format`` ("gridodom-checkpoint"), ``version``
+- ``model``: ``{"name", "plugin", "args"}`` (builder keyword arguments,
+  ``input_shape`` included); ``encoder``: ``{"name", "args"}``
+- ``state_dict``: the model weights
+- ``scaling``: ``{"mean": [3], "std": [3]}`` target standardisation (training set)
+- ``calibration``: ``{"cov_scale": float, "cov_const": 3 x 3 list or None}``
+- ``train``: ``{"optimizer", "step", "epoch", "step_in_epoch", "rng_torch",
+  "best_score", "history", "log"}`` (absent in an exported/stripped file)
+- ``config``: the resolved training config as a plain dict
+
+Only tensors, numbers, strings, lists and dicts, so that loading cannot run
+code (``weights_only=True`` refuses anything else).
+"""
+
+from __future__ import annotations
+
+import io
+import pickle
+import zipfile
+from pathlib import Path
+
+import torch
+
+from gridodom.errors import CheckpointError
+from gridodom.io import atomic_write_bytes
+
+__all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_VERSION", "save_checkpoint", "load_checkpoint",
+           "check_same_model", "resolve_checkpoint"]
+
+CHECKPOINT_FORMAT = "gridodom-checkpoint"
+CHECKPOINT_VERSION = 1
+_REQUIRED = ("model", "encoder", "state_dict", "scaling", "calibration")
+
+
+def save_checkpoint(path, ckpt: dict) -> Path:
+    """Write ``ckpt`` atomically (temporary file, then rename)."""
+    doc = {"format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, **ckpt}
+    buf = io.BytesIO()
+    torch.save(doc, buf)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def resolve_checkpoint(path) -> Path:
+    """A checkpoint file, or a run folder (its ``best.pt``, else ``last.pt``)."""
+    p = Path(path)
+    if p.is_dir():
+        for name in ("best.pt", "last.pt"):
+            if (p / name).is_file():
+                return p / name
+        raise CheckpointError(f"{p}: run folder without best.pt or last.pt")
+    if not p.is_file():
+        raise CheckpointError(f"{p}: no such checkpoint")
+    return p
+
+
+def load_checkpoint(path, map_location="cpu") -> dict:
+    """Read a checkpoint safely; CheckpointError for a foreign, corrupt or code-carrying file."""
+    p = resolve_checkpoint(path)
+    try:
+        doc = torch.load(p, map_location=map_location, weights_only=True)
+    except (pickle.UnpicklingError, RuntimeError, EOFError, zipfile.BadZipFile, OSError, AttributeError,
+            ValueError, TypeError) as e:
+        raise CheckpointError(f"{p}: not a loadable weights-only checkpoint ({type(e).__name__}: "
+                              f"{str(e).splitlines()[0] if str(e) else ''})") from e
+    if not isinstance(doc, dict) or doc.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{p}: not a {CHECKPOINT_FORMAT} file")
+    if doc.get("version") != CHECKPOINT_VERSION:
+        raise CheckpointError(f"{p}: checkpoint version {doc.get('version')}, this gridodom reads "
+                              f"{CHECKPOINT_VERSION}")
+    missing = [k for k in _REQUIRED if k not in doc]
+    if missing:
+        raise CheckpointError(f"{p}: checkpoint lacks {missing}")
+    doc["path"] = str(p)
+    return doc
+
+
+def check_same_model(ckpt: dict, model: dict, encoder: dict, where: str = "checkpoint") -> None:
+    """CheckpointError unless the model and encoder records equal the checkpoint's."""
+    problems = []
+    for what, want, got in (("model", ckpt["model"], model), ("encoder", ckpt["encoder"], encoder)):
+        for key in sorted(set(want) | set(got)):
+            if key == "plugin":
+                continue
+            if _plain(want.get(key)) != _plain(got.get(key)):
+                problems.append(f"{what}.{key}: checkpoint {want.get(key)!r}, config {got.get(key)!r}")
+    if problems:
+        raise CheckpointError(f"{where} was made with a different model or input: " + "; ".join(problems))
+
+
+def _plain(v):
+    """Tuples and lists compare equal (configs use lists, builders tuples)."""
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    return v

@@ -1,0 +1,135 @@
+"""Export a trained network: ``python -m gridodom.export --checkpoint C --onnx F [--torchscript F2]``.
+
+The exported graph is the inference model (BatchNorm folded, fp32): input
+``input`` (B, *encoder.input_shape) float32 (the encoded pair, e.g. two
+0 / 1 occupancy grids), output ``output`` (B, 3 + U) in the units of
+``gridodom.models`` (standardised pose, then uncertainty parameters). What
+is needed to use it, the encoder, target scaling, calibration and output
+layout, travels inside the file: ONNX ``metadata_props["gridodom"]`` and a
+TorchScript extra file ``gridodom.json`` (both the same JSON document), and
+next to it as ``<file>.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from gridodom.checkpoint import load_checkpoint
+from gridodom.cli import run_main
+from gridodom.errors import ConfigError
+from gridodom.io import atomic_write_bytes, atomic_write_json
+from gridodom.models import UNCERTAINTY_DIMS, prepare_for_inference
+from gridodom.odometer import model_from_checkpoint
+
+__all__ = ["export_metadata", "export_onnx", "export_torchscript", "main"]
+
+
+def export_metadata(ckpt: dict, model) -> dict:
+    """The JSON document that makes an exported graph usable without gridodom's checkpoint."""
+    return {
+        "format": "gridodom-export", "version": 1,
+        "model": ckpt["model"], "encoder": ckpt["encoder"],
+        "input": {"name": "input", "shape": ["batch", *ckpt["model"]["args"]["input_shape"]], "dtype": "float32"},
+        "output": {"name": "output", "columns": 3 + UNCERTAINTY_DIMS[model.uncertainty],
+                   "layout": "standardised (dx, dy, dtheta), then uncertainty parameters",
+                   "uncertainty": model.uncertainty},
+        "scaling": ckpt["scaling"], "calibration": ckpt["calibration"],
+        "pose": "pose = output[:, :3] * scaling.std + scaling.mean (m, m, rad)",
+    }
+
+
+def _example(ckpt: dict, batch: int = 2) -> torch.Tensor:
+    shape = ckpt["model"]["args"]["input_shape"]
+    g = torch.Generator().manual_seed(0)
+    return (torch.rand((batch, *shape), generator=g) > 0.9).float()
+
+
+def export_onnx(ckpt_path, out, opset: int = 17) -> Path:
+    """Write the ONNX file (dynamic batch) with the metadata embedded; returns its path."""
+    import onnx
+
+    ckpt = load_checkpoint(ckpt_path)
+    model, _ = model_from_checkpoint(ckpt)
+    net = prepare_for_inference(model).to(memory_format=torch.contiguous_format)
+    meta = export_metadata(ckpt, model)
+    tmp = Path(out).with_suffix(".tmp.onnx")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the TorchScript-based exporter is deprecated but needs no onnxscript
+        torch.onnx.export(net, (_example(ckpt),), str(tmp), dynamo=False, opset_version=opset,
+                          input_names=["input"], output_names=["output"],
+                          dynamic_axes={"input": {0: "batch"}, "output": {0: "batch"}})
+    proto = onnx.load(str(tmp))
+    tmp.unlink()
+    entry = proto.metadata_props.add()
+    entry.key, entry.value = "gridodom", json.dumps(meta)
+    onnx.checker.check_model(proto)
+    path = atomic_write_bytes(out, proto.SerializeToString())
+    atomic_write_json(Path(f"{out}.json"), meta)
+    return path
+
+
+def export_torchscript(ckpt_path, out) -> Path:
+    """Write a traced TorchScript module with ``gridodom.json`` as an extra file."""
+    import io
+
+    ckpt = load_checkpoint(ckpt_path)
+    model, _ = model_from_checkpoint(ckpt)
+    net = prepare_for_inference(model).to(memory_format=torch.contiguous_format)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        traced = torch.jit.trace(net, _example(ckpt))
+        meta = export_metadata(ckpt, model)
+        buf = io.BytesIO()
+        torch.jit.save(traced, buf, _extra_files={"gridodom.json": json.dumps(meta)})
+    path = atomic_write_bytes(out, buf.getvalue())
+    atomic_write_json(Path(f"{out}.json"), meta)
+    return path
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m gridodom.export", description=__doc__.split("\n")[0])
+    p.add_argument("--checkpoint", required=True, help="checkpoint file or run folder")
+    p.add_argument("--onnx", type=Path, default=None, help="write an ONNX file here")
+    p.add_argument("--torchscript", type=Path, default=None, help="write a TorchScript file here")
+    p.add_argument("--opset", type=int, default=17, help="ONNX opset")
+    p.add_argument("--check", action="store_true", help="run the ONNX file in onnxruntime against PyTorch")
+    args = p.parse_args(argv)
+    if args.onnx is None and args.torchscript is None:
+        raise ConfigError("nothing to do: give --onnx FILE and/or --torchscript FILE")
+    if args.onnx is not None:
+        try:
+            import onnx  # noqa: F401
+        except ImportError as e:
+            raise ConfigError("ONNX export needs the 'export' extra: pip install onnx onnxruntime") from e
+        print(f"wrote {export_onnx(args.checkpoint, args.onnx, args.opset)}")
+        if args.check:
+            err = check_onnx(args.checkpoint, args.onnx)
+            print(f"onnxruntime vs PyTorch: max abs difference {err:.2e}")
+    if args.torchscript is not None:
+        print(f"wrote {export_torchscript(args.checkpoint, args.torchscript)}")
+    return 0
+
+
+def check_onnx(ckpt_path, onnx_path, batch: int = 4) -> float:
+    """Max absolute difference between onnxruntime and the PyTorch model on random grids."""
+    import onnxruntime as ort
+
+    ckpt = load_checkpoint(ckpt_path)
+    model, _ = model_from_checkpoint(ckpt)
+    x = _example(ckpt, batch)
+    with torch.no_grad():
+        ref = model.eval()(x).numpy()
+    sess = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
+    got = sess.run(["output"], {"input": x.numpy()})[0]
+    return float(np.max(np.abs(got - ref)))
+
+
+if __name__ == "__main__":
+    sys.exit(run_main(main))

@@ -1,0 +1,244 @@
+"""Running a trained network: a batched ``PairEstimator`` and a streaming ``Odometer``.
+
+``NetworkEstimator`` turns M scan pairs into M relative poses with
+covariances, in batches: encode (rasterize) -> network -> un-standardise the
+mean -> covariance. The covariance is the one the metrics use: of the error
+``E = inv(T) * T^`` in (dx, dy, dtheta) (m, m, rad), i.e. a perturbation on
+the right of the estimate. For a model with a Cholesky head it is
+``J D (s L L^T) D J^T`` with ``L`` from the network, ``s`` the calibration
+scale fitted on the validation split, ``D = diag(target std)`` and
+``J = blockdiag(R(-theta^), 1)``; for a model without one it is the constant
+covariance of the validation errors.
+
+``Odometer`` chains the estimates of a scan stream: ``step(scan) -> (pose,
+covariance)``, propagating the covariance to first order.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from gridodom import se2
+from gridodom.checkpoint import load_checkpoint
+from gridodom.encoders import Encoder, check_encoder, encoder_from_dict
+from gridodom.errors import CheckpointError, ValidationError
+from gridodom.evaluation import Estimates
+from gridodom.models import get_model, import_plugin, prepare_for_inference, split_output
+from gridodom.scan import Scan, Sequence
+
+__all__ = ["model_from_checkpoint", "bf16_supported", "NetworkEstimator", "Odometer", "covariance_from_params"]
+
+
+def bf16_supported(device: str = "cpu") -> bool:
+    """Whether bf16 matmuls/convolutions are fast here (CUDA, or a CPU with AVX512-BF16/AMX)."""
+    if str(device).startswith("cuda"):
+        return torch.cuda.is_available() and torch.cuda.is_bf16_supported()
+    try:
+        return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+    except (AttributeError, RuntimeError):
+        return False
+
+
+def model_from_checkpoint(ckpt: dict) -> tuple[torch.nn.Module, Encoder]:
+    """Rebuild the (fp32, CPU, eval-mode) model and its encoder from a loaded checkpoint."""
+    where = ckpt.get("path", "checkpoint")
+    rec = ckpt["model"]
+    import_plugin(rec.get("plugin", ""))
+    encoder = encoder_from_dict(ckpt["encoder"])
+    args = dict(rec.get("args") or {})
+    if tuple(args.get("input_shape", ())) != tuple(encoder.input_shape):
+        raise CheckpointError(f"{where}: model input shape {args.get('input_shape')} does not match "
+                              f"the encoder's {encoder.input_shape}")
+    try:
+        model = get_model(rec["name"], **args)
+        model.load_state_dict(ckpt["state_dict"])
+    except (RuntimeError, ValueError, KeyError) as e:
+        raise CheckpointError(f"{where}: weights do not fit model {rec.get('name')!r} {args}: "
+                              f"{str(e).splitlines()[0]}") from e
+    return model.eval(), encoder
+
+
+def covariance_from_params(params: np.ndarray, poses: np.ndarray, std: np.ndarray,
+                           scale: float = 1.0) -> np.ndarray:
+    """(M, 6) Cholesky parameters of the standardised covariance -> (M, 3, 3) metric covariance.
+
+    See the module docstring: ``J D (scale L L^T) D J^T``.
+    """
+    from gridodom.models import LOG_DIAG_RANGE
+
+    p = np.asarray(params, np.float64)
+    m = len(p)
+    d = np.exp(np.clip(p[:, :3], *LOG_DIAG_RANGE))
+    L = np.zeros((m, 3, 3))
+    L[:, 0, 0], L[:, 1, 1], L[:, 2, 2] = d[:, 0], d[:, 1], d[:, 2]
+    L[:, 1, 0], L[:, 2, 0], L[:, 2, 1] = p[:, 3], p[:, 4], p[:, 5]
+    sigma = scale * L @ np.swapaxes(L, 1, 2)
+    sigma = sigma * np.outer(std, std)[None]  # D S D
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    J = np.zeros((m, 3, 3))
+    J[:, 0, 0], J[:, 0, 1], J[:, 1, 0], J[:, 1, 1], J[:, 2, 2] = c, s, -s, c, 1.0  # R(-theta)
+    return J @ sigma @ np.swapaxes(J, 1, 2)
+
+
+class NetworkEstimator:
+    """A trained pose network as a ``gridodom.evaluation.PairEstimator`` (batched).
+
+    ``precision``: "fp32", "bf16" (weights and activations; about twice as fast
+    on CPUs with AMX) or "auto" (bf16 where ``bf16_supported``).
+    """
+
+    def __init__(self, model: torch.nn.Module, encoder: Encoder, target_mean, target_std,
+                 cov_scale: float = 1.0, cov_const=None, name: str = "gridnet",
+                 device: str = "cpu", precision: str = "fp32", batch_size: int = 256,
+                 min_returns: int = 10):
+        if precision == "auto":
+            precision = "bf16" if bf16_supported(device) else "fp32"
+        if precision not in ("fp32", "bf16"):
+            raise ValidationError(f"precision must be fp32, bf16 or auto, got {precision!r}")
+        self.name = name
+        self.encoder = encoder
+        self.device = torch.device(device)
+        self.precision = precision
+        self.dtype = torch.bfloat16 if precision == "bf16" else torch.float32
+        self.uncertainty = model.uncertainty
+        self.net = prepare_for_inference(model, self.dtype, self.device)
+        self.mean = np.asarray(target_mean, np.float64).reshape(3)
+        self.std = np.asarray(target_std, np.float64).reshape(3)
+        self.cov_scale = float(cov_scale)
+        self.cov_const = None if cov_const is None else np.asarray(cov_const, np.float64).reshape(3, 3)
+        self.batch_size = int(batch_size)
+        self.min_returns = int(min_returns)
+        self._buf = None
+
+    @classmethod
+    def from_checkpoint(cls, path, device: str = "cpu", precision: str = "fp32", batch_size: int = 256,
+                        encoder: Encoder | None = None, **kw) -> NetworkEstimator:
+        """Load a checkpoint file or run folder; ``encoder``, if given, must make the trained input."""
+        ckpt = load_checkpoint(path)
+        model, enc = model_from_checkpoint(ckpt)
+        if encoder is not None:
+            check_encoder(ckpt["encoder"], encoder, ckpt["path"])
+            enc = encoder
+        cal = ckpt["calibration"]
+        return cls(model, enc, ckpt["scaling"]["mean"], ckpt["scaling"]["std"],
+                   cal.get("cov_scale", 1.0), cal.get("cov_const"), name=ckpt["model"]["name"],
+                   device=device, precision=precision, batch_size=batch_size, **kw)
+
+    # ------------------------------------------------------------------ raw network
+    @torch.inference_mode()
+    def predict_encoded(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """Network outputs for encoded pairs (M, *input_shape): standardised mean (M, 3), params or None."""
+        if tuple(x.shape[1:]) != tuple(self.encoder.input_shape):
+            raise CheckpointError(f"{self.name}: input of shape {tuple(x.shape[1:])}, the model was "
+                                  f"trained on {tuple(self.encoder.input_shape)}")
+        t = torch.from_numpy(np.ascontiguousarray(x)).to(self.device)
+        if t.ndim == 4:
+            t = t.contiguous(memory_format=torch.channels_last)
+        out = self.net(t.to(self.dtype)).float().cpu()
+        mean, params = split_output(out, self.uncertainty)
+        return mean.numpy().astype(np.float64), None if params is None else params.numpy().astype(np.float64)
+
+    def outputs_to_estimates(self, mean_std: np.ndarray, params: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """Standardised network outputs -> (M, 3) relative poses and (M, 3, 3) covariances."""
+        poses = mean_std * self.std + self.mean
+        poses[:, 2] = se2.wrap_angle(poses[:, 2])
+        if params is not None:
+            cov = covariance_from_params(params, poses, self.std, self.cov_scale)
+        elif self.cov_const is not None:
+            cov = np.broadcast_to(self.cov_const, (len(poses), 3, 3)).copy()
+        else:
+            cov = np.full((len(poses), 3, 3), np.nan)
+        return poses, cov
+
+    # ------------------------------------------------------------------ pairs
+    def estimate_pairs(self, ranges0, angles0, ranges1, angles1) -> Estimates:
+        """Relative poses of M pairs of scans given as (M, B) ranges / angles (NaN padded)."""
+        r0, a0, r1, a1 = (np.asarray(v, np.float32) for v in (ranges0, angles0, ranges1, angles1))
+        if r0.ndim != 2 or r1.ndim != 2 or len(r0) != len(r1):
+            raise ValidationError(f"estimate_pairs: need (M, B) arrays of equal M, got {r0.shape}, {r1.shape}")
+        m = len(r0)
+        poses, covs = np.zeros((m, 3)), np.zeros((m, 3, 3))
+        for s in range(0, m, self.batch_size):
+            sl = slice(s, min(s + self.batch_size, m))
+            shape = (sl.stop - sl.start, *self.encoder.input_shape)
+            if self._buf is None or self._buf.shape != shape:
+                self._buf = np.empty(shape, self.encoder.input_dtype)
+            x = self.encoder.encode(r0[sl], a0[sl], r1[sl], a1[sl], out=self._buf)
+            poses[sl], covs[sl] = self.outputs_to_estimates(*self.predict_encoded(x))
+        ok = (np.isfinite(r0).sum(1) >= self.min_returns) & (np.isfinite(r1).sum(1) >= self.min_returns)
+        return Estimates(poses, covs, ok)
+
+    def estimate(self, seq: Sequence, prev, cur) -> Estimates:
+        """``PairEstimator``: poses of scans ``cur`` in the frames of scans ``prev`` of ``seq``."""
+        prev, cur = np.asarray(prev, np.int64), np.asarray(cur, np.int64)
+        return self.estimate_pairs(seq.ranges[prev], seq.angles[prev], seq.ranges[cur], seq.angles[cur])
+
+
+LOST_STEP_COV = (0.05**2, 0.05**2, float(np.radians(5.0)) ** 2)  # variances of a step the estimator failed
+
+
+def _adjoint(pose: np.ndarray) -> np.ndarray:
+    """SE(2) adjoint of (x, y, theta) acting on (vx, vy, omega) perturbations."""
+    x, y, th = pose
+    c, s = np.cos(th), np.sin(th)
+    return np.array([[c, -s, y], [s, c, -x], [0.0, 0.0, 1.0]])
+
+
+class Odometer:
+    """Streaming odometry: feed scans one by one, get the chained pose and its covariance.
+
+    ``step(scan)`` returns ``(pose (3,), covariance (3, 3))``: the pose in the
+    frame of the first scan (or ``start``), the covariance in world-aligned
+    (x, y, theta) coordinates about it. Internally the uncertainty is a
+    perturbation on the right, ``P_i = P^_i exp(xi)``, propagated as
+    ``Sigma_i = Ad(inv(T^_i)) Sigma_{i-1} Ad(inv(T^_i))^T + C_i``. A step the
+    estimator flags (too few returns) keeps the pose and adds the step
+    covariance of ``lost_step_cov``.
+    """
+
+    def __init__(self, estimator: NetworkEstimator, start=(0.0, 0.0, 0.0),
+                 lost_step_cov=LOST_STEP_COV):
+        self.estimator = estimator
+        self.lost_step_cov = np.diag(np.asarray(lost_step_cov, np.float64))
+        self.reset(start)
+
+    @classmethod
+    def from_checkpoint(cls, path, start=(0.0, 0.0, 0.0), **kw) -> Odometer:
+        return cls(NetworkEstimator.from_checkpoint(Path(path), **kw), start)
+
+    def reset(self, start=(0.0, 0.0, 0.0)) -> None:
+        self.pose = se2.as_pose(start, "start").reshape(3).copy()
+        self._sigma_body = np.zeros((3, 3))
+        self._prev: Scan | None = None
+        self.last_step: tuple[np.ndarray, np.ndarray, bool] | None = None  # (T, C, ok)
+
+    @property
+    def covariance(self) -> np.ndarray:
+        c, s = np.cos(self.pose[2]), np.sin(self.pose[2])
+        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return R @ self._sigma_body @ R.T
+
+    def step(self, scan: Scan) -> tuple[np.ndarray, np.ndarray]:
+        """Take the next scan; returns the current pose and its covariance."""
+        if not isinstance(scan, Scan):
+            raise ValidationError(f"Odometer.step: expected a Scan, got {type(scan).__name__}")
+        if self._prev is not None:
+            p = self._prev
+            b = max(len(p.ranges), len(scan.ranges))
+            r = np.full((2, b), np.nan, np.float32)
+            a = np.full((2, b), np.nan, np.float32)
+            r[0, : len(p.ranges)], a[0, : len(p.angles)] = p.ranges, p.angles
+            r[1, : len(scan.ranges)], a[1, : len(scan.angles)] = scan.ranges, scan.angles
+            est = self.estimator.estimate_pairs(r[:1], a[:1], r[1:], a[1:])
+            ok = bool(est.ok[0])
+            T = est.poses[0] if ok else np.zeros(3)
+            C = est.cov[0] if ok and np.all(np.isfinite(est.cov[0])) else self.lost_step_cov
+            ad = _adjoint(se2.inverse(T))
+            self._sigma_body = ad @ self._sigma_body @ ad.T + C
+            self.pose = se2.compose(self.pose, T)
+            self.last_step = (T, C, ok)
+        self._prev = scan
+        return self.pose.copy(), self.covariance

@@ -1,0 +1,204 @@
+"""Training: a tiny end-to-end run, exact resume, config checks, safe checkpoints, DDP on gloo."""
+
+import csv
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+from gridodom.checkpoint import load_checkpoint, save_checkpoint
+from gridodom.config import load_config
+from gridodom.errors import CheckpointError, ConfigError, DataFormatError
+from gridodom.io import write_dataset
+from gridodom.train import TrainConfig, TrainRoot, lr_at, resolve_config, train
+from tests.synthetic import make_sequence
+
+REPO = Path(__file__).resolve().parents[1]
+TINY = REPO / "configs" / "tiny.yaml"
+
+
+@pytest.fixture(scope="module")
+def tiny_data(tmp_path_factory):
+    root = tmp_path_factory.mktemp("data") / "tiny"
+    splits = ["train"] * 4 + ["val", "test"]
+    write_dataset(root, [(make_sequence(n=30, beams=180, seed=k, name=f"room{k}", noise_m=0.005), s)
+                         for k, s in enumerate(splits)])
+    return root
+
+
+def tiny_cfg(data, out, *extra) -> TrainRoot:
+    return load_config(TrainRoot, TINY, [f"data.root={data}", f"train.out_dir={out}", *extra])
+
+
+def _read_csv(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_tiny_run_writes_every_output(tiny_data, tmp_path):
+    res = train(tiny_cfg(tiny_data, tmp_path), log=lambda *a: None)
+    run = res.run_dir
+    for name in ("config.yaml", "metrics.csv", "train_log.csv", "loss_curve.png", "best.pt", "last.pt",
+                 "test/metrics.json", "test/metrics.md", "test/trajectories/room5.tum",
+                 "test/trajectories/room5.ref.tum"):
+        assert (run / name).is_file(), name
+    rows = _read_csv(run / "metrics.csv")
+    assert [int(r["epoch"]) for r in rows] == [1, 2]
+    assert all(math.isfinite(float(r["val_rms_trans_m"])) for r in rows)
+    # calibration makes the validation NEES 3 by construction, and stores the scale
+    assert float(rows[-1]["val_nees_mean"]) == pytest.approx(3.0, rel=1e-6)
+    best = load_checkpoint(run / "best.pt")
+    assert "train" not in best and best["calibration"]["cov_scale"] > 0
+    assert best["model"]["args"]["input_shape"] == [2, 64, 64]
+    assert best["encoder"] == {"name": "grid", "args": {"size_cells": 64, "span_m": 15.0, "robot_radius_m": 0.2}}
+    assert len(best["scaling"]["std"]) == 3 and min(best["scaling"]["std"]) > 0
+    saved = load_config(TrainRoot, run / "config.yaml")
+    assert saved == tiny_cfg(tiny_data, tmp_path)
+    assert res.test_summary["steps"] == 29 and math.isfinite(res.test_summary["nees_mean"])
+    # a second run with the same name gets its own folder
+    assert train(tiny_cfg(tiny_data, tmp_path, "train.epochs=1", "train.eval_test=false"),
+                 log=lambda *a: None).run_dir.name == "tiny-2"
+
+
+def _weights(path):
+    return load_checkpoint(path)["state_dict"]
+
+
+@pytest.mark.parametrize("stop_at", [8, 17])  # mid epoch 1 (last ckpt at 5), mid epoch 2 (at 15)
+def test_killed_run_resumes_to_the_same_end(tiny_data, tmp_path, stop_at):
+    quiet = lambda *a: None  # noqa: E731
+    whole = train(tiny_cfg(tiny_data, tmp_path / "a", "train.eval_test=false"), log=quiet)
+    cut = train(tiny_cfg(tiny_data, tmp_path / "b", "train.eval_test=false"), log=quiet, stop_after_step=stop_at)
+    assert cut.interrupted
+    st = load_checkpoint(cut.last)["train"]
+    assert st["step"] < stop_at and st["step_in_epoch"] > 0  # the kill lost a few steps mid-epoch
+    resumed = train(resolve_config(resume=cut.run_dir), resume=cut.run_dir, log=quiet)
+    assert resumed.run_dir == cut.run_dir
+    a, b = _weights(whole.last), _weights(resumed.last)
+    assert a.keys() == b.keys()
+    for k in a:
+        assert torch.equal(a[k], b[k]), k
+
+    def figures(run):  # everything but the timings
+        return [{k: v for k, v in r.items() if "per_s" not in k} for r in _read_csv(run / "metrics.csv")]
+
+    assert figures(whole.run_dir) == figures(resumed.run_dir)
+
+
+def test_resume_refuses_a_different_grid(tiny_data, tmp_path):
+    cut = train(tiny_cfg(tiny_data, tmp_path, "train.eval_test=false"), log=lambda *a: None, stop_after_step=6)
+    cfg = resolve_config(resume=cut.run_dir, overrides=["grid.size_cells=96"])
+    with pytest.raises(CheckpointError, match="size_cells"):
+        train(cfg, resume=cut.run_dir, log=lambda *a: None)
+    with pytest.raises(ConfigError, match="--set"):
+        resolve_config(TINY, resume=cut.run_dir)
+
+
+def test_seed001_trains_with_l1_and_gets_a_constant_covariance(tiny_data, tmp_path):
+    args = ["model.name=seed001", "model.args={channels: [4, 8, 8], fc: [16, 4]}", "train.epochs=1"]
+    with pytest.raises(ConfigError, match="uncertainty head"):
+        train(tiny_cfg(tiny_data, tmp_path, *args), log=lambda *a: None)
+    res = train(tiny_cfg(tiny_data, tmp_path, *args, "train.loss=l1"), log=lambda *a: None)
+    cov = np.array(load_checkpoint(res.best)["calibration"]["cov_const"])
+    assert cov.shape == (3, 3) and np.all(np.linalg.eigvalsh(cov) > 0)
+    assert math.isfinite(res.test_summary["nees_mean"])
+
+
+def test_default_config_is_configs_gridnet_yaml():
+    assert load_config(TrainRoot, REPO / "configs" / "gridnet.yaml") == TrainRoot()
+
+
+def test_config_errors_name_the_key():
+    with pytest.raises(ConfigError, match="lrr"):
+        load_config(TrainRoot, TINY, ["train.lrr=1"])
+    with pytest.raises(ConfigError, match="train.lr"):
+        load_config(TrainRoot, TINY, ["train.lr=fast"])
+    with pytest.raises(ConfigError, match="train.loss"):
+        load_config(TrainRoot, TINY, ["train.loss=l2"])
+
+
+def test_learning_rate_schedule_by_hand():
+    cfg = TrainConfig(lr=1e-3, min_lr=1e-4, warmup_steps=4)
+    assert lr_at(0, 104, cfg) == pytest.approx(2.5e-4)  # (0 + 1) / 4 of the peak
+    assert lr_at(3, 104, cfg) == pytest.approx(1e-3)
+    assert lr_at(4, 104, cfg) == pytest.approx(1e-3)  # cosine starts at the peak
+    assert lr_at(54, 104, cfg) == pytest.approx(5.5e-4)  # half way: (peak + min) / 2
+    assert lr_at(104, 104, cfg) == pytest.approx(1e-4)
+
+
+class _Evil:
+    def __reduce__(self):
+        return (os.system, (f"touch {_Evil.marker}",))
+
+
+def test_a_checkpoint_cannot_run_code(tmp_path):
+    _Evil.marker = tmp_path / "pwned"
+    torch.save({"format": "gridodom-checkpoint", "payload": _Evil()}, tmp_path / "evil.pt")
+    with pytest.raises(CheckpointError, match="weights-only"):
+        load_checkpoint(tmp_path / "evil.pt")
+    assert not _Evil.marker.exists()
+    (tmp_path / "cut.pt").write_bytes((tmp_path / "evil.pt").read_bytes()[:100])
+    with pytest.raises(CheckpointError):
+        load_checkpoint(tmp_path / "cut.pt")
+    save_checkpoint(tmp_path / "partial.pt", {"model": {}})
+    with pytest.raises(CheckpointError, match="lacks"):
+        load_checkpoint(tmp_path / "partial.pt")
+    with pytest.raises(CheckpointError, match="no such"):
+        load_checkpoint(tmp_path / "missing.pt")
+
+
+def test_missing_data_is_a_clear_error(tmp_path):
+    with pytest.raises(DataFormatError, match="manifest"):
+        train(tiny_cfg(tmp_path / "nothing", tmp_path), log=lambda *a: None)
+
+
+def test_default_data_is_simulated_when_missing(tmp_path, monkeypatch):
+    if not (REPO / "data_tools" / "simulate.py").is_file():
+        pytest.skip("data_tools.simulate is not there")
+    sim = yaml.safe_load((REPO / "configs" / "sim.yaml").read_text())
+    sim["dataset"].update(train={"trajectories": 1, "scans": [40, 40]}, val={"trajectories": 1, "scans": [40, 40]},
+                          test={"trajectories": 1, "scans": [40, 40]})
+    (tmp_path / "sim.yaml").write_text(yaml.safe_dump(sim))
+    monkeypatch.chdir(tmp_path)
+    cfg = load_config(TrainRoot, TINY, ["data.root=data/sim-default", "data.build_default=true",
+                                        f"data.sim_config={tmp_path / 'sim.yaml'}", "train.epochs=1",
+                                        "train.pairs_per_epoch=16", "train.eval_test=false"])
+    res = train(cfg, log=lambda *a: None)
+    assert (tmp_path / "data" / "sim-default" / "manifest.json").is_file()
+    assert res.best.is_file()
+
+
+def test_two_cpu_processes_with_ddp(tiny_data, tmp_path):
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2",
+           "-m", "gridodom.train", "--config", str(TINY), "--set", f"data.root={tiny_data}",
+           "--set", f"train.out_dir={tmp_path}", "--set", "train.epochs=1", "--set", "train.eval_test=false"]
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(REPO)}
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=240, env=env, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-3000:]
+    assert "world 2" in proc.stdout and "ranks agree: 2 ranks" in proc.stdout
+    assert load_checkpoint(tmp_path / "tiny" / "last.pt")["train"]["step"] == 12
+
+
+def test_clip_groups_split_off_the_detached_uncertainty_head():
+    from gridodom.models import get_model
+    from gridodom.train import clip_groups
+
+    m = get_model("gridnet", input_shape=(2, 32, 32), channels=[4, 8], head_hidden=[8])
+    m.train()
+    before = {k: v.clone() for k, v in m.state_dict().items()}
+    pose, rest = clip_groups(m, torch.zeros(2, 2, 32, 32))
+    assert {id(p) for p in rest} == {id(p) for p in m.unc.parameters()}
+    assert len(pose) + len(rest) == len(list(m.parameters())) and m.training
+    for k, v in m.state_dict().items():
+        assert torch.equal(v, before[k]), k  # BatchNorm statistics untouched
+    shared = get_model("gridnet", input_shape=(2, 32, 32), channels=[4, 8], head_hidden=[8],
+                       uncertainty_detach=False)
+    assert len(clip_groups(shared, torch.zeros(2, 2, 32, 32))) == 2  # the unc head is still apart
+    plain = get_model("gridnet", input_shape=(2, 32, 32), channels=[4, 8], head_hidden=[8], uncertainty="none")
+    assert len(clip_groups(plain, torch.zeros(2, 2, 32, 32))) == 1
