@@ -1,0 +1,94 @@
+# python -m gridodom.compare --config configs/benchmark.yaml [--out results] [--quick]
+# Every method on every benchmark of DESIGN.md; mirrors gridodom.compare.CompareConfig.
+out: results
+runs: runs/compare
+quick_max_steps: 40
+quick_benchmarks: [sim, freiburg-079]
+benchmarks:
+  - name: sim
+    description: "default simulated test split (worlds never seen in training), RPLidar-A2-like, 10 Hz"
+    data: data/sim-default
+    build: [data_tools.simulate, --config, configs/sim.yaml, --out, data/sim-default]
+    split: test
+    table2: true
+  - name: freiburg-079
+    description: "real CARMEN log, SICK 180 deg, near 10 Hz stream (reference = SLAM-corrected poses)"
+    data: data/carmen/freiburg-079
+    build: [data_tools.carmen, ../shared/data/carmen/freiburg-079-corrected.log.gz, --out, data/carmen/freiburg-079, --name, freiburg-079, --split, test]
+    split: test
+    table2: true
+  - name: intel
+    description: "real CARMEN log, keyframes up to ~1.5 m / ~80 deg apart (large-motion regime)"
+    data: data/carmen/intel
+    build: [data_tools.carmen, ../shared/data/carmen/intel-corrected.log.gz, --out, data/carmen/intel, --name, intel, --split, test]
+    split: test
+  - name: aces
+    description: "real CARMEN log, keyframes ~1 m apart (large-motion regime)"
+    data: data/carmen/aces
+    build: [data_tools.carmen, ../shared/data/carmen/aces-corrected.log.gz, --out, data/carmen/aces, --name, aces, --split, test]
+    split: test
+  - name: hard-corridor
+    description: "simulated long featureless corridor"
+    data: data/sim-hard-corridor
+    build: [data_tools.simulate, --config, configs/sim-hard-corridor.yaml, --out, data/sim-hard-corridor]
+  - name: hard-fastturn
+    description: "simulated fast turns (spinning in place at ~1.5 rad/s)"
+    data: data/sim-hard-fastturn
+    build: [data_tools.simulate, --config, configs/sim-hard-fastturn.yaml, --out, data/sim-hard-fastturn]
+  - name: hard-people
+    description: "simulated people walking through the scene"
+    data: data/sim-hard-people
+    build: [data_tools.simulate, --config, configs/sim-hard-people.yaml, --out, data/sim-hard-people]
+  - name: hard-fov180
+    description: "simulated 180 degree field of view"
+    data: data/sim-hard-fov180
+    build: [data_tools.simulate, --config, configs/sim-hard-fov180.yaml, --out, data/sim-hard-fov180]
+methods:
+  - name: gridnet
+    factory: gridodom.odometer:NetworkEstimator.from_checkpoint
+    args: {precision: auto}
+    checkpoint: runs/gridnet/best.pt
+    train: [gridodom.train]
+    benchmarks: [sim, freiburg-079, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+  - name: seed001
+    factory: gridodom.odometer:NetworkEstimator.from_checkpoint
+    args: {precision: auto}
+    checkpoint: runs/seed001/best.pt
+    train: [gridodom.train, --config, configs/seed001.yaml]
+    benchmarks: [sim, freiburg-079, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+  - name: scan1d
+    factory: baselines.scan1d:estimator_from_checkpoint
+    checkpoint: runs/scan1d/best.pt
+    train: [gridodom.train, --config, configs/scan1d.yaml]
+    benchmarks: [sim, freiburg-079, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+  - name: hybrid
+    factory: baselines.hybrid:hybrid_from_checkpoint
+    checkpoint: runs/gridnet/best.pt
+    train: [gridodom.train]
+    benchmarks: [sim, freiburg-079, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+  - name: csm-bnb
+    factory: baselines.methods:csm
+    args: {config: configs/csm.yaml}
+    benchmarks: [sim, freiburg-079, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+  - name: csm-exhaustive
+    factory: baselines.methods:csm
+    args: {config: configs/csm.yaml, overrides: [matcher.method=exhaustive]}
+    benchmarks: [sim]
+  - name: csm-bnb-wide
+    description: "the CSM with the +-2 m / +-45 deg window the keyframe logs need"
+    factory: baselines.methods:csm
+    args: {config: configs/csm.yaml, overrides: [matcher.linear_window_m=2.0, matcher.angular_window_deg=45.0, matcher.resolution_m=0.03], name: csm-bnb-wide}
+    benchmarks: [intel, aces]
+  - name: karto
+    factory: baselines.methods:karto
+    args: {config: configs/csm.yaml}
+    benchmarks: [sim, freiburg-079, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+  - name: zero-motion
+    factory: baselines.simple:ZeroMotion
+  - name: raw-odometry
+    factory: baselines.simple:RawOdometry
+skip_study:
+  benchmarks: [sim, freiburg-079]
+  skips: [1, 2, 4, 8]
+  methods: [gridnet, hybrid, csm-bnb, karto, zero-motion]
+  max_steps: 600

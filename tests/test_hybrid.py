@@ -1,0 +1,56 @@
+"""Hybrid: a noisy proposal plus a small exact window recovers the motion."""
+
+import numpy as np
+import pytest
+
+from baselines.csm.config import MatcherConfig
+from baselines.hybrid import HybridOdometry
+from gridodom import se2
+from gridodom.evaluation import Estimates, evaluate
+from tests.synthetic import make_sequence
+
+
+class NoisyProposal:
+    """Stands in for the network: reference motion plus a known error, honest covariance."""
+
+    name = "proposal"
+
+    def __init__(self, err=(0.03, -0.02, 0.0174533), fail=()):  # 1 deg
+        self.err, self.fail = np.asarray(err), set(fail)
+
+    def estimate(self, seq, prev, cur):
+        poses = se2.compose(se2.relative(seq.poses[prev], seq.poses[cur]), self.err)
+        cov = np.tile(np.diag([0.03**2, 0.03**2, np.radians(1.0) ** 2]), (len(prev), 1, 1))
+        ok = ~np.isin(cur, list(self.fail))
+        return Estimates(poses, cov, ok)
+
+
+def test_window_from_covariance_is_clipped():
+    h = HybridOdometry(NoisyProposal(), sigmas=3.0, min_window_m=0.05, max_window_m=0.2,
+                       min_window_deg=1.0, max_window_deg=6.0)
+    lin, ang = h.window(np.diag([0.02**2, 0.01**2, np.radians(1.0) ** 2]))
+    assert lin == pytest.approx(0.06) and ang == pytest.approx(3.0)
+    assert h.window(np.diag([1.0, 1.0, 1.0])) == (0.2, 6.0)
+    assert h.window(np.diag([1e-8, 1e-8, 1e-8])) == (0.05, 1.0)
+    assert h.window(np.full((3, 3), np.nan)) == (0.2, 6.0)
+
+
+def test_hybrid_removes_the_proposal_error():
+    seq = make_sequence(12, beams=360, seed=7)
+    matcher = MatcherConfig(resolution_m=0.02, sigma_m=0.03)
+    h = HybridOdometry(NoisyProposal(), matcher)
+    ev = evaluate(h, [seq], progress=False)
+    prop = evaluate(NoisyProposal(), [seq], progress=False)
+    assert prop.summary["rms_trans_m"] > 0.03
+    assert ev.summary["rms_trans_m"] < 0.01 and ev.summary["rms_rot_deg"] < 0.3
+    assert h.fallbacks == 0
+
+
+def test_hybrid_keeps_the_proposal_when_the_matcher_fails():
+    seq = make_sequence(6, beams=360, seed=7)
+    seq.ranges[3, 5:] = np.nan  # scan 3 has almost no returns: the matcher must fail
+    h = HybridOdometry(NoisyProposal(), MatcherConfig(resolution_m=0.03))
+    out = h.estimate(seq, np.array([2]), np.array([3]))
+    assert out.ok[0] and h.fallbacks == 1
+    expected = NoisyProposal().estimate(seq, np.array([2]), np.array([3])).poses
+    np.testing.assert_allclose(out.poses, expected)
