@@ -27,10 +27,13 @@ def csm(config: str = "configs/csm.yaml", overrides=(), name: str = ""):
     return est
 
 
-def karto(config: str = "configs/csm.yaml", overrides=()):
+def karto(config: str = "configs/csm.yaml", overrides=(), name: str = ""):
     """The Karto peer (extra ``peers``); ImportError when karto-scanmatcher is not installed."""
     from baselines.peers.karto import KartoOdometry, karto_available
 
     if not karto_available():
         raise ImportError("karto-scanmatcher is not installed (pip install -e '.[peers]')")
-    return KartoOdometry(_config(config, overrides).karto)
+    est = KartoOdometry(_config(config, overrides).karto)
+    if name:
+        est.name = name
+    return est

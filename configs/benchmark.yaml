@@ -17,6 +17,11 @@ benchmarks:
     build: [data_tools.carmen, ../shared/data/carmen/freiburg-079-corrected.log.gz, --out, data/carmen/freiburg-079, --name, freiburg-079, --split, test]
     split: test
     table2: true
+  - name: freiburg-079-last30
+    description: "the last 30 % of freiburg-079 (scans 3354-4790), never seen by the fine-tuned networks, which trained on the first 60 % and chose their epoch on the next 10 %"
+    data: data/carmen/freiburg-079-cut
+    build: [data_tools.carmen, ../shared/data/carmen/freiburg-079-corrected.log.gz, --out, data/carmen/freiburg-079-cut, --name, freiburg-079, --cut, "0.6,0.1,0.3"]
+    split: test
   - name: intel
     description: "real CARMEN log, keyframes up to ~1.5 m / ~80 deg apart (large-motion regime)"
     data: data/carmen/intel
@@ -45,11 +50,19 @@ benchmarks:
     build: [data_tools.simulate, --config, configs/sim-hard-fov180.yaml, --out, data/sim-hard-fov180]
 methods:
   - name: gridnet
+    description: "trained on the default simulator only (pairs within 0.5 m / 10 deg): on intel and aces most steps are outside its training range"
     factory: gridodom.odometer:NetworkEstimator.from_checkpoint
     args: {precision: auto}
     checkpoint: runs/gridnet/best.pt
     train: [gridodom.train]
-    benchmarks: [sim, freiburg-079, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+    benchmarks: [sim, freiburg-079, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+  - name: gridnet-ft
+    description: "gridnet fine-tuned on the first 60 % of freiburg-079 (configs/gridnet-finetune-freiburg.yaml)"
+    factory: gridodom.odometer:NetworkEstimator.from_checkpoint
+    args: {precision: auto, name: gridnet-ft}
+    checkpoint: runs/gridnet-ft-freiburg/best.pt
+    train: [gridodom.train, --config, configs/gridnet-finetune-freiburg.yaml]
+    benchmarks: [freiburg-079-last30, intel, aces]
   - name: seed001
     factory: gridodom.odometer:NetworkEstimator.from_checkpoint
     args: {precision: auto}
@@ -57,23 +70,33 @@ methods:
     train: [gridodom.train, --config, configs/seed001.yaml]
     benchmarks: [sim, freiburg-079, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: scan1d
-    factory: baselines.scan1d:estimator_from_checkpoint
+    factory: gridodom.odometer:NetworkEstimator.from_checkpoint
+    args: {precision: fp32}
     checkpoint: runs/scan1d/best.pt
     train: [gridodom.train, --config, configs/scan1d.yaml]
-    benchmarks: [sim, freiburg-079, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+    benchmarks: [sim, freiburg-079, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: hybrid
     factory: baselines.hybrid:hybrid_from_checkpoint
     checkpoint: runs/gridnet/best.pt
     train: [gridodom.train]
-    benchmarks: [sim, freiburg-079, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+    benchmarks: [sim, freiburg-079, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+  - name: hybrid-ft
+    description: "the hybrid with the fine-tuned gridnet as its proposal"
+    factory: baselines.hybrid:hybrid_from_checkpoint
+    args: {name: hybrid-ft}
+    checkpoint: runs/gridnet-ft-freiburg/best.pt
+    train: [gridodom.train, --config, configs/gridnet-finetune-freiburg.yaml]
+    benchmarks: [freiburg-079-last30]
   - name: csm-bnb
     factory: baselines.methods:csm
     args: {config: configs/csm.yaml}
-    benchmarks: [sim, freiburg-079, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+    benchmarks: [sim, freiburg-079, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: csm-exhaustive
     factory: baselines.methods:csm
-    args: {config: configs/csm.yaml, overrides: [matcher.method=exhaustive]}
+    description: "the reference search (same optimum as csm-bnb, see tests/test_csm_search.py), on the first 100 steps of each test sequence: about 0.2 s per pair"
+    args: {config: configs/csm.yaml, overrides: [matcher.method=exhaustive], name: csm-exhaustive}
     benchmarks: [sim]
+    max_steps: 100
   - name: csm-bnb-wide
     description: "the CSM with the +-2 m / +-45 deg window the keyframe logs need"
     factory: baselines.methods:csm
@@ -82,7 +105,12 @@ methods:
   - name: karto
     factory: baselines.methods:karto
     args: {config: configs/csm.yaml}
-    benchmarks: [sim, freiburg-079, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+    benchmarks: [sim, freiburg-079, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+  - name: karto-wide
+    description: "the Karto peer with a +-2 m / +-45 deg search for the keyframe logs"
+    factory: baselines.methods:karto
+    args: {config: configs/csm.yaml, overrides: [karto.search_size_m=4.0, karto.coarse_angle_offset_deg=45.0, karto.resolution_m=0.03], name: karto-wide}
+    benchmarks: [intel, aces]
   - name: zero-motion
     factory: baselines.simple:ZeroMotion
   - name: raw-odometry

@@ -1,6 +1,7 @@
 # The default run (= the TrainRoot defaults; `python -m gridodom.train` with no arguments):
 # gridnet on the default simulated data set (built with configs/sim.yaml when missing),
-# about 12-15 minutes on 2 CPU cores with bf16 autocast, then evaluated on the test split.
+# about 12 minutes on 2 idle CPU cores with bf16 autocast (~440 training pairs/s), then evaluated
+# on the test split.
 grid:
   size_cells: 224  # cells per side of each scan's grid (the first paper: 224)
   span_m: 15.0  # metres per side, robot at the centre (the first paper: 15 m)
@@ -23,7 +24,7 @@ train:
   name: gridnet  # run folder runs/<name>
   out_dir: runs  # parent folder of runs
   seed: 0  # weights, pair order, augmentation
-  epochs: 6  # passes of pairs_per_epoch pairs
+  epochs: 10  # passes of pairs_per_epoch pairs
   pairs_per_epoch: 30000  # pairs per epoch (0 = every pair once)
   batch_size: 64  # global batch
   lr: 0.001  # peak learning rate (AdamW)

@@ -5,7 +5,6 @@
 # Paper-faithful options (model.args is a free mapping: --set replaces it whole, the builder's
 # defaults fill the rest):
 #   --set 'model.args={uncertainty: none, target_scaling: paper}' --set train.loss=l1
-#   (target_scaling: paper needs `python -m baselines.scan1d train ...` until gridodom.train honours it)
 # the paper's 4x augmentation = pairs of gap 1 and 2 (the odd and even subsequences) x reversed order:
 #   --set data.max_gap_frames=2 --set augment.swap_prob=0.5 --set augment.rotate_deg=0
 #   --set augment.beam_dropout=0

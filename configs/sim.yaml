@@ -1,6 +1,6 @@
 # The default simulated data set (DESIGN.md, "Benchmarks: sim").
-# Sized for the default training on 2 CPU cores: 14 training trajectories of
-# 400-600 scans (~7,000 consecutive pairs) in four kinds of world, 3 val and
+# Sized for the default training on 2 CPU cores: 24 training trajectories of
+# 400-600 scans (~11,000 consecutive pairs) in four kinds of world, 3 val and
 # 4 test trajectories, each in a world of its own, so the splits share no
 # world. RPLidar-A2-like sensor at 10 Hz; steps of ~0.02-0.1 m and up to
 # ~9 deg, inside the network's 0.5 m / 10 deg. Builds in well under a minute:
@@ -9,7 +9,7 @@ seed: 0
 dataset:
   name: sim
   description: "default simulated data set: apartments, offices, warehouses, halls; RPLidar A2 at 10 Hz"
-  train: {trajectories: 14, scans: [400, 600]}
+  train: {trajectories: 24, scans: [400, 600]}
   val: {trajectories: 3, scans: [400, 600]}
   test: {trajectories: 4, scans: [400, 600]}
 world:

@@ -649,14 +649,46 @@ def read_carmen(path, lenient: bool = False, name: str | None = None, *,
                     t, sensor, poses, odometry, extra)
 
 
+def cut_sequence(seq, fractions) -> list[tuple]:
+    """``seq`` cut in time into consecutive (train, val, test) chunks of the given fractions.
+
+    ``fractions`` are three numbers >= 0 that sum to 1 (e.g. 0.6, 0.1, 0.3: the
+    first 60 % to train on, the next 10 % to select a model on, the last 30 %
+    to test on). Chunks of fraction 0 are left out; the others are named
+    ``<name>-train`` etc. and keep at least two scans each.
+    """
+    f = np.asarray(fractions, np.float64).reshape(-1)
+    if len(f) != 3 or not np.all(np.isfinite(f)) or np.any(f < 0) or abs(f.sum() - 1.0) > 1e-6:
+        raise ValidationError(f"cut fractions must be three numbers >= 0 summing to 1 (train, val, test), "
+                              f"got {list(fractions)}")
+    edges = np.round(np.concatenate([[0.0], np.cumsum(f)]) * len(seq)).astype(int)
+    edges[-1] = len(seq)
+    out = []
+    for split, a, b, frac in zip(("train", "val", "test"), edges[:-1], edges[1:], f):
+        if frac == 0:
+            continue
+        if b - a < 2:
+            raise ValidationError(f"cut {list(fractions)}: the {split} chunk of {seq.name!r} ({len(seq)} scans) "
+                                  f"would hold {b - a} scan(s); it needs at least 2")
+        out.append((seq.subset(slice(a, b), name=f"{seq.name}-{split}"), split))
+    return out
+
+
 def import_carmen(path, out, split: str = "test", name: str | None = None, lenient: bool = False,
-                  **read_kwargs) -> Dataset:
-    """Read a CARMEN log and write it as a one-sequence dataset folder at ``out``."""
+                  cut=None, **read_kwargs) -> Dataset:
+    """Read a CARMEN log and write it as a dataset folder at ``out``.
+
+    One sequence in ``split``, or with ``cut=(train, val, test)`` fractions the
+    log cut in time into consecutive chunks, one per split (``cut_sequence``).
+    """
     if split not in SPLITS:
         raise ValidationError(f"split {split!r} not in {SPLITS}")
     seq = read_carmen(path, lenient=lenient, name=name, **read_kwargs)
-    return write_dataset(out, [(seq, split)], description=f"CARMEN log {Path(path).name}",
-                         source={"reader": "data_tools.carmen", "log": str(path), "lenient": lenient})
+    items = [(seq, split)] if cut is None else cut_sequence(seq, cut)
+    source = {"reader": "data_tools.carmen", "log": str(path), "lenient": lenient}
+    if cut is not None:
+        source["cut"] = [float(c) for c in cut]
+    return write_dataset(out, items, description=f"CARMEN log {Path(path).name}", source=source)
 
 
 # ---------------------------------------------------------------------------- command line
@@ -671,14 +703,26 @@ def main(argv=None) -> int:
     p.add_argument("--lenient", action="store_true", help="skip malformed lines instead of failing")
     p.add_argument("--laser-type", default=None, choices=LASER_TYPES, help="laser message to read")
     p.add_argument("--max-range", type=float, default=None, help="override the no-return limit (m)")
+    p.add_argument("--cut", default=None, metavar="TRAIN,VAL,TEST",
+                   help="cut the log in time into consecutive train/val/test chunks of these fractions "
+                        "(e.g. 0.6,0.1,0.3); --split is then ignored")
     args = p.parse_args(argv)
+    cut = None
+    if args.cut is not None:
+        try:
+            cut = [float(v) for v in args.cut.split(",")]
+        except ValueError:
+            p.error(f"--cut: expected three comma-separated fractions, got {args.cut!r}")
     ds = import_carmen(args.log, args.out, split=args.split, name=args.name, lenient=args.lenient,
-                       laser_type=args.laser_type, max_range_m=args.max_range)
+                       laser_type=args.laser_type, max_range_m=args.max_range, cut=cut)
     from data_tools.inspect import format_table, summarize
 
+    rows = []
+    for split in SPLITS:
+        rows += [summarize(ds.load(n), split) for n in ds.names(split)]
     seq = ds.load(ds.names()[0])
-    print(f"wrote {args.out} ({seq.name}, split {args.split})")
-    print(format_table([summarize(seq, args.split)]), end="")
+    print(f"wrote {args.out} ({', '.join(f'{r}' for r in ds.names())})")
+    print(format_table(rows), end="")
     e = seq.extra
     print(f"laser: {e['laser_message']}, max range {seq.sensor.max_range_m:g} m "
           f"({e['max_range']['beams_at_or_above']} beams at or above), "

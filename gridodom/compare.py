@@ -69,6 +69,7 @@ class MethodSpec:
     train: list[str] = field(default_factory=list)  # `python -m ...` arguments that make the checkpoint
     benchmarks: list[str] = field(default_factory=list)  # only on these benchmarks (empty: all)
     description: str = ""
+    max_steps: int | None = None  # at most N steps per sequence (a slow reference method); its row says so
 
 
 @dataclass
@@ -297,6 +298,35 @@ def plot_skip_study(path: Path, study: dict[str, dict[str, list[tuple[float, dic
     atomic_write_bytes(path, _png(fig))
 
 
+def _min_steps(a: int | None, b: int | None) -> int | None:
+    return b if a is None else a if b is None else min(a, b)
+
+
+def _runs_on(m: MethodSpec, b: BenchmarkSpec) -> bool:
+    return not ((b.methods and m.name not in b.methods) or (m.benchmarks and b.name not in m.benchmarks))
+
+
+HEADLINE_COLUMNS = (
+    ("method", "method"), ("rms_trans_m", "RMS m"), ("rms_rot_deg", "RMS deg"), ("fail_rate", "fail"),
+    ("seg10_trans_pct", "seg10 %"), ("seg10_rot_deg_per_m", "seg10 deg/m"), ("end_trans_m", "end m"),
+    ("end_pct", "end %"), ("nees_mean", "NEES"), ("ms_per_pair", "ms/pair"),
+)
+
+
+def headline_markdown(results: dict[str, list[dict]], benches: list[BenchmarkSpec], provenance: str) -> str:
+    """One short table per benchmark: the figures that answer "which drifts least, at what cost?"."""
+    parts = ["# Headline: every method on every benchmark\n\n", provenance, "\n\n",
+             "Per-step RMS error, failure rate, 10 m segment drift (translation % of distance, heading deg per m), "
+             "end-of-trajectory error (m and % of path), mean NEES (3 = calibrated) and time per pair. "
+             "Full tables (MAE, 2/5/20 m segments, coverage, pairs/s, parameters) are in each benchmark's file.\n"]
+    for b in benches:
+        if b.name not in results:
+            continue
+        parts.append(f"\n## {b.name}\n\n{b.description}\n\n")
+        parts.append(table_markdown(results[b.name], HEADLINE_COLUMNS))
+    return "".join(parts)
+
+
 def _mean_step_m(sequences, skip: int, max_steps) -> float:
     lens = []
     for s in sequences:
@@ -318,8 +348,16 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
     if len(methods) != len(cfg.methods):
         raise ConfigError("method names in the config must be unique")
     benches = [b for b in cfg.benchmarks if not (quick and cfg.quick_benchmarks and b.name not in cfg.quick_benchmarks)]
+    data: dict[str, Path | GridodomError] = {}
+    for b in benches:  # data first: a method's training may need a benchmark's data (fine-tuning)
+        try:
+            data[b.name] = ensure_data(b, log)
+        except GridodomError as e:
+            data[b.name] = e
     built: dict[str, tuple] = {}
     for m in cfg.methods:
+        if not any(_runs_on(m, b) for b in benches):
+            continue  # only build (and train) what the selected benchmarks use
         built[m.name] = build_method(m, allow_train, log)
         if built[m.name][1]:
             log(f"{m.name}: absent ({built[m.name][1]})")
@@ -330,8 +368,9 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
     index = ["# Benchmark results\n", provenance + "\n"]
     for b in benches:
         try:
-            path = ensure_data(b, log)
-            seqs = load_sequences([path], b.split)
+            if isinstance(data[b.name], GridodomError):
+                raise data[b.name]
+            seqs = load_sequences([data[b.name]], b.split)
         except GridodomError as e:
             log(f"benchmark {b.name} skipped: {e}")
             index.append(f"- {b.name}: skipped ({e})\n")
@@ -339,25 +378,27 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
         max_steps = cfg.quick_max_steps if quick else b.max_steps
         rows, per_seq, trajs = [], {}, {}
         for name, m in methods.items():
-            if (b.methods and name not in b.methods) or (m.benchmarks and b.name not in m.benchmarks):
+            if not _runs_on(m, b):
                 continue
             est, why = built[name]
             if est is None:
                 rows.append({"method": name, "absent": why})
                 continue
             log(f"== {b.name}: {name}")
+            m_steps = _min_steps(max_steps, m.max_steps)
             try:
-                ev = evaluate(est, seqs, b.skip, max_steps, progress=True, log=log)
+                ev = evaluate(est, seqs, b.skip, m_steps, progress=True, log=log)
             except Exception as e:  # noqa: BLE001
                 traceback.print_exc()
                 rows.append({"method": name, "absent": f"evaluation failed: {type(e).__name__}: {e}"})
                 continue
             write_evaluation(runs / b.name / name, ev, seqs, {"method": to_dict(m), "benchmark": to_dict(b)},
-                             skip=b.skip, max_steps=max_steps, plots=False)
-            rows.append(_row(name, ev.summary, est))
+                             skip=b.skip, max_steps=m_steps, plots=False)
+            rows.append(_row(name if m_steps == max_steps else f"{name} (first {m_steps} steps)", ev.summary, est))
             per_seq[name] = ev.rows
-            for r in ev.results:
-                trajs.setdefault(r.name, {})[name] = r.est_poses()
+            if m_steps == max_steps:  # overlays only for methods run on the whole benchmark
+                for r in ev.results:
+                    trajs.setdefault(r.name, {})[name] = r.est_poses()
         results[b.name] = rows
         heading = f"# {b.name}: {b.description}\n\n{provenance} Split `{b.split}`, skip {b.skip}, " \
                   f"max steps {max_steps or 'all'}; {len(seqs)} sequence(s), " \
@@ -387,7 +428,9 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
         if b is None:
             continue
         try:
-            seqs = load_sequences([ensure_data(b, log)], b.split)
+            if isinstance(data[b.name], GridodomError):
+                raise data[b.name]
+            seqs = load_sequences([data[b.name]], b.split)
         except GridodomError as e:
             log(f"skip study {bname} skipped: {e}")
             continue
@@ -395,12 +438,13 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
         for name, (est, _) in built.items():
             if est is None or (st.methods and name not in st.methods):
                 continue
-            if (b.methods and name not in b.methods) or (methods[name].benchmarks and bname not in methods[name].benchmarks):
+            if not _runs_on(methods[name], b):
                 continue
             for k in st.skips:
                 log(f"== skip study {bname}: {name}, skip {k}")
                 try:
-                    ev = evaluate(est, seqs, k, max_steps, progress=True, log=log)
+                    ev = evaluate(est, seqs, k, _min_steps(max_steps, methods[name].max_steps), progress=True,
+                                  log=log)
                 except Exception as e:  # noqa: BLE001
                     log(f"{name} skip {k} failed: {e}")
                     continue
@@ -415,6 +459,10 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
         index.append("- [frame-skip](frame-skip.md): every 1, 2, 4, 8 scans\n")
         if cfg.plots:
             plot_skip_study(out / "frame-skip.png", study)
+    if results:
+        atomic_write_text(out / "headline.md", headline_markdown(results, benches, provenance))
+        index.insert(2, "- [headline](headline.md): per-step error, 10 m segment drift, end error and speed of "
+                        "every method on every benchmark\n")
     atomic_write_text(out / "index.md", "".join(index))
     save_config(out / "benchmark-config.yaml", cfg)
     atomic_write_json(out / "summary.json", {"provenance": provenance, "machine": machine, "benchmarks": results,

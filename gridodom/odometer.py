@@ -124,7 +124,7 @@ class NetworkEstimator:
             enc = encoder
         cal = ckpt["calibration"]
         return cls(model, enc, ckpt["scaling"]["mean"], ckpt["scaling"]["std"],
-                   cal.get("cov_scale", 1.0), cal.get("cov_const"), name=ckpt["model"]["name"],
+                   cal.get("cov_scale", 1.0), cal.get("cov_const"), name=kw.pop("name", None) or ckpt["model"]["name"],
                    device=device, precision=precision, batch_size=batch_size, **kw)
 
     # ------------------------------------------------------------------ raw network

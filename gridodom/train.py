@@ -115,7 +115,7 @@ class TrainConfig:
     name: str = "gridnet"  # run folder <out_dir>/<name> (a numbered suffix is added if it exists)
     out_dir: str = "runs"  # parent folder of runs
     seed: int = 0  # seeds weights, pair order and augmentation
-    epochs: int = 6  # passes of pairs_per_epoch pairs
+    epochs: int = 10  # passes of pairs_per_epoch pairs
     pairs_per_epoch: int = 30000  # pairs per epoch (0 = every training pair once)
     batch_size: int = 64  # global batch (split over ranks when distributed)
     lr: float = 1e-3  # peak learning rate (AdamW)
@@ -131,6 +131,7 @@ class TrainConfig:
     log_every_steps: int = 25  # training loss averaged over N steps in train_log.csv
     eval_precision: str = "auto"  # inference for validation/test: fp32 | bf16 | auto
     eval_test: bool = True  # evaluate the best checkpoint on the test split at the end
+    init_from: str = ""  # checkpoint (or run folder) whose weights and target scaling start a new run (fine-tuning)
     score_lever_m: float = 2.0  # val score = rms_trans_m + lever * rms_rot_rad (picks the best checkpoint)
     progress: bool = True  # progress bar
 
@@ -495,9 +496,19 @@ def train(cfg: TrainRoot, resume=None, log=print, stop_after_step: int | None = 
         check_same_model(ckpt, model_rec, encoder.to_dict(), ckpt["path"])
         t_mean = np.asarray(ckpt["scaling"]["mean"], np.float64)
         t_std = np.asarray(ckpt["scaling"]["std"], np.float64)
+    init = None
+    if ckpt is None and cfg.train.init_from:
+        p = Path(cfg.train.init_from)
+        init = load_checkpoint(p / "best.pt" if p.is_dir() else p)
+        check_same_model(init, model_rec, encoder.to_dict(), f"train.init_from {init['path']}")
     torch.manual_seed(cfg.train.seed)
     model = get_model(cfg.model.name, **model_rec["args"])
-    if ckpt is None:
+    if init is not None:  # fine-tuning: the weights only make sense with the scaling they learned
+        model.load_state_dict(init["state_dict"])
+        t_mean = np.asarray(init["scaling"]["mean"], np.float64)
+        t_std = np.asarray(init["scaling"]["std"], np.float64)
+        say(f"weights and target scaling from {init['path']} (trained {init.get('step')} steps)")
+    elif ckpt is None:
         t_mean, t_std = target_scaling(model, pairs, augment, cfg.train.seed)
     if cfg.train.loss != "l1" and model.uncertainty == "none":
         raise ConfigError(f"train.loss={cfg.train.loss!r} needs an uncertainty head; model "

@@ -19,7 +19,7 @@ from data_tools.carmen import (
     saturation_value,
 )
 from gridodom import se2
-from gridodom.errors import DataFormatError
+from gridodom.errors import DataFormatError, ValidationError
 from gridodom.io import load_dataset
 
 CARMEN_DIR = Path(__file__).resolve().parents[2] / "shared" / "data" / "carmen"
@@ -311,6 +311,27 @@ def test_import_and_cli(tmp_path, capsys):
 
     assert run_main(carmen.main, [str(tmp_path / "missing.log"), "--out", str(tmp_path / "x")]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+def test_cut_into_consecutive_splits(tmp_path, capsys):
+    lines = []
+    for k in range(10):
+        lines += [flaser([1.0, 2.0, 3.0, 4.0], (0.1 * k, 0.0, 0.0), t=float(k)), odom((0.1 * k, 0.0, 0.0), 0)]
+    log = write(tmp_path, lines, "ten.log")
+    with pytest.raises(ValidationError, match="val chunk"):
+        import_carmen(log, tmp_path / "bad", name="ten", cut=(0.6, 0.1, 0.3))
+    ds = import_carmen(log, tmp_path / "ds", name="ten", cut=(0.5, 0.2, 0.3))
+    parts = {s: ds.load(ds.names(s)[0]) for s in ("train", "val", "test")}
+    assert ds.names() == ["ten-train", "ten-val", "ten-test"]
+    assert [len(parts[s]) for s in ("train", "val", "test")] == [5, 2, 3]
+    np.testing.assert_allclose(np.concatenate([parts[s].poses[:, 0] for s in ("train", "val", "test")]),
+                               0.1 * np.arange(10), atol=1e-12)  # in time order, nothing lost or repeated
+    for bad in ((0.5, 0.5), (0.7, 0.2, 0.2), (-0.1, 0.6, 0.5)):
+        with pytest.raises(ValidationError, match="cut fractions"):
+            import_carmen(log, tmp_path / "bad2", cut=bad)
+    assert carmen.main([str(log), "--out", str(tmp_path / "cli"), "--name", "ten", "--cut", "0.5,0,0.5"]) == 0
+    assert load_dataset(tmp_path / "cli").names() == ["ten-train", "ten-test"]
+    assert "ten-test" in capsys.readouterr().out
 
 
 # ---------------------------------------------------------------------------- the real logs

@@ -51,3 +51,37 @@ def test_compare_writes_tables_and_marks_absent(tmp_path):
     summary = json.loads((tmp_path / "results" / "summary.json").read_text())
     assert {r["skip"] for r in summary["skip_study"]} == {1, 2}
     assert yaml.safe_load((tmp_path / "results" / "benchmark-config.yaml").read_text())["benchmarks"][0]["name"] == "tiny"
+
+
+def test_compare_builds_data_first_caps_slow_methods_and_writes_the_headline(tmp_path):
+    from gridodom.io import load_dataset
+
+    src = tmp_path / "src"
+    write_dataset(src, [(make_sequence(20, beams=90, seed=3, name="r"), "test")])
+    built = tmp_path / "built"
+    cfg = from_dict(CompareConfig, {
+        "out": str(tmp_path / "results"), "runs": str(tmp_path / "runs"),
+        "benchmarks": [
+            {"name": "b1", "data": str(built), "description": "copied"},
+            {"name": "unused", "data": str(tmp_path / "nowhere")},
+        ],
+        "methods": [
+            {"name": "zero-motion", "factory": "baselines.simple:ZeroMotion", "benchmarks": ["b1"]},
+            {"name": "zero-short", "factory": "baselines.simple:ZeroMotion", "benchmarks": ["b1"], "max_steps": 5},
+            {"name": "never", "factory": "baselines.simple:Nope", "benchmarks": ["elsewhere"]},
+        ],
+    })
+    import shutil
+
+    shutil.copytree(src, built)
+    logs = []
+    res = compare(cfg, allow_train=False, log=lambda *a: logs.append(" ".join(map(str, a))))
+    rows = {r["method"]: r for r in res["b1"]}
+    assert rows["zero-motion"]["steps"] == 19
+    assert rows["zero-short (first 5 steps)"]["steps"] == 5
+    assert not any(line.startswith("never") for line in logs)  # unused by every benchmark: not even built
+    assert "unused" not in res  # a benchmark whose data is missing is skipped, not fatal
+    head = (tmp_path / "results" / "headline.md").read_text()
+    assert "## b1" in head and "| zero-short (first 5 steps) |" in head and "seg10 %" in head
+    assert "headline.md" in (tmp_path / "results" / "index.md").read_text()
+    assert load_dataset(built).names("test") == ["r"]

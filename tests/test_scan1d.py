@@ -14,12 +14,10 @@ import numpy as np
 import pytest
 import torch
 
-import baselines.scan1d as scan1d_pkg
 from baselines.scan1d import (
     PAPER_TARGET_STD,
     Bins1DEncoder,
     fixed_target_scaling,
-    train_with_scaling,
 )
 from baselines.scan1d.model import trunk_length
 from gridodom import se2
@@ -29,7 +27,7 @@ from gridodom.errors import ConfigError, ValidationError
 from gridodom.io import write_dataset
 from gridodom.models import count_parameters, get_model, model_entry
 from gridodom.pairs import Augment, PairSet, augment_labels, consecutive_pairs
-from gridodom.train import TrainRoot
+from gridodom.train import TrainRoot, train
 from tests.synthetic import make_sequence
 
 DEG = np.pi / 180
@@ -244,7 +242,7 @@ def test_tiny_run_trains_evaluates_streams_and_exports(tiny_data, tmp_path):
     from gridodom.export import check_onnx, export_onnx
     from gridodom.odometer import Odometer
 
-    res = train_with_scaling(_cfg(tiny_data, tmp_path), log=lambda *a: None)
+    res = train(_cfg(tiny_data, tmp_path), log=lambda *a: None)
     ckpt = load_checkpoint(res.best)
     assert ckpt["model"]["name"] == "scan1d" and ckpt["model"]["plugin"] == "baselines.scan1d"
     assert ckpt["model"]["args"]["input_shape"] == [2, 360] and ckpt["parameters"] == 98_089
@@ -270,22 +268,20 @@ def test_tiny_run_trains_evaluates_streams_and_exports(tiny_data, tmp_path):
 
 
 def test_paper_scaling_run_stores_its_scaling(tiny_data, tmp_path):
-    from baselines.scan1d.__main__ import main
     from gridodom.checkpoint import load_checkpoint
+    from gridodom.train import main
 
-    original = PairSet.label_stats
-    argv = ["train", "--config", str(CONFIG)]
+    argv = ["--config", str(CONFIG)]
     # model.args is a free mapping: --set replaces it whole (the builder's defaults fill the rest)
     for s in _overrides(tiny_data, tmp_path, "model.args={target_scaling: paper, uncertainty: none, circular: true}",
                         "train.loss=l1", "train.eval_test=false"):
         argv += ["--set", s]
     assert main(argv) == 0
-    assert PairSet.label_stats is original  # the workaround is undone after the run
     ckpt = load_checkpoint(tmp_path / "scan1d" / "best.pt")
     assert ckpt["scaling"] == {"mean": [0.0, 0.0, 0.0], "std": list(PAPER_TARGET_STD)}
     assert ckpt["parameters"] == 96_547
-    with pytest.raises(ConfigError, match="target_scaling"):
-        scan1d_pkg.paper_scaling_for(_cfg(tiny_data, tmp_path, "model.args={target_scaling: mm}"))
+    with pytest.raises((ConfigError, ValueError), match="target_scaling"):
+        train(_cfg(tiny_data, tmp_path, "model.args={target_scaling: mm}"), log=lambda *a: None)
 
 
 

@@ -100,6 +100,25 @@ def test_resume_refuses_a_different_grid(tiny_data, tmp_path):
         resolve_config(TINY, resume=cut.run_dir)
 
 
+def test_init_from_starts_with_the_checkpoints_weights_and_scaling(tiny_data, tmp_path):
+    quiet = lambda *a: None  # noqa: E731
+    base = train(tiny_cfg(tiny_data, tmp_path / "a", "train.epochs=1", "train.eval_test=false"), log=quiet)
+    src = load_checkpoint(base.best)
+    # zero learning rate: the fine-tuned run must keep the source weights and scaling exactly
+    ft = train(tiny_cfg(tiny_data, tmp_path / "b", f"train.init_from={base.run_dir}", "train.epochs=1",
+                        "train.lr=0", "train.min_lr=0", "train.weight_decay=0", "train.eval_test=false"),
+               log=quiet)
+    got = load_checkpoint(ft.last)
+    assert got["scaling"] == src["scaling"]
+    for k, v in src["state_dict"].items():
+        if "running_" not in k and "num_batches" not in k:  # BatchNorm statistics move without the lr
+            assert torch.equal(got["state_dict"][k], v), k
+    assert load_config(TrainRoot, ft.run_dir / "config.yaml").train.init_from == str(base.run_dir)
+    with pytest.raises(CheckpointError, match="size_cells"):
+        train(tiny_cfg(tiny_data, tmp_path / "c", f"train.init_from={base.best}", "grid.size_cells=96"),
+              log=quiet)
+
+
 def test_seed001_trains_with_l1_and_gets_a_constant_covariance(tiny_data, tmp_path):
     args = ["model.name=seed001", "model.args={channels: [4, 8, 8], fc: [16, 4]}", "train.epochs=1"]
     with pytest.raises(ConfigError, match="uncertainty head"):

@@ -6,9 +6,8 @@
     network + covariance), for a fresh model (random weights time the same)
     or ``--checkpoint C``.
 
-``python -m baselines.scan1d train [gridodom.train arguments]``
-    ``gridodom.train`` with the target scaling of ``model.args.target_scaling``
-    ("paper": metres and degrees / 100), until the trainer honours it itself.
+Training, evaluation, streaming and export go through the project's commands
+(``python -m gridodom.train --config configs/scan1d.yaml`` and so on).
 """
 
 from __future__ import annotations
@@ -98,29 +97,9 @@ def _bench_main(argv) -> int:
     return 0
 
 
-def _train_main(argv) -> int:
-    from baselines.scan1d import _fixed_label_stats, paper_scaling_for
-    from gridodom import train as gtrain
-
-    p = argparse.ArgumentParser(add_help=False)
-    p.add_argument("--config", default=None)
-    p.add_argument("--set", dest="overrides", action="append", default=[])
-    p.add_argument("--resume", default=None)
-    known, _ = p.parse_known_args(argv)
-    if known.resume is not None:  # a resumed run takes its scaling from the checkpoint
-        return gtrain.main(argv)
-    cfg = gtrain.resolve_config(known.config, known.overrides)
-    fixed = paper_scaling_for(cfg)
-    if fixed is None:
-        return gtrain.main(argv)
-    print(f"target scaling 'paper': mean {fixed[0].tolist()}, std {fixed[1].tolist()} (m, m, rad)")
-    with _fixed_label_stats(*fixed):
-        return gtrain.main(argv)
-
-
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    commands = {"bench": _bench_main, "train": _train_main}
+    commands = {"bench": _bench_main}
     if not argv or argv[0] not in commands:
         print(__doc__, file=sys.stderr)
         return 2

@@ -33,8 +33,8 @@ Target scaling (``target_scaling``): the project's outputs are standardised
 with the training set's mean / std ("standard"); the paper's best scaling
 ("paper") is translation in metres and rotation in degrees / 100, i.e. a
 fixed mean 0 and std ``(1 m, 1 m, 100 deg)``. The model records the choice
-(``model.fixed_target_scaling()``); the trainer must use it instead of its
-statistics (until it does: ``baselines.scan1d.train_with_scaling``).
+(``model.target_scaling``, ``model.fixed_target_scaling()``) and
+``gridodom.train`` uses it instead of its statistics.
 """
 
 from __future__ import annotations
