@@ -105,3 +105,19 @@ def test_bad_input_raises():
         build_likelihood_field(np.full((2, 2), np.nan), 0.05, 0.05)
     with pytest.raises(ValidationError, match="too large"):
         build_likelihood_field(np.array([[0.0, 0.0], [500.0, 500.0]]), 0.01, 0.05)
+
+
+def test_box_max_levels_against_brute_force():
+    from baselines.csm.lookup import box_max_levels
+
+    rng = np.random.default_rng(2)
+    for shape in [(13, 9), (4, 30), (30, 3), (1, 1)]:
+        t = rng.integers(0, 1000, size=shape).astype(np.uint16)
+        for reuse in (False, True):
+            lev, sizes = box_max_levels(t, [3, 5, 12, 24, 40], reuse)
+            assert sizes[0] == 1 and set([3, 5, 12, 24, 40]) <= set(sizes.tolist())
+            assert np.all(np.diff(sizes) > 0) and np.all(sizes[1:] <= 2 * sizes[:-1])
+            for i, n in enumerate(sizes):
+                for r in range(shape[0]):
+                    for c in range(shape[1]):
+                        assert lev[i, r, c] == t[r:r + n, c:c + n].max()

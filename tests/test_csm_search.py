@@ -7,6 +7,7 @@ from baselines.csm.lookup import QMAX, build_likelihood_field, max_pyramid
 from baselines.csm.search import (
     auto_angular_step,
     best_of_volume,
+    box_max,
     branch_and_bound,
     discretize,
     exhaustive_scores,
@@ -30,6 +31,9 @@ def _both(ref, qry, **kw):
     ex = best_of_volume(vol)
     pyr = max_pyramid(f.table, w.pyramid_depth)
     bb = branch_and_bound(pyr, qry, w, f)
+    # the per-size boxes with per-range-class blur (what match uses) find the same optimum
+    bx = branch_and_bound(box_max(f, w), qry, w, f)
+    assert bx[:2] == bb[:2]
     return w, f, vol, pyr, cells, ex, bb, qry
 
 
@@ -156,6 +160,10 @@ def test_collected_leaves_match_volume():
     assert ok_a and ok_b and len(a) > 1
     key = lambda x: sorted(map(tuple, x.tolist()))  # noqa: E731
     assert key(a) == key(b)
+    # the box levels, one pass or two (first the optimum, then the leaves): the same optimum and leaves
+    for two_pass in (False, True):
+        best, idx, _, c, ok_c = branch_and_bound(box_max(f, w), q, w, f, margin, 10**6, two_pass)
+        assert (best, idx) == ex and ok_c and key(c) == key(a)
     # too many to keep: flagged incomplete, and the optimum is still exact
     best, idx, _, _, complete = branch_and_bound(pyr, q, w, f, margin, len(a) - 1)
     assert not complete and (best, idx) == ex

@@ -6,6 +6,7 @@ augmentation, and a tiny run through the project's trainer, evaluator,
 streaming odometer and exporter.
 """
 
+import importlib.util
 import json
 import math
 from pathlib import Path
@@ -263,6 +264,8 @@ def test_tiny_run_trains_evaluates_streams_and_exports(tiny_data, tmp_path):
     assert pose.shape == (3,) and np.all(np.isfinite(pose))
     assert np.all(np.linalg.eigvalsh(cov) > 0)  # three chained steps: a proper covariance
 
+    if importlib.util.find_spec("onnx") is None or importlib.util.find_spec("onnxruntime") is None:
+        return  # without the export extra; the ONNX check runs where it is installed
     onnx_path = export_onnx(res.best, tmp_path / "scan1d.onnx")
     assert onnx_path.is_file() and check_onnx(res.best, onnx_path) < 1e-4
 

@@ -2,6 +2,9 @@
 
 For scan pairs (i, i + skip) of one sequence and a few search settings, times
 a whole ``match`` (field, search, covariance, refinement) with each search,
+then the searches alone on the same field (``search_only``: the exhaustive
+volume vs the max-pooled levels plus the branch and bound that collects the
+covariance's leaves),
 checks that both pick the same lattice cell with the same score, times the
 Karto peer at the same window and resolution, and measures the exhaustive
 kernel's throughput: candidate poses x query points scored per second.
@@ -15,13 +18,20 @@ import time
 
 import numpy as np
 
+from baselines.csm import covariance as cv
 from baselines.csm.config import CSMConfig, MatcherConfig
 from baselines.csm.lookup import build_likelihood_field
 from baselines.csm.matcher import match, scan_points
-from baselines.csm.search import discretize, exhaustive_scores, search_window
+from baselines.csm.search import (
+    box_max,
+    branch_and_bound,
+    discretize,
+    exhaustive_scores,
+    search_window,
+)
 from gridodom.scan import Sequence
 
-__all__ = ["SCENARIOS", "run_bench", "bench_table", "kernel_throughput"]
+__all__ = ["SCENARIOS", "run_bench", "bench_table", "kernel_throughput", "search_only"]
 
 # label -> matcher overrides; sigma one cell, the refinement off: the search is timed
 SCENARIOS = {
@@ -68,6 +78,36 @@ def kernel_throughput(seq: Sequence, pairs, cfg: MatcherConfig) -> tuple[float, 
     if secs <= 0:
         return float("nan"), float("nan")
     return points / secs, entries / secs
+
+
+def search_only(seq: Sequence, pairs, cfg: MatcherConfig) -> tuple[float, float, bool]:
+    """The searches alone, on the same field: (exhaustive s, branch and bound s, same optimum and leaves).
+
+    Exhaustive: discretisation + every candidate's score (the volume). Branch and bound: the max-pooled
+    levels + the search that also collects the covariance's leaves (what ``match`` runs). Not timed:
+    the field (shared), the covariance and everything else of ``match``.
+    """
+    te, tb, same = 0.0, 0.0, True
+    drop = cv.score_drop(cfg.covariance_beta, cfg.covariance_truncation)
+    for n, (i, j) in enumerate([pairs[0]] + list(pairs)):  # the first pair twice: a warm-up, not counted
+        ref = scan_points(seq.scan(i), cfg, query=False)
+        qry = scan_points(seq.scan(j), cfg, query=True)
+        w = search_window(qry, cfg.resolution_m, cfg.linear_window_m, cfg.angular_window_deg,
+                          cfg.angular_step_deg, None, cfg.bnb_depth, cfg.bnb_angular_levels)
+        f = build_likelihood_field(ref, cfg.resolution_m, cfg.sigma_m, w.pad_cells,
+                                   cfg.kernel_cutoff_sigmas, cfg.segment_max_gap_m)
+        # branch and bound first: the exhaustive kernel's worker threads may still spin after it
+        t0 = time.perf_counter()
+        best, _, _, leaves, _ = branch_and_bound(box_max(f, w, reuse=True), qry, w, f, drop,
+                                                 cfg.covariance_max_candidates)
+        t1 = time.perf_counter()
+        vol = exhaustive_scores(f, discretize(qry, w, f), w)
+        t2 = time.perf_counter()
+        if n > 0:
+            tb += t1 - t0
+            te += t2 - t1
+        same &= best == int(vol.max()) and len(leaves) == int((vol >= best - drop).sum())
+    return te, tb, bool(same)
 
 
 def run_bench(seq: Sequence, config: CSMConfig | None = None, pairs: int = 50, exhaustive_pairs: int = 5,
@@ -123,6 +163,9 @@ def run_bench(seq: Sequence, config: CSMConfig | None = None, pairs: int = 50, e
             tb_ex += dt
             agree &= me.lattice_index == mbx.lattice_index and me.lattice_score == mbx.lattice_score
         per_point, per_entry = kernel_throughput(seq, ex_idx, exh)
+        search_pairs = _pairs(seq, max(exhaustive_pairs, 20), skip)
+        se, sb, same = search_only(seq, search_pairs, base)
+        se, sb = se / len(search_pairs), sb / len(search_pairs)
         n, ne = len(all_pairs), len(ex_pairs)
         row = {
             "setting": label,
@@ -132,27 +175,34 @@ def run_bench(seq: Sequence, config: CSMConfig | None = None, pairs: int = 50, e
             "exhaustive_ms": 1000.0 * te / ne,
             "bnb_ms": 1000.0 * tb / n,
             "speedup": te / tb_ex if tb_ex > 0 else float("nan"),
-            "agree": bool(agree),
+            "agree": bool(agree and same),
+            "search_exhaustive_ms": 1000.0 * se,
+            "search_bnb_ms": 1000.0 * sb,
+            "search_speedup": se / sb if sb > 0 else float("nan"),
             "throughput_per_s": per_point,
             "entry_throughput_per_s": per_entry,
             "karto_ms": 1000.0 * tk / n if kmatch is not None else float("nan"),
             "threads": numba.get_num_threads(),
         }
-        log(f"{label}: exhaustive {row['exhaustive_ms']:.1f} ms, bnb {row['bnb_ms']:.2f} ms, "
-            f"x{row['speedup']:.1f}, karto {row['karto_ms']:.2f} ms, agree {agree}")
+        log(f"{label}: whole match: exhaustive {row['exhaustive_ms']:.1f} ms, bnb {row['bnb_ms']:.2f} ms, "
+            f"x{row['speedup']:.1f}, karto {row['karto_ms']:.2f} ms; search only: exhaustive "
+            f"{row['search_exhaustive_ms']:.2f} ms, bnb {row['search_bnb_ms']:.2f} ms, x{row['search_speedup']:.1f}; "
+            f"agree {row['agree']}")
         rows.append(row)
     return rows
 
 
 def bench_table(rows: list[dict]) -> str:
     """The rows as a markdown table."""
-    head = ("| setting | pairs | candidates | points | exhaustive ms | bnb ms | speed-up | same optimum "
+    head = ("| setting | pairs | candidates | points | exhaustive ms | bnb ms | speed-up "
+            "| search only: exhaustive ms | bnb ms | speed-up | same optimum "
             "| exhaustive poses x points / s | (x cell entries / s) | Karto ms | threads |")
-    lines = [head, "|" + " --- |" * 12]
+    lines = [head, "|" + " --- |" * 15]
     for r in rows:
         lines.append(
             f"| {r['setting']} | {r['pairs']} | {r['candidates']:.3g} | {r['points']:.0f} | "
             f"{r['exhaustive_ms']:.1f} | {r['bnb_ms']:.2f} | {r['speedup']:.1f}x | "
+            f"{r['search_exhaustive_ms']:.2f} | {r['search_bnb_ms']:.2f} | {r['search_speedup']:.1f}x | "
             f"{'yes' if r['agree'] else 'NO'} | {r['throughput_per_s']:.3g} | "
             f"{r['entry_throughput_per_s']:.3g} | {r['karto_ms']:.2f} | {r['threads']} |")
     return "\n".join(lines) + "\n"

@@ -25,6 +25,7 @@ orientation as the network's grids: column grows with +x, row with -y).
 from __future__ import annotations
 
 import functools
+import threading
 from dataclasses import dataclass
 
 import numba as nb
@@ -33,7 +34,8 @@ import numpy as np
 from gridodom.errors import ValidationError
 from gridodom.grid import GridSpec
 
-__all__ = ["QMAX", "LikelihoodField", "build_likelihood_field", "max_pyramid", "reference_segments"]
+__all__ = ["QMAX", "LikelihoodField", "build_likelihood_field", "max_pyramid", "box_max_levels", "box_size_chain",
+           "reference_segments"]
 
 QMAX = 32767  # table value of a cell on a reference surface; int32 sums stay exact
 MAX_TABLE_CELLS = 60_000_000  # refuse absurd tables (a mistyped resolution) instead of swapping
@@ -219,6 +221,84 @@ def build_likelihood_field(points, resolution_m: float, sigma_m: float, pad_cell
     return LikelihoodField(table, spec, centre, affine, int(pad_cells), float(sigma_m))
 
 
+def _box_levels(table, sizes, src, out, tmp):
+    """(L, H * W): level ``i`` holds the max of ``table`` over the ``sizes[i]``-square starting at each cell.
+
+    ``sizes[0] == 1`` (the table); level ``i > 0`` comes from level ``src[i] < i``, whose size ``m``
+    satisfies ``m < n <= 2 m`` (``n = sizes[i]``): the two ``m``-intervals at ``r`` and ``r + n - m``
+    cover ``[r, r + n)`` exactly. Cells beyond the table count as 0 (values are >= 0). Flat
+    contiguous ``np.maximum`` passes (SIMD), two per level.
+    """
+    h, w = table.shape
+    hw = h * w
+    out[0] = table.reshape(hw)
+    t2 = tmp.reshape(h, w)
+    for i in range(1, len(sizes)):
+        s = int(sizes[i] - sizes[src[i]])
+        a, b = out[src[i]], out[i]
+        lim = max(h - s, 0) * w  # rows r and r + s; the last s rows keep their own
+        np.maximum(a[:lim], a[s * w: s * w + lim], out=tmp[:lim])
+        tmp[lim:] = a[lim:]
+        if s < w:  # then columns c and c + s; the last s columns of each row keep their own
+            np.maximum(tmp[: hw - s], tmp[s:], out=b[: hw - s])
+            b.reshape(h, w)[:, w - s:] = t2[:, w - s:]
+        else:
+            b[:] = tmp
+    return out
+
+
+def box_size_chain(sizes) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted box sizes (with 1 and any doubling steps needed added) and, per size, its source level."""
+    want = sorted({1} | {int(n) for n in sizes if int(n) >= 1})
+    chain = [1]
+    for n in want[1:]:
+        while 2 * chain[-1] < n:
+            chain.append(2 * chain[-1])
+        if n > chain[-1]:
+            chain.append(n)
+    src = np.zeros(len(chain), np.int64)
+    for i in range(1, len(chain)):
+        j = i - 1
+        while j > 0 and 2 * chain[j - 1] >= chain[i]:  # the smallest source that still covers: any works
+            j -= 1
+        src[i] = j
+    return np.array(chain, np.int64), src
+
+
+_scratch = threading.local()
+
+
+def _buffers(n_lev: int, hw: int, dtype, reuse: bool):
+    """(n_lev, hw) levels and (hw,) scratch; with ``reuse`` from a per-thread pool that only grows.
+
+    Fresh multi-megabyte arrays cost their page faults on every call (about as much as the
+    max passes themselves); the pool pays them once.
+    """
+    if not reuse:
+        return np.empty((n_lev, hw), dtype), np.empty(hw, dtype)
+    need = (n_lev + 1) * hw
+    buf = getattr(_scratch, "buf", None)
+    if buf is None or buf.dtype != dtype or buf.size < need:
+        buf = np.empty(max(need, int(1.25 * need)), dtype)
+        _scratch.buf = buf
+    return buf[: n_lev * hw].reshape(n_lev, hw), buf[n_lev * hw: need]
+
+
+def box_max_levels(table: np.ndarray, sizes, reuse: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Max of ``table`` over squares of each of ``sizes`` (and 1): ((L, H, W) levels, (L,) sizes).
+
+    Level ``i`` holds at ``(r, c)`` the max over ``[r, r + n_i) x [c, c + n_i)``, cells beyond the
+    table counting as 0 (like ``max_pyramid``, which is the case ``sizes = 2^h``). With ``reuse``
+    the levels live in a per-thread buffer that the next ``reuse`` call overwrites (for a caller
+    that is done with them by then, like ``match``).
+    """
+    chain, src = box_size_chain(sizes)
+    t = np.ascontiguousarray(table)
+    h, w = t.shape
+    out, tmp = _buffers(len(chain), h * w, t.dtype, reuse)
+    return _box_levels(t, chain, src, out, tmp).reshape(len(chain), h, w), chain
+
+
 def max_pyramid(table: np.ndarray, depth: int) -> np.ndarray:
     """(depth, H, W): level ``h`` holds the max of ``table`` over ``[r, r + 2^h) x [c, c + 2^h)``.
 
@@ -226,24 +306,9 @@ def max_pyramid(table: np.ndarray, depth: int) -> np.ndarray:
     """
     if depth < 1:
         raise ValidationError(f"max_pyramid: depth must be >= 1, got {depth}")
-    t = np.asarray(table)
+    t = np.ascontiguousarray(table)
+    sizes = np.array([1 << g for g in range(depth)], np.int64)
+    src = np.maximum(np.arange(depth, dtype=np.int64) - 1, 0)
     h, w = t.shape
-    pyr = np.empty((depth,) + t.shape, t.dtype)
-    pyr[0] = t
-    tmp = np.empty_like(t)
-    for lev in range(1, depth):
-        s = 1 << (lev - 1)
-        src, dst = pyr[lev - 1], pyr[lev]
-        # level h from four blocks of level h - 1: rows r and r + s, then columns c and c + s
-        # (values are >= 0 and the table ends in zeros, so the border keeps what exists)
-        if s < h:
-            np.maximum(src[:-s], src[s:], out=tmp[:-s])
-            tmp[-s:] = src[-s:]
-        else:
-            tmp[:] = src
-        if s < w:
-            np.maximum(tmp[:, :-s], tmp[:, s:], out=dst[:, :-s])
-            dst[:, -s:] = tmp[:, -s:]
-        else:
-            dst[:] = tmp
-    return pyr
+    out, tmp = _buffers(depth, h * w, t.dtype, False)
+    return _box_levels(t, sizes, src, out, tmp).reshape(depth, h, w)

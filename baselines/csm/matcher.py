@@ -4,7 +4,7 @@ Olson, "Real-time correlative scan matching", ICRA 2009. Steps:
 1. points of both scans (range limits, query decimation); too few: failed match;
 2. the search window around ``init`` (default: zero motion, no prior);
 3. the reference's likelihood field (``lookup``) and, for branch and bound,
-   its max pyramid;
+   its max-pooled levels (``search.box_max``);
 4. the query discretised per heading; the best lattice candidate by exhaustive
    search or by exact branch and bound (``search``);
 5. a best mean likelihood below ``min_score_ratio``: failed (no overlap);
@@ -25,11 +25,12 @@ import numpy as np
 
 from baselines.csm import covariance as cv
 from baselines.csm.config import MatcherConfig
-from baselines.csm.lookup import QMAX, build_likelihood_field, max_pyramid
+from baselines.csm.lookup import QMAX, build_likelihood_field
 from baselines.csm.refine import refine_pose
 from baselines.csm.search import (
     SearchWindow,
     best_of_volume,
+    box_max,
     branch_and_bound,
     discretize,
     exhaustive_scores,
@@ -129,7 +130,7 @@ def match(reference, query, init=None, config: MatcherConfig | None = None) -> M
         best, idx = best_of_volume(vol)
         evaluated = window.num_candidates
     else:
-        pyr = max_pyramid(fld.table, window.pyramid_depth)
+        pyr = box_max(fld, window, reuse=True)  # used up below, before any other match
         best, idx, evaluated, leaves, complete = branch_and_bound(
             pyr, qry, window, fld, drop, cfg.covariance_max_candidates)
     ratio = best / (QMAX * len(qry)) if best > 0 else 0.0

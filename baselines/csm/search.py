@@ -31,19 +31,33 @@ exact score. A node is pruned when its bound is below the best score, or equal
 to it while its smallest index is not smaller than the best's: with that rule
 the search returns the exhaustive search's answer exactly, whatever order it
 visits nodes in. Headings are discretised lazily, only where a node needs them.
+
+Tighter bounds, same answer: a point at range ``rho`` moves by
+``ceil(rho * 2 sin(span * step / 2) / res)`` cells, so the query's points are
+put in a few range classes (quantiles of their ranges) and each class uses its
+own blur ``E_c <= E``; and the max-pooled copies of the table (``box_max``)
+are built for the square sizes ``2^h + 2 E_c`` the nodes need (a size within
+``BOX_SIZE_RATIO`` of a larger one rounds up to it) instead of the next power
+of two. With a covariance margin and a large window the leaves are collected in
+a second search pruned against the optimum found by a plain first one.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
 
-from baselines.csm.lookup import LikelihoodField
+from baselines.csm.lookup import LikelihoodField, box_max_levels
 
 __all__ = ["SearchWindow", "QueryCells", "search_window", "discretize", "exhaustive_scores", "best_of_volume",
-           "branch_and_bound", "volume_above", "auto_angular_step"]
+           "BoxMax", "box_max", "branch_and_bound", "volume_above", "auto_angular_step"]
+
+
+TWO_PASS_CANDIDATES = 200_000  # branch_and_bound: from this many candidates, collect leaves in a second pass
+BOX_SIZE_RATIO = 1.2  # box_sizes: a square size within this factor of a larger one is rounded up to it
 
 
 def _ceil_log2(n: int) -> int:
@@ -62,6 +76,35 @@ class SearchWindow:
     depth: int  # spatial levels of the branch and bound: top blocks of 2^(depth - 1) offsets
     angular_levels: int = 0  # top blocks of 2^angular_levels headings (0: headings one by one)
     max_range_m: float = 0.0  # farthest query point (bounds how far a heading change moves a point)
+    # range classes of the query points, ascending upper ranges ending at max_range_m (empty: one
+    # class at max_range_m); a heading change moves a point of class c by at most class_blur_cells()[c]
+    range_classes: tuple[float, ...] = ()
+
+    @property
+    def class_ranges(self) -> np.ndarray:
+        """(G,) upper range of each range class (the last is ``max_range_m``)."""
+        return np.array(self.range_classes if self.range_classes else (self.max_range_m,), np.float64)
+
+    def point_classes(self, query_points) -> np.ndarray:
+        """(M,) range class of each query point: the first class whose upper range holds it."""
+        pts = np.asarray(query_points, np.float64).reshape(-1, 2)
+        rho = np.hypot(pts[:, 0], pts[:, 1])
+        cls = np.searchsorted(self.class_ranges, rho, side="left")
+        if len(cls) and cls.max() >= len(self.class_ranges):
+            raise ValueError("point_classes: a query point lies beyond the window's max_range_m")
+        return cls.astype(np.int64)
+
+    @functools.cached_property
+    def _class_blur(self) -> np.ndarray:
+        s = np.arange((1 << self.angular_levels) + 1)
+        chord = 2.0 * self.class_ranges[:, None] * np.sin(0.5 * s[None, :] * self.angular_step_rad)
+        e = np.ceil(chord / self.resolution_m + 1e-9).astype(np.int64)  # same guard as angular_blur_cells
+        e[:, 0] = 0
+        return np.minimum(e, self._blur[None, :])
+
+    def class_blur_cells(self) -> np.ndarray:
+        """(G, 2^angular_levels + 1): cells a point of range class c moves when the heading changes by s steps."""
+        return self._class_blur.copy()
 
     @property
     def angles(self) -> np.ndarray:
@@ -82,23 +125,57 @@ class SearchWindow:
 
     def angular_blur_cells(self) -> np.ndarray:
         """(2^angular_levels + 1,) E[s]: cells a point can move when the heading changes by s steps."""
+        return self._blur.copy()
+
+    @functools.cached_property
+    def _blur(self) -> np.ndarray:
         s = np.arange((1 << self.angular_levels) + 1)
         chord = 2.0 * self.max_range_m * np.sin(0.5 * s * self.angular_step_rad)
         e = np.ceil(chord / self.resolution_m + 1e-9).astype(np.int64)  # + guard against rounding
         e[0] = 0
         return e
 
-    @property
+    @functools.cached_property
     def top_blur_cells(self) -> int:
         """E of a top node: its representative heading is at most 2^(a - 1) steps from the others."""
         if self.angular_levels == 0:
             return 0
-        return int(self.angular_blur_cells()[1 << (self.angular_levels - 1)])
+        return int(self._blur[1 << (self.angular_levels - 1)])
 
-    @property
+    @functools.cached_property
     def pyramid_depth(self) -> int:
         """Levels of the max pyramid the branch and bound needs."""
         return _ceil_log2((1 << (self.depth - 1)) + 2 * self.top_blur_cells) + 1
+
+    @functools.cached_property
+    def box_sizes(self) -> tuple[int, ...]:
+        """Square sizes to max-pool the table over for the branch and bound, descending.
+
+        A node of ``2^a`` headings and ``2^h`` offsets bounds a point of range
+        class c with a square of ``2^h + 2 E_c[2^(a - 1)]`` cells (``2^h`` at
+        ``a = 0``); the split rule of ``_bnb`` (headings while their blur is at
+        least half the offset block, else offsets) makes the (a, h) of the nodes
+        one chain from the top to (0, 0). Each level costs a pass over the table,
+        so a wanted size within ``BOX_SIZE_RATIO`` of a larger kept one is left
+        out (the bound then uses that larger square: still a bound).
+        """
+        blur, cblur = self._blur, self._class_blur
+        a, h = self.angular_levels, self.depth - 1
+        want = {1}
+        while True:
+            for e in (cblur[:, 1 << (a - 1)] if a > 0 else [0]):
+                want.add((1 << h) + 2 * int(e))
+            if a == 0 and h == 0:
+                break
+            if a > 0 and (h == 0 or blur[1 << (a - 1)] * 2 >= (1 << h)):
+                a -= 1
+            else:
+                h -= 1
+        kept = []
+        for n in sorted(want, reverse=True):
+            if not kept or n == 1 or n * BOX_SIZE_RATIO < kept[-1]:
+                kept.append(n)
+        return tuple(kept)
 
     @property
     def pad_cells(self) -> int:
@@ -150,7 +227,19 @@ def search_window(query_points, resolution_m: float, linear_window_m: float, ang
                 break
             a += 1
         angular_levels = a
-    return SearchWindow(init, float(resolution_m), lin, float(step), k, int(depth), int(angular_levels), far)
+    return SearchWindow(init, float(resolution_m), lin, float(step), k, int(depth), int(angular_levels), far,
+                        _range_classes(pts, far))
+
+
+RANGE_QUANTILES = (0.5, 0.75, 0.9)  # range classes: most points are much nearer than the farthest one
+
+
+def _range_classes(pts: np.ndarray, far: float) -> tuple[float, ...]:
+    """Upper ranges of the query's range classes: a few quantiles of the point ranges, then ``far``."""
+    if len(pts) == 0 or far <= 0:
+        return ()
+    q = np.quantile(np.hypot(pts[:, 0], pts[:, 1]), RANGE_QUANTILES)
+    return tuple(sorted({float(x) for x in q if x < far})) + (far,)
 
 
 @dataclass(frozen=True)
@@ -226,6 +315,36 @@ def _cut_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ur, 
         else:
             flat[k, n] = f
             wts[k, n] = 1
+            n += 1
+            last = f
+    return n
+
+
+@nb.njit(cache=True)
+def _cut_heading_cls(k, px, py, pcls, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ecls, ur, uc):
+    """``_cut_heading`` that also keeps each entry's range class (the largest of its merged points)."""
+    rx, ry, r0, cx, cy, c0 = hmap[k, 0], hmap[k, 1], hmap[k, 2], hmap[k, 3], hmap[k, 4], hmap[k, 5]
+    m = px.shape[0]
+    for j in range(m):
+        u = rx * px[j] + ry * py[j] + r0
+        v = cx * px[j] + cy * py[j] + c0
+        inside = (u >= lo_r) & (u < hi_r) & (v >= lo_c) & (v < hi_c)
+        ur[j] = np.int32(u) if inside else -1
+        uc[j] = np.int32(v)
+    n = 0
+    last = -1
+    for j in range(m):
+        if ur[j] < 0:
+            continue
+        f = ur[j] * width + uc[j]
+        if f == last:
+            wts[k, n - 1] += 1
+            if pcls[j] > ecls[k, n - 1]:
+                ecls[k, n - 1] = pcls[j]
+        else:
+            flat[k, n] = f
+            wts[k, n] = 1
+            ecls[k, n] = pcls[j]
             n += 1
             last = f
     return n
@@ -326,7 +445,7 @@ def _ceil_log2_nb(n):
 
 
 @nb.njit(cache=True)
-def _bnb(levels, width, px, py, hmap, bounds, lin, a_top, h_top, blur, margin, cap):
+def _bnb(levels, size_lev, width, px, py, pcls, hmap, bounds, lin, a_top, h_top, blur, cblur, margin, cap, known):
     """Best-first depth-first branch and bound over (heading block, offset block) nodes.
 
     With ``margin >= 0`` a node also survives while its bound is >= best - margin,
@@ -337,28 +456,41 @@ def _bnb(levels, width, px, py, hmap, bounds, lin, a_top, h_top, blur, margin, c
     a_n = hmap.shape[0]
     m = px.shape[0]
     lo_r, hi_r, lo_c, hi_c = bounds[0], bounds[1], bounds[2], bounds[3]
+    n_cls = cblur.shape[0]
+    hw = levels.shape[1]
+    lv = levels.reshape(levels.shape[0] * hw)
     flat = np.empty((a_n, m), np.int32)
     wts = np.empty((a_n, m), np.int32)
+    ecls = np.empty((a_n, m), np.int32)
     counts = np.full(a_n, -1, np.int64)  # -1: heading not cut yet
     ur = np.empty(m, np.int32)
     uc = np.empty(m, np.int32)
+    base = np.empty(n_cls, np.int64)
     evaluated = 0
 
     def bound(k0, a, h, r0, c0):
-        # representative heading and blur of the block [k0, k0 + 2^a) (clipped to the window)
+        # representative heading and span of the block [k0, k0 + 2^a) (clipped to the window)
         if a == 0:
-            kc, e = k0, 0
+            kc, d = k0, 0
         else:
             kend = min(k0 + (1 << a), a_n) - 1
             kc = min(k0 + (1 << (a - 1)), kend)
-            e = blur[max(kc - k0, kend - kc)]
+            d = max(kc - k0, kend - kc)
         if counts[kc] < 0:
-            counts[kc] = _cut_heading(kc, px, py, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ur, uc)
-        lev = levels[_ceil_log2_nb((1 << h) + 2 * e)]
-        off = (r0 - e) * width + (c0 - e)
+            counts[kc] = _cut_heading_cls(kc, px, py, pcls, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts,
+                                          ecls, ur, uc)
+        # per range class c: its blur E_c, and the smallest square of at least 2^h + 2 E_c cells
+        for c in range(n_cls):
+            e = cblur[c, d]
+            base[c] = size_lev[(1 << h) + 2 * e] * hw + (r0 - e) * width + (c0 - e)
         s = 0
-        for j in range(counts[kc]):
-            s += wts[kc, j] * lev[flat[kc, j] + off]
+        if n_cls == 1 or d == 0:
+            off = base[0]
+            for j in range(counts[kc]):
+                s += wts[kc, j] * lv[flat[kc, j] + off]
+        else:
+            for j in range(counts[kc]):
+                s += wts[kc, j] * lv[flat[kc, j] + base[ecls[kc, j]]]
         return s
 
     s_top = 1 << h_top
@@ -400,6 +532,8 @@ def _bnb(levels, width, px, py, hmap, bounds, lin, a_top, h_top, blur, margin, c
     n_out = 0
     best = -1
     bk, br, bc = 0, 0, 0
+    if known[0] >= 0:  # the optimum from an earlier search: prune against it from the start
+        best, bk, br, bc = known[0], known[1], known[2], known[3]
     ch_s = np.empty(4, np.int64)
     ch_k = np.empty(4, np.int64)
     ch_r = np.empty(4, np.int64)
@@ -475,28 +609,74 @@ def _bnb(levels, width, px, py, hmap, bounds, lin, a_top, h_top, blur, margin, c
     return best, bk, br, bc, evaluated, out[:keep], complete
 
 
-def branch_and_bound(pyr: np.ndarray, query_points, window: SearchWindow, field: LikelihoodField,
-                     margin: int = -1, cap: int = 0):
-    """Exact best candidate by branch and bound over the max pyramid ``pyr`` of ``field``'s table.
+@dataclass(frozen=True)
+class BoxMax:
+    """Max-pooled copies of a field's table for the branch and bound, one per square size.
 
-    ``pyr`` is ``max_pyramid(field.table, window.pyramid_depth)``. Returns (best
+    ``levels[i, r, c]`` is the max of the table over ``[r, r + sizes[i]) x [c, c + sizes[i])``.
+    ``max_pyramid`` is the special case ``sizes = 2^h``; ``box_max`` builds the
+    sizes ``window.box_sizes`` the nodes need, so that a node's bound looks up
+    squares of ``2^h + 2E`` cells rather than the next power of two (tighter
+    bounds, fewer nodes; the optimum and the leaves are the same).
+    """
+
+    levels: np.ndarray  # (L, H, W)
+    sizes: np.ndarray  # (L,) int64, ascending, sizes[0] == 1
+
+
+def box_max(field: LikelihoodField, window: SearchWindow, reuse: bool = False) -> BoxMax:
+    """The ``BoxMax`` of ``field``'s table with the square sizes ``window``'s branch and bound needs.
+
+    ``reuse``: in a per-thread buffer that the next ``reuse`` call overwrites (``lookup.box_max_levels``).
+    """
+    levels, sizes = box_max_levels(field.table, window.box_sizes, reuse)
+    return BoxMax(levels, sizes)
+
+
+def branch_and_bound(pyr, query_points, window: SearchWindow, field: LikelihoodField,
+                     margin: int = -1, cap: int = 0, two_pass: bool | None = None):
+    """Exact best candidate by branch and bound over max-pooled copies of ``field``'s table.
+
+    ``pyr`` is ``box_max(field, window)`` or ``max_pyramid(field.table,
+    window.pyramid_depth)`` (same answer, looser bounds). Returns (best
     score, (k, dr, dc) shifted indices like ``best_of_volume``, number of node
     bounds computed, leaves, complete). With ``margin >= 0`` the same search also
     returns every candidate scoring ``>= best - margin`` as rows (k, dr, dc,
     score) (shifted indices, unsorted; at most ``cap``, else ``complete`` is
     False), the input of the covariance.
     """
-    depth, h, w = pyr.shape
-    if depth != window.pyramid_depth:
-        raise ValueError(f"branch_and_bound: pyramid depth {depth} != window.pyramid_depth {window.pyramid_depth}")
+    if isinstance(pyr, BoxMax):
+        levels, sizes = pyr.levels, np.asarray(pyr.sizes, np.int64)
+    else:
+        levels = pyr
+        if levels.shape[0] != window.pyramid_depth:
+            raise ValueError(f"branch_and_bound: pyramid depth {levels.shape[0]} != window.pyramid_depth "
+                             f"{window.pyramid_depth}")
+        sizes = np.array([1 << g for g in range(levels.shape[0])], np.int64)
+    depth, h, w = levels.shape
     if (h, w) != field.table.shape:
         raise ValueError("branch_and_bound: the pyramid is not of this field's table")
+    need = (1 << (window.depth - 1)) + 2 * window.top_blur_cells  # the largest square a node needs
+    if len(sizes) != depth or sizes[0] != 1 or sizes[-1] < need:
+        raise ValueError(f"branch_and_bound: squares {sizes.tolist()} do not reach the {need} cells needed")
+    size_lev = np.searchsorted(sizes, np.arange(need + 1)).astype(np.int64)
     px, py = _xy(query_points)
+    pcls = window.point_classes(query_points)
     hmap = _heading_map(window.angles, np.asarray(window.init, np.float64), field.affine)
     bounds = np.array(_keep_bounds(field, window.linear_cells + window.top_blur_cells), np.int64)
-    best, k, r, c, ev, leaves, complete = _bnb(
-        pyr.reshape(depth, h * w), w, px, py, hmap, bounds, window.linear_cells, window.angular_levels,
-        window.depth - 1, window.angular_blur_cells(), int(margin), max(int(cap), 1))
+    args = (levels.reshape(depth, h * w), size_lev, w, px, py, pcls, hmap, bounds, window.linear_cells,
+            window.angular_levels, window.depth - 1, window._blur, window._class_blur)
+    known = np.full(4, -1, np.int64)
+    ev0 = 0
+    if two_pass is None:  # measured on freiburg-079: two passes pay from a few 1e5 candidates on
+        two_pass = window.num_candidates >= TWO_PASS_CANDIDATES
+    if margin >= 0 and two_pass:
+        # first the plain search (tight pruning against a running best), then the collecting one
+        # against the known optimum: a lower bound known from the start prunes far better
+        best, k, r, c, ev0, _, _ = _bnb(*args, -1, 1, known)
+        known[:] = (best, k, r, c)
+    best, k, r, c, ev, leaves, complete = _bnb(*args, int(margin), max(int(cap), 1), known)
+    ev += ev0
     lin = window.linear_cells
     leaves = leaves.copy()
     leaves[:, 1:3] += lin
