@@ -1,8 +1,10 @@
 # The first paper's network as published (gridodom.models.seed001): three one-output networks for
 # x, y and theta, each conv 5x5/2 x (16, 32, 64, 128, 256) + BatchNorm + ReLU, FC 4096 -> 256 -> 16 -> 1;
 # L1 loss, Adam 1e-4, no augmentation, on the default simulated data set, to reproduce its row.
-# The paper trained with batch 1; batch 32 keeps this within an hour on 2 CPU cores (3 trunks: about
-# a third of gridnet's speed), or use --device cuda. No uncertainty head: the trainer fits a constant
+# The paper trained with batch 1; batch 32 and 4 epochs of 20,000 pairs (80,000 pairs, ~10-15 min on
+# 2 CPU cores: 3 trunks run at about a third of gridnet's speed) keep it inside the comparison's budget.
+# Longer (closer to the paper): --set train.epochs=12 --set train.pairs_per_epoch=30000, or --device cuda.
+# No uncertainty head: the trainer fits a constant
 # covariance on the validation split.
 grid:
   size_cells: 224  # the paper: 224 x 224 cells
@@ -28,8 +30,8 @@ train:
   name: seed001
   out_dir: runs
   seed: 0
-  epochs: 6
-  pairs_per_epoch: 30000
+  epochs: 4
+  pairs_per_epoch: 20000
   batch_size: 32  # the paper: 1
   lr: 0.0001  # the paper: Adam 1e-4
   min_lr: 1.0e-06
