@@ -5,10 +5,19 @@ Steps, per pair of scans:
 1. the network (any ``gridodom.odometer.NetworkEstimator``, batched) gives a
    relative pose ``T_net`` and a covariance ``Sigma_net``;
 2. a search window is sized from ``Sigma_net``: ``+- k sigma`` in x / y and in
-   heading, clipped to ``[min, max]`` (a few cells and a few degrees);
+   heading, clipped to ``[min, max]`` (a few cells and a few degrees), and
+   centred on ``T_net`` snapped to the full search's lattice (cells of the
+   resolution, heading steps of the same auto step), so that its candidates
+   are a subset of the full-window CSM's: where the full search's optimum lies
+   inside the small window, both return the same pose;
 3. the exact branch-and-bound correlative matcher (``baselines.csm``) searches
    that window centred on ``T_net`` and refines the best pose sub-cell;
-4. when the matcher fails (too few points, no overlap) the network's
+4. when the best candidate lies on the border of that window, the true
+   optimum may lie outside it (the network was further off than its
+   covariance said, e.g. on real data it never saw): the pair is matched
+   again with the full CSM window (``escalate``), so the hybrid never does
+   worse than the full search on such pairs;
+5. when the matcher fails (too few points, no overlap) the network's
    estimate and covariance are kept, so a step is only lost if both fail.
 
 The window is much smaller than the full-window CSM's, so the exact search is
@@ -22,12 +31,13 @@ import dataclasses
 import numpy as np
 
 from baselines.csm.config import CSMConfig, MatcherConfig
-from baselines.csm.matcher import match
+from baselines.csm.matcher import match, scan_points
+from baselines.csm.search import auto_angular_step
 from gridodom.config import load_config
 from gridodom.evaluation import Estimates
 from gridodom.scan import Sequence
 
-__all__ = ["HybridOdometry", "hybrid_from_checkpoint"]
+__all__ = ["HybridOdometry", "hybrid_from_checkpoint", "on_border"]
 
 
 class HybridOdometry:
@@ -35,7 +45,8 @@ class HybridOdometry:
 
     def __init__(self, network, matcher: MatcherConfig | None = None, sigmas: float = 4.0,
                  min_window_m: float = 0.06, max_window_m: float = 0.3,
-                 min_window_deg: float = 1.5, max_window_deg: float = 8.0, name: str = "hybrid"):
+                 min_window_deg: float = 1.5, max_window_deg: float = 8.0, name: str = "hybrid",
+                 escalate: bool = True, small_method: str = "exhaustive"):
         if not (sigmas > 0 and 0 < min_window_m <= max_window_m and 0 < min_window_deg <= max_window_deg):
             raise ValueError("HybridOdometry: need sigmas > 0 and 0 < min <= max for both windows")
         self.network = network
@@ -45,7 +56,13 @@ class HybridOdometry:
         self.min_window_deg, self.max_window_deg = float(min_window_deg), float(max_window_deg)
         self.name = name
         self.num_parameters = getattr(network, "num_parameters", None)
+        if small_method not in ("exhaustive", "bnb"):
+            raise ValueError(f"HybridOdometry: small_method must be exhaustive or bnb, got {small_method!r}")
+        self.small_method = small_method
+        self.escalate = bool(escalate)
         self.fallbacks = 0  # pairs where the matcher failed and the network's estimate was kept
+        self.escalations = 0  # pairs matched again with the full window (best on the small window's border)
+        self.pairs = 0
 
     def window(self, cov: np.ndarray) -> tuple[float, float]:
         """(linear_window_m, angular_window_deg) for a network covariance (3, 3)."""
@@ -58,6 +75,17 @@ class HybridOdometry:
         ang = float(np.clip(self.sigmas * sth, self.min_window_deg, self.max_window_deg))
         return lin, ang
 
+    def snap(self, init: np.ndarray, query) -> np.ndarray:
+        """``init`` rounded to the full search's lattice (zero-motion centred) for this query scan."""
+        cfg = self.matcher
+        pts = scan_points(query, cfg, query=True)
+        far = float(np.max(np.hypot(pts[:, 0], pts[:, 1]))) if len(pts) else 1.0
+        step = np.radians(cfg.angular_step_deg) if cfg.angular_step_deg > 0 else \
+            auto_angular_step(cfg.resolution_m, far if far > 0 else 1.0)
+        res = cfg.resolution_m
+        return np.array([np.round(init[0] / res) * res, np.round(init[1] / res) * res,
+                         np.round(init[2] / step) * step])
+
     def estimate(self, seq: Sequence, prev, cur) -> Estimates:
         prev = np.asarray(prev, np.int64).reshape(-1)
         cur = np.asarray(cur, np.int64).reshape(-1)
@@ -68,13 +96,29 @@ class HybridOdometry:
         for n, (i, j) in enumerate(zip(prev, cur)):
             init = net.poses[n] if net.ok[n] else np.zeros(3)
             lin, ang = self.window(cov[n])
-            cfg = dataclasses.replace(self.matcher, linear_window_m=lin, angular_window_deg=ang)
-            m = match(seq.scan(int(i)), seq.scan(int(j)), init, cfg)
+            # a few thousand candidates: the exhaustive kernel beats branch and bound's max-pooled
+            # levels (measured: 0.9 ms to build them, against ~0.1 ms to score every candidate)
+            cfg = dataclasses.replace(self.matcher, linear_window_m=lin, angular_window_deg=ang,
+                                      method=self.small_method)
+            ref, qry = seq.scan(int(i)), seq.scan(int(j))
+            m = match(ref, qry, self.snap(init, qry), cfg)
+            self.pairs += 1
+            if self.escalate and m.ok and on_border(m):
+                self.escalations += 1
+                m = match(ref, qry, None, self.matcher)  # the full CSM window, around zero motion
             if m.ok:
                 poses[n], cov[n], ok[n] = m.pose, m.covariance, True
             else:
                 self.fallbacks += 1
         return Estimates(poses, cov, ok)
+
+
+def on_border(m) -> bool:
+    """True when the best lattice candidate of a match lies on a face of its search window."""
+    w = m.window
+    k, r, c = m.lattice_index
+    lin, ang = w.linear_cells, w.angular_steps
+    return bool(r in (0, 2 * lin) or c in (0, 2 * lin) or (ang > 0 and k in (0, 2 * ang)))
 
 
 def hybrid_from_checkpoint(checkpoint, csm_config: str = "configs/csm.yaml", overrides=(),

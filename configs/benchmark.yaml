@@ -51,26 +51,26 @@ benchmarks:
 methods:
   - name: gridnet
     description: "trained on the default simulator only (pairs within 0.5 m / 10 deg): on intel and aces most steps are outside its training range"
-    factory: gridodom.odometer:NetworkEstimator.from_checkpoint
+    factory: gridodom.odometer:estimator_from_checkpoint
     args: {precision: auto}
     checkpoint: runs/gridnet/best.pt
     train: [gridodom.train]
     benchmarks: [sim, freiburg-079, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: gridnet-ft
     description: "gridnet fine-tuned on the first 60 % of freiburg-079 (configs/gridnet-finetune-freiburg.yaml)"
-    factory: gridodom.odometer:NetworkEstimator.from_checkpoint
+    factory: gridodom.odometer:estimator_from_checkpoint
     args: {precision: auto, name: gridnet-ft}
     checkpoint: runs/gridnet-ft-freiburg/best.pt
     train: [gridodom.train, --config, configs/gridnet-finetune-freiburg.yaml]
     benchmarks: [freiburg-079-last30, intel, aces]
   - name: seed001
-    factory: gridodom.odometer:NetworkEstimator.from_checkpoint
+    factory: gridodom.odometer:estimator_from_checkpoint
     args: {precision: auto}
     checkpoint: runs/seed001/best.pt
     train: [gridodom.train, --config, configs/seed001.yaml]
     benchmarks: [sim, freiburg-079, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: scan1d
-    factory: gridodom.odometer:NetworkEstimator.from_checkpoint
+    factory: gridodom.odometer:estimator_from_checkpoint
     args: {precision: fp32}
     checkpoint: runs/scan1d/best.pt
     train: [gridodom.train, --config, configs/scan1d.yaml]

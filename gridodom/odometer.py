@@ -29,7 +29,8 @@ from gridodom.evaluation import Estimates
 from gridodom.models import get_model, import_plugin, prepare_for_inference, split_output
 from gridodom.scan import Scan, Sequence
 
-__all__ = ["model_from_checkpoint", "bf16_supported", "NetworkEstimator", "Odometer", "covariance_from_params"]
+__all__ = ["model_from_checkpoint", "bf16_supported", "NetworkEstimator", "Odometer", "covariance_from_params",
+           "estimator_from_checkpoint"]
 
 
 def bf16_supported(device: str = "cpu") -> bool:
@@ -185,6 +186,11 @@ def _adjoint(pose: np.ndarray) -> np.ndarray:
     x, y, th = pose
     c, s = np.cos(th), np.sin(th)
     return np.array([[c, -s, y], [s, c, -x], [0.0, 0.0, 1.0]])
+
+
+def estimator_from_checkpoint(checkpoint, **kw) -> NetworkEstimator:
+    """``NetworkEstimator.from_checkpoint`` under the name the comparison's factories use (``checkpoint=``)."""
+    return NetworkEstimator.from_checkpoint(checkpoint, **kw)
 
 
 class Odometer:

@@ -31,7 +31,7 @@ def test_compare_writes_tables_and_marks_absent(tmp_path):
         "methods": [
             {"name": "zero-motion", "factory": "baselines.simple:ZeroMotion"},
             {"name": "raw-odometry", "factory": "baselines.simple:RawOdometry"},
-            {"name": "gridnet", "factory": "gridodom.odometer:NetworkEstimator.from_checkpoint",
+            {"name": "gridnet", "factory": "gridodom.odometer:estimator_from_checkpoint",
              "checkpoint": str(tmp_path / "missing.pt")},
         ],
         "skip_study": {"benchmarks": ["tiny"], "skips": [1, 2]},

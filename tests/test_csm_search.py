@@ -142,6 +142,18 @@ def test_exhaustive_and_bnb_agree_on_random_pairs():
     assert n == 60
 
 
+def test_serial_and_parallel_exhaustive_kernels_agree():
+    from baselines.csm.search import _exhaustive, _exhaustive_serial
+
+    rng = np.random.default_rng(3)
+    seq = make_sequence(n=8, beams=120, noise_m=0.01, seed=4)
+    for _ in range(6):
+        ref, qry = _random_pair(rng, seq)
+        w, f, cells = _setup(ref, qry, lin=float(rng.uniform(0.05, 0.3)), ang=float(rng.uniform(0.0, 8.0)))
+        args = (f.table, cells.flat, cells.weights, cells.counts, w.linear_cells)
+        np.testing.assert_array_equal(_exhaustive(*args), _exhaustive_serial(*args))
+
+
 def test_quantised_scores_are_integers_and_bounded():
     seq = make_sequence(n=3, beams=120)
     w, f, vol, pyr, cells, ex, bb, q = _both(seq.points(0), seq.points(1))

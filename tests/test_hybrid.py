@@ -54,3 +54,38 @@ def test_hybrid_keeps_the_proposal_when_the_matcher_fails():
     assert out.ok[0] and h.fallbacks == 1
     expected = NoisyProposal().estimate(seq, np.array([2]), np.array([3])).poses
     np.testing.assert_allclose(out.poses, expected)
+
+
+def test_small_window_is_on_the_full_lattice_and_border_optima_escalate():
+    from baselines.csm.matcher import match
+
+    seq = make_sequence(12, beams=360, seed=7)
+    matcher = MatcherConfig(resolution_m=0.02, sigma_m=0.03)
+    h = HybridOdometry(NoisyProposal(), matcher, min_window_m=0.04, max_window_m=0.04,
+                       min_window_deg=1.0, max_window_deg=1.0)
+    full = match(seq.scan(3), seq.scan(4), None, matcher)
+    truth = se2.relative(seq.poses[3], seq.poses[4])
+    init = h.snap(truth + np.array([0.013, -0.007, 0.004]), seq.scan(4))
+    step = full.window.angular_step_rad
+    # the snapped centre is a node of the full search's lattice
+    assert np.allclose(np.array(init[:2]) / 0.02, np.round(np.array(init[:2]) / 0.02), atol=1e-9)
+    assert abs(init[2] / step - round(init[2] / step)) < 1e-9
+    # where the full optimum lies inside the small window, both searches return the same cell
+    import dataclasses
+
+    small = match(seq.scan(3), seq.scan(4), init, dataclasses.replace(matcher, linear_window_m=0.04,
+                                                                      angular_window_deg=1.0,
+                                                                      method="exhaustive"))
+    np.testing.assert_allclose(small.lattice_pose, full.lattice_pose, atol=1e-9)
+    assert small.lattice_score == full.lattice_score
+    # a proposal 0.15 m off: the small window's best sits on its border, and the pair escalates
+    far = HybridOdometry(NoisyProposal(err=(0.15, 0.0, 0.0)), matcher, min_window_m=0.04, max_window_m=0.04,
+                         min_window_deg=1.0, max_window_deg=1.0)
+    out = far.estimate(seq, np.array([3]), np.array([4]))
+    assert far.escalations == 1 and far.pairs == 1
+    err = se2.relative(truth, out.poses[0])
+    assert np.hypot(err[0], err[1]) < 0.02
+    off = HybridOdometry(NoisyProposal(err=(0.15, 0.0, 0.0)), matcher, min_window_m=0.04, max_window_m=0.04,
+                         min_window_deg=1.0, max_window_deg=1.0, escalate=False)
+    out = off.estimate(seq, np.array([3]), np.array([4]))
+    assert np.hypot(*se2.relative(truth, out.poses[0])[:2]) > 0.08  # stuck at the border without it

@@ -416,7 +416,37 @@ def exhaustive_scores(field: LikelihoodField, cells: QueryCells, window: SearchW
     """Every candidate's score: (A, 2L + 1, 2L + 1) int32, index (k + K, dr + L, dc + L)."""
     if cells.width != field.table.shape[1]:
         raise ValueError("exhaustive_scores: cells were cut for another table")
-    return _exhaustive(field.table, cells.flat, cells.weights, cells.counts, window.linear_cells)
+    work = int(cells.counts.sum()) * (2 * window.linear_cells + 1) ** 2  # table cells added
+    kernel = _exhaustive if work >= SERIAL_WORK_LIMIT else _exhaustive_serial
+    return kernel(field.table, cells.flat, cells.weights, cells.counts, window.linear_cells)
+
+
+# below this many cell additions (~2 ms of one core) the exhaustive search runs on one thread: a
+# parallel region costs a thread wake-up, and on a loaded machine a descheduled worker stalls it by
+# a whole time slice (measured: 7.6 ms instead of ~0.1 ms for the hybrid's few-thousand-candidate
+# windows while another process was busy)
+SERIAL_WORK_LIMIT = 4_000_000
+
+
+@nb.njit(cache=True)
+def _exhaustive_serial(table, flat, wts, counts, lin):
+    """``_exhaustive`` on one thread (same sums, same order per heading)."""
+    a_n = flat.shape[0]
+    width = table.shape[1]
+    n = 2 * lin + 1
+    vol = np.zeros((a_n, n, n), np.int32)
+    for k in range(a_n):
+        acc = vol[k]
+        for j in range(counts[k]):
+            r0 = flat[k, j] // width - lin
+            c0 = flat[k, j] % width - lin
+            wj = wts[k, j]
+            for dr in range(n):
+                trow = table[r0 + dr, c0:c0 + n]
+                arow = acc[dr]
+                for dc in range(n):
+                    arow[dc] += wj * trow[dc]
+    return vol
 
 
 def best_of_volume(vol: np.ndarray) -> tuple[int, tuple[int, int, int]]:
