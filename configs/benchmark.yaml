@@ -4,6 +4,9 @@ out: results
 runs: runs/compare
 quick_max_steps: 40
 quick_benchmarks: [sim, freiburg-079]
+# the methods drawn in the trajectory overlays (all of them is unreadable); redraw after a change with
+# python -m gridodom.compare --redraw
+overlay_methods: [gridnet, gridnet-ft, hybrid, hybrid-ft, csm-bnb, csm-bnb-wide, karto, karto-wide]
 benchmarks:
   - name: sim
     description: "default simulated test split (worlds never seen in training), RPLidar-A2-like, 10 Hz"
@@ -107,9 +110,9 @@ methods:
     args: {config: configs/csm.yaml}
     benchmarks: [sim, freiburg-079, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: karto-wide
-    description: "the Karto peer with a +-2 m / +-45 deg search for the keyframe logs"
+    description: "the Karto peer with a +-2 m / +-45 deg search at 0.02 m for the keyframe logs (at 0.03 m karto-scanmatcher 1.0.0 throws index-out-of-range errors inside its grid)"
     factory: baselines.methods:karto
-    args: {config: configs/csm.yaml, overrides: [karto.search_size_m=4.0, karto.coarse_angle_offset_deg=45.0, karto.resolution_m=0.03], name: karto-wide}
+    args: {config: configs/csm.yaml, overrides: [karto.search_size_m=4.0, karto.coarse_angle_offset_deg=45.0, karto.resolution_m=0.02], name: karto-wide}
     benchmarks: [intel, aces]
   - name: zero-motion
     factory: baselines.simple:ZeroMotion

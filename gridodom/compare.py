@@ -90,6 +90,7 @@ class CompareConfig:
     quick_max_steps: int = 40  # --quick: steps per sequence
     quick_benchmarks: list[str] = field(default_factory=list)  # --quick: only these (empty: all)
     plots: bool = True
+    overlay_methods: list[str] = field(default_factory=list)  # methods drawn in the trajectory overlays (empty: all)
 
 
 TABLE_COLUMNS = (
@@ -241,7 +242,7 @@ def plot_overlay(path: Path, seq, trajectories: dict[str, np.ndarray], idx, titl
 
     names = list(trajectories)
     first = trajectories[names[0]]
-    plot_trajectory(path, seq, first, idx, title, other={n: trajectories[n] for n in names[1:]})
+    plot_trajectory(path, seq, first, idx, title, other={n: trajectories[n] for n in names[1:]}, label=names[0])
 
 
 def plot_bars(path: Path, rows: list[dict], title: str) -> None:
@@ -396,8 +397,8 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
                              skip=b.skip, max_steps=m_steps, plots=False)
             rows.append(_row(name if m_steps == max_steps else f"{name} (first {m_steps} steps)", ev.summary, est))
             per_seq[name] = ev.rows
-            if m_steps == max_steps:  # overlays only for methods run on the whole benchmark
-                for r in ev.results:
+            if m_steps == max_steps and (not cfg.overlay_methods or name in cfg.overlay_methods):
+                for r in ev.results:  # overlays: methods run on the whole benchmark
                     trajs.setdefault(r.name, {})[name] = r.est_poses()
         results[b.name] = rows
         heading = f"# {b.name}: {b.description}\n\n{provenance} Split `{b.split}`, skip {b.skip}, " \
@@ -470,6 +471,45 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
     return results
 
 
+def read_tum_poses(path) -> np.ndarray:
+    """(N, 3) x, y, theta of a TUM file written by ``report.tum_text`` (planar: yaw from qz, qw)."""
+    vals = np.loadtxt(path, ndmin=2)
+    if vals.shape[1] != 8:
+        raise GridodomError(f"{path}: expected 8 columns (t x y z qx qy qz qw), got {vals.shape[1]}")
+    return np.c_[vals[:, 1], vals[:, 2], 2.0 * np.arctan2(vals[:, 6], vals[:, 7])]
+
+
+def redraw_overlays(cfg: CompareConfig, log=print) -> int:
+    """Trajectory overlays again from the saved runs (``cfg.runs``), without running any method."""
+    import json
+
+    n = 0
+    runs, out = Path(cfg.runs), Path(cfg.out)
+    for b in cfg.benchmarks:
+        if not (runs / b.name).is_dir():
+            continue
+        seqs = load_sequences([Path(b.data)], b.split)
+        order = [m.name for m in cfg.methods if not cfg.overlay_methods or m.name in cfg.overlay_methods]
+        for s in seqs:
+            trajs, idx = {}, None
+            for name in order:
+                d = runs / b.name / name
+                tum = d / "trajectories" / f"{s.name}.tum"
+                if not tum.is_file():
+                    continue
+                meta = json.loads((d / "metrics.json").read_text())
+                if meta["config"]["method"].get("max_steps"):
+                    continue  # a method run on part of the benchmark
+                trajs[name] = read_tum_poses(tum)
+                idx = select_indices(len(s), b.skip, b.max_steps)
+            if trajs:
+                plot_overlay(out / "trajectories" / f"{b.name}-{s.name}.png", s, trajs, idx,
+                             f"{b.name} / {s.name}: all methods")
+                n += 1
+    log(f"redrew {n} trajectory overlays into {out / 'trajectories'}")
+    return n
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m gridodom.compare", description=__doc__.split("\n")[0])
     p.add_argument("--config", default="configs/benchmark.yaml")
@@ -477,10 +517,15 @@ def main(argv=None) -> int:
     p.add_argument("--out", default=None, help="tables and plots folder (default: config's out)")
     p.add_argument("--quick", action="store_true", help="few steps per sequence: a smoke run in minutes")
     p.add_argument("--no-train", action="store_true", help="do not train missing checkpoints; mark them absent")
+    p.add_argument("--redraw", action="store_true",
+                   help="only redraw the trajectory overlays from the saved runs (e.g. after changing overlay_methods)")
     a = p.parse_args(argv)
     cfg = load_config(CompareConfig, a.config, a.set)
     if a.out:
         cfg.out = a.out
+    if a.redraw:
+        redraw_overlays(cfg)
+        return 0
     command = "python -m gridodom.compare " + " ".join(argv if argv is not None else sys.argv[1:])
     res = compare(cfg, quick=a.quick, allow_train=not a.no_train, command=command.strip(), config_path=a.config)
     for bench, rows in res.items():

@@ -101,7 +101,7 @@ def markdown_table(rows: list[dict], columns=_MD_COLUMNS) -> str:
 
 
 def plot_trajectory(path, seq: Sequence, est_poses: np.ndarray, idx: np.ndarray, title: str,
-                    max_map_scans: int = 400, other: dict | None = None) -> Path:
+                    max_map_scans: int = 400, other: dict | None = None, label: str = "estimate") -> Path:
     """PNG of the estimate (and ``other`` named estimates) over the reference with a faint scan map."""
     import matplotlib
 
@@ -116,9 +116,10 @@ def plot_trajectory(path, seq: Sequence, est_poses: np.ndarray, idx: np.ndarray,
         pts = np.concatenate(pts) if pts else np.zeros((0, 2))
         ax.scatter(pts[:, 0], pts[:, 1], s=0.2, c="0.6", alpha=0.3, linewidths=0, rasterized=True)
         ax.plot(ref[:, 0], ref[:, 1], "k-", lw=1.2, label="reference")
-    ax.plot(est_poses[:, 0], est_poses[:, 1], "-", color="tab:red", lw=1.0, label="estimate")
-    for k, (label, poses) in enumerate((other or {}).items()):
-        ax.plot(poses[:, 0], poses[:, 1], "-", lw=0.9, color=f"C{k + 2}", label=label)
+    ax.plot(est_poses[:, 0], est_poses[:, 1], "-", color="tab:red", lw=1.0, label=label)
+    colors = [c for c in (f"C{k}" for k in range(10)) if c != "C3"]  # C3 is tab:red, the first estimate's
+    for k, (name, poses) in enumerate((other or {}).items()):
+        ax.plot(poses[:, 0], poses[:, 1], "-", lw=0.9, color=colors[k % len(colors)], label=name)
     ax.plot(est_poses[0, 0], est_poses[0, 1], "go", ms=5, label="start")
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")

@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 import yaml
 
@@ -85,3 +86,24 @@ def test_compare_builds_data_first_caps_slow_methods_and_writes_the_headline(tmp
     assert "## b1" in head and "| zero-short (first 5 steps) |" in head and "seg10 %" in head
     assert "headline.md" in (tmp_path / "results" / "index.md").read_text()
     assert load_dataset(built).names("test") == ["r"]
+
+
+def test_redraw_reads_the_saved_trajectories(tmp_path):
+    from gridodom.compare import read_tum_poses, redraw_overlays
+    from gridodom.report import tum_text
+
+    poses = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, 3.0], [-1.0, 0.5, -3.1]])
+    (tmp_path / "t.tum").write_text(tum_text([0.0, 0.1, 0.2], poses))
+    np.testing.assert_allclose(read_tum_poses(tmp_path / "t.tum"), poses, atol=1e-6)
+
+    write_dataset(tmp_path / "ds", [(make_sequence(15, beams=90, seed=1, name="r"), "test")])
+    spec = {"out": str(tmp_path / "results"), "runs": str(tmp_path / "runs"),
+            "benchmarks": [{"name": "b", "data": str(tmp_path / "ds")}],
+            "methods": [{"name": "zero-motion", "factory": "baselines.simple:ZeroMotion"},
+                        {"name": "raw-odometry", "factory": "baselines.simple:RawOdometry"}]}
+    compare(from_dict(CompareConfig, spec), allow_train=False, log=lambda *a: None)
+    png = tmp_path / "results" / "trajectories" / "b-r.png"
+    png.unlink()
+    assert redraw_overlays(from_dict(CompareConfig, {**spec, "overlay_methods": ["zero-motion"]}),
+                           log=lambda *a: None) == 1
+    assert png.is_file()
