@@ -53,32 +53,35 @@ benchmarks:
     build: [data_tools.simulate, --config, configs/sim-hard-fov180.yaml, --out, data/sim-hard-fov180]
 methods:
   - name: gridnet
-    description: "trained on the default simulator only (pairs within 0.5 m / 10 deg): on intel and aces most steps are outside its training range"
+    description: "trained on the default simulator only, on pairs within 0.5 m / 10 deg: it cannot cover intel and aces, whose steps reach ~1.5 m / ~80 deg (rows kept to show it)"
     factory: gridodom.odometer:estimator_from_checkpoint
     args: {precision: auto}
     checkpoint: runs/gridnet/best.pt
     train: [gridodom.train]
     benchmarks: [sim, freiburg-079, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: gridnet-ft
-    description: "gridnet fine-tuned on the first 60 % of freiburg-079 (configs/gridnet-finetune-freiburg.yaml)"
+    description: "gridnet fine-tuned on the first 60 % of freiburg-079 (configs/gridnet-finetune-freiburg.yaml); still pairs within 0.5 m / 10 deg, so it cannot cover intel and aces either"
     factory: gridodom.odometer:estimator_from_checkpoint
     args: {precision: auto, name: gridnet-ft}
     checkpoint: runs/gridnet-ft-freiburg/best.pt
     train: [gridodom.train, --config, configs/gridnet-finetune-freiburg.yaml]
     benchmarks: [freiburg-079-last30, intel, aces]
   - name: seed001
+    description: "the first paper's network as published (configs/seed001.yaml), trained on the default simulator"
     factory: gridodom.odometer:estimator_from_checkpoint
     args: {precision: auto}
     checkpoint: runs/seed001/best.pt
     train: [gridodom.train, --config, configs/seed001.yaml]
     benchmarks: [sim, freiburg-079, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: scan1d
+    description: "the second paper's 1D network trained on the default simulator (360 deg bins, 12 m range, pairs within 0.5 m / 10 deg): it cannot cover intel and aces"
     factory: gridodom.odometer:estimator_from_checkpoint
     args: {precision: fp32}
     checkpoint: runs/scan1d/best.pt
     train: [gridodom.train, --config, configs/scan1d.yaml]
     benchmarks: [sim, freiburg-079, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: hybrid
+    description: "gridnet's estimate and covariance centre a small exact CSM window on the CSM's lattice; a best on the window's border re-matches with the full window"
     factory: baselines.hybrid:hybrid_from_checkpoint
     checkpoint: runs/gridnet/best.pt
     train: [gridodom.train]
@@ -91,6 +94,7 @@ methods:
     train: [gridodom.train, --config, configs/gridnet-finetune-freiburg.yaml]
     benchmarks: [freiburg-079-last30]
   - name: csm-bnb
+    description: "correlative scan matcher, exact branch and bound, 0.02 m, +-0.4 m / +-20 deg around zero motion, sub-cell refinement (configs/csm.yaml)"
     factory: baselines.methods:csm
     args: {config: configs/csm.yaml}
     benchmarks: [sim, freiburg-079, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
@@ -106,6 +110,7 @@ methods:
     args: {config: configs/csm.yaml, overrides: [matcher.linear_window_m=2.0, matcher.angular_window_deg=45.0, matcher.resolution_m=0.03], name: csm-bnb-wide}
     benchmarks: [intel, aces]
   - name: karto
+    description: "the Karto peer (karto-scanmatcher, OpenKarto's matcher used by slam_toolbox), +-0.4 m / +-20 deg, 0.01 m"
     factory: baselines.methods:karto
     args: {config: configs/csm.yaml}
     benchmarks: [sim, freiburg-079, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]

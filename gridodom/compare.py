@@ -314,7 +314,19 @@ HEADLINE_COLUMNS = (
 )
 
 
-def headline_markdown(results: dict[str, list[dict]], benches: list[BenchmarkSpec], provenance: str) -> str:
+def method_notes(rows: list[dict], methods: dict[str, MethodSpec]) -> str:
+    """The descriptions of the methods in ``rows`` (what each is, what it cannot cover), as a list."""
+    lines = []
+    for r in rows:
+        name = r["method"].split(" (first ")[0]
+        m = methods.get(name)
+        if m is not None and m.description:
+            lines.append(f"- {name}: {m.description}\n")
+    return ("\n" + "".join(lines)) if lines else ""
+
+
+def headline_markdown(results: dict[str, list[dict]], benches: list[BenchmarkSpec], provenance: str,
+                      methods: list[MethodSpec] = ()) -> str:
     """One short table per benchmark: the figures that answer "which drifts least, at what cost?"."""
     parts = ["# Headline: every method on every benchmark\n\n", provenance, "\n\n",
              "Per-step RMS error, failure rate, 10 m segment drift (translation % of distance, heading deg per m), "
@@ -325,6 +337,7 @@ def headline_markdown(results: dict[str, list[dict]], benches: list[BenchmarkSpe
             continue
         parts.append(f"\n## {b.name}\n\n{b.description}\n\n")
         parts.append(table_markdown(results[b.name], HEADLINE_COLUMNS))
+        parts.append(method_notes(results[b.name], {m.name: m for m in methods}))
     return "".join(parts)
 
 
@@ -396,7 +409,8 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
             write_evaluation(runs / b.name / name, ev, seqs, {"method": to_dict(m), "benchmark": to_dict(b)},
                              skip=b.skip, max_steps=m_steps, plots=False)
             rows.append(_row(name if m_steps == max_steps else f"{name} (first {m_steps} steps)", ev.summary, est))
-            per_seq[name] = ev.rows
+            if m_steps == max_steps:  # Table 2 compares whole trajectories only
+                per_seq[name] = ev.rows
             if m_steps == max_steps and (not cfg.overlay_methods or name in cfg.overlay_methods):
                 for r in ev.results:  # overlays: methods run on the whole benchmark
                     trajs.setdefault(r.name, {})[name] = r.est_poses()
@@ -404,7 +418,7 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
         heading = f"# {b.name}: {b.description}\n\n{provenance} Split `{b.split}`, skip {b.skip}, " \
                   f"max steps {max_steps or 'all'}; {len(seqs)} sequence(s), " \
                   f"{sum(len(s) for s in seqs)} scans.\n\n"
-        atomic_write_text(out / f"{b.name}.md", heading + table_markdown(rows))
+        atomic_write_text(out / f"{b.name}.md", heading + table_markdown(rows) + method_notes(rows, methods))
         atomic_write_text(out / f"{b.name}.csv", table_csv(rows))
         index.append(f"- [{b.name}]({b.name}.md): {b.description}\n")
         if b.table2:
@@ -461,7 +475,7 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
         if cfg.plots:
             plot_skip_study(out / "frame-skip.png", study)
     if results:
-        atomic_write_text(out / "headline.md", headline_markdown(results, benches, provenance))
+        atomic_write_text(out / "headline.md", headline_markdown(results, benches, provenance, cfg.methods))
         index.insert(2, "- [headline](headline.md): per-step error, 10 m segment drift, end error and speed of "
                         "every method on every benchmark\n")
     atomic_write_text(out / "index.md", "".join(index))

@@ -68,7 +68,8 @@ def test_compare_builds_data_first_caps_slow_methods_and_writes_the_headline(tmp
         ],
         "methods": [
             {"name": "zero-motion", "factory": "baselines.simple:ZeroMotion", "benchmarks": ["b1"]},
-            {"name": "zero-short", "factory": "baselines.simple:ZeroMotion", "benchmarks": ["b1"], "max_steps": 5},
+            {"name": "zero-short", "factory": "baselines.simple:ZeroMotion", "benchmarks": ["b1"], "max_steps": 5,
+             "description": "zero motion on a few steps"},
             {"name": "never", "factory": "baselines.simple:Nope", "benchmarks": ["elsewhere"]},
         ],
     })
@@ -84,6 +85,8 @@ def test_compare_builds_data_first_caps_slow_methods_and_writes_the_headline(tmp
     assert "unused" not in res  # a benchmark whose data is missing is skipped, not fatal
     head = (tmp_path / "results" / "headline.md").read_text()
     assert "## b1" in head and "| zero-short (first 5 steps) |" in head and "seg10 %" in head
+    assert "- zero-short: zero motion on a few steps" in head
+    assert "- zero-short: zero motion on a few steps" in (tmp_path / "results" / "b1.md").read_text()
     assert "headline.md" in (tmp_path / "results" / "index.md").read_text()
     assert load_dataset(built).names("test") == ["r"]
 
