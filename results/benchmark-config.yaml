@@ -1,0 +1,385 @@
+out: results
+runs: runs/compare
+benchmarks:
+- name: sim
+  data: data/sim-default
+  split: test
+  build:
+  - data_tools.simulate
+  - --config
+  - configs/sim.yaml
+  - --out
+  - data/sim-default
+  skip: 1
+  max_steps: null
+  methods: []
+  description: default simulated test split (worlds never seen in training), RPLidar-A2-like,
+    10 Hz
+  table2: true
+- name: freiburg-079
+  data: data/carmen/freiburg-079
+  split: test
+  build:
+  - data_tools.carmen
+  - ../shared/data/carmen/freiburg-079-corrected.log.gz
+  - --out
+  - data/carmen/freiburg-079
+  - --name
+  - freiburg-079
+  - --split
+  - test
+  skip: 1
+  max_steps: null
+  methods: []
+  description: real CARMEN log, SICK 180 deg, near 10 Hz stream (reference = SLAM-corrected
+    poses)
+  table2: true
+- name: freiburg-079-last30
+  data: data/carmen/freiburg-079-cut
+  split: test
+  build:
+  - data_tools.carmen
+  - ../shared/data/carmen/freiburg-079-corrected.log.gz
+  - --out
+  - data/carmen/freiburg-079-cut
+  - --name
+  - freiburg-079
+  - --cut
+  - 0.6,0.1,0.3
+  skip: 1
+  max_steps: null
+  methods: []
+  description: the last 30 % of freiburg-079 (scans 3354-4790), never seen by the
+    fine-tuned networks, which trained on the first 60 % and chose their epoch on
+    the next 10 %
+  table2: false
+- name: intel
+  data: data/carmen/intel
+  split: test
+  build:
+  - data_tools.carmen
+  - ../shared/data/carmen/intel-corrected.log.gz
+  - --out
+  - data/carmen/intel
+  - --name
+  - intel
+  - --split
+  - test
+  skip: 1
+  max_steps: null
+  methods: []
+  description: real CARMEN log, keyframes up to ~1.5 m / ~80 deg apart (large-motion
+    regime)
+  table2: false
+- name: aces
+  data: data/carmen/aces
+  split: test
+  build:
+  - data_tools.carmen
+  - ../shared/data/carmen/aces-corrected.log.gz
+  - --out
+  - data/carmen/aces
+  - --name
+  - aces
+  - --split
+  - test
+  skip: 1
+  max_steps: null
+  methods: []
+  description: real CARMEN log, keyframes ~1 m apart (large-motion regime)
+  table2: false
+- name: hard-corridor
+  data: data/sim-hard-corridor
+  split: test
+  build:
+  - data_tools.simulate
+  - --config
+  - configs/sim-hard-corridor.yaml
+  - --out
+  - data/sim-hard-corridor
+  skip: 1
+  max_steps: null
+  methods: []
+  description: simulated long featureless corridor
+  table2: false
+- name: hard-fastturn
+  data: data/sim-hard-fastturn
+  split: test
+  build:
+  - data_tools.simulate
+  - --config
+  - configs/sim-hard-fastturn.yaml
+  - --out
+  - data/sim-hard-fastturn
+  skip: 1
+  max_steps: null
+  methods: []
+  description: simulated fast turns (spinning in place at ~1.5 rad/s)
+  table2: false
+- name: hard-people
+  data: data/sim-hard-people
+  split: test
+  build:
+  - data_tools.simulate
+  - --config
+  - configs/sim-hard-people.yaml
+  - --out
+  - data/sim-hard-people
+  skip: 1
+  max_steps: null
+  methods: []
+  description: simulated people walking through the scene
+  table2: false
+- name: hard-fov180
+  data: data/sim-hard-fov180
+  split: test
+  build:
+  - data_tools.simulate
+  - --config
+  - configs/sim-hard-fov180.yaml
+  - --out
+  - data/sim-hard-fov180
+  skip: 1
+  max_steps: null
+  methods: []
+  description: simulated 180 degree field of view
+  table2: false
+methods:
+- name: gridnet
+  factory: gridodom.odometer:estimator_from_checkpoint
+  args:
+    precision: auto
+  checkpoint: runs/gridnet/best.pt
+  train:
+  - gridodom.train
+  benchmarks:
+  - sim
+  - freiburg-079
+  - freiburg-079-last30
+  - intel
+  - aces
+  - hard-corridor
+  - hard-fastturn
+  - hard-people
+  - hard-fov180
+  description: 'trained on the default simulator only, on pairs within 0.5 m / 10
+    deg: it cannot cover intel and aces, whose steps reach ~1.5 m / ~80 deg (rows
+    kept to show it)'
+  max_steps: null
+- name: gridnet-ft
+  factory: gridodom.odometer:estimator_from_checkpoint
+  args:
+    precision: auto
+    name: gridnet-ft
+  checkpoint: runs/gridnet-ft-freiburg/best.pt
+  train:
+  - gridodom.train
+  - --config
+  - configs/gridnet-finetune-freiburg.yaml
+  benchmarks:
+  - freiburg-079-last30
+  - intel
+  - aces
+  description: gridnet fine-tuned on the first 60 % of freiburg-079 (configs/gridnet-finetune-freiburg.yaml);
+    still pairs within 0.5 m / 10 deg, so it cannot cover intel and aces either
+  max_steps: null
+- name: seed001
+  factory: gridodom.odometer:estimator_from_checkpoint
+  args:
+    precision: auto
+  checkpoint: runs/seed001/best.pt
+  train:
+  - gridodom.train
+  - --config
+  - configs/seed001.yaml
+  benchmarks:
+  - sim
+  - freiburg-079
+  - hard-corridor
+  - hard-fastturn
+  - hard-people
+  - hard-fov180
+  description: the first paper's network as published (configs/seed001.yaml), trained
+    on the default simulator
+  max_steps: null
+- name: scan1d
+  factory: gridodom.odometer:estimator_from_checkpoint
+  args:
+    precision: fp32
+  checkpoint: runs/scan1d/best.pt
+  train:
+  - gridodom.train
+  - --config
+  - configs/scan1d.yaml
+  benchmarks:
+  - sim
+  - freiburg-079
+  - freiburg-079-last30
+  - intel
+  - aces
+  - hard-corridor
+  - hard-fastturn
+  - hard-people
+  - hard-fov180
+  description: 'the second paper''s 1D network trained on the default simulator (360
+    deg bins, 12 m range, pairs within 0.5 m / 10 deg): it cannot cover intel and
+    aces'
+  max_steps: null
+- name: hybrid
+  factory: baselines.hybrid:hybrid_from_checkpoint
+  args: {}
+  checkpoint: runs/gridnet/best.pt
+  train:
+  - gridodom.train
+  benchmarks:
+  - sim
+  - freiburg-079
+  - freiburg-079-last30
+  - hard-corridor
+  - hard-fastturn
+  - hard-people
+  - hard-fov180
+  description: gridnet's estimate and covariance centre a small exact CSM window on
+    the CSM's lattice; a best on the window's border re-matches with the full window
+  max_steps: null
+- name: hybrid-ft
+  factory: baselines.hybrid:hybrid_from_checkpoint
+  args:
+    name: hybrid-ft
+  checkpoint: runs/gridnet-ft-freiburg/best.pt
+  train:
+  - gridodom.train
+  - --config
+  - configs/gridnet-finetune-freiburg.yaml
+  benchmarks:
+  - freiburg-079-last30
+  description: the hybrid with the fine-tuned gridnet as its proposal
+  max_steps: null
+- name: csm-bnb
+  factory: baselines.methods:csm
+  args:
+    config: configs/csm.yaml
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - sim
+  - freiburg-079
+  - freiburg-079-last30
+  - hard-corridor
+  - hard-fastturn
+  - hard-people
+  - hard-fov180
+  description: correlative scan matcher, exact branch and bound, 0.02 m, +-0.4 m /
+    +-20 deg around zero motion, sub-cell refinement (configs/csm.yaml)
+  max_steps: null
+- name: csm-exhaustive
+  factory: baselines.methods:csm
+  args:
+    config: configs/csm.yaml
+    overrides:
+    - matcher.method=exhaustive
+    name: csm-exhaustive
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - sim
+  description: 'the reference search (same optimum as csm-bnb, see tests/test_csm_search.py),
+    on the first 100 steps of each test sequence: about 0.2 s per pair'
+  max_steps: 100
+- name: csm-bnb-wide
+  factory: baselines.methods:csm
+  args:
+    config: configs/csm.yaml
+    overrides:
+    - matcher.linear_window_m=2.0
+    - matcher.angular_window_deg=45.0
+    - matcher.resolution_m=0.03
+    name: csm-bnb-wide
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - intel
+  - aces
+  description: the CSM with the +-2 m / +-45 deg window the keyframe logs need
+  max_steps: null
+- name: karto
+  factory: baselines.methods:karto
+  args:
+    config: configs/csm.yaml
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - sim
+  - freiburg-079
+  - freiburg-079-last30
+  - hard-corridor
+  - hard-fastturn
+  - hard-people
+  - hard-fov180
+  description: the Karto peer (karto-scanmatcher, OpenKarto's matcher used by slam_toolbox),
+    +-0.4 m / +-20 deg, 0.01 m
+  max_steps: null
+- name: karto-wide
+  factory: baselines.methods:karto
+  args:
+    config: configs/csm.yaml
+    overrides:
+    - karto.search_size_m=4.0
+    - karto.coarse_angle_offset_deg=45.0
+    - karto.resolution_m=0.02
+    name: karto-wide
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - intel
+  - aces
+  description: the Karto peer with a +-2 m / +-45 deg search at 0.02 m for the keyframe
+    logs (at 0.03 m karto-scanmatcher 1.0.0 throws index-out-of-range errors inside
+    its grid)
+  max_steps: null
+- name: zero-motion
+  factory: baselines.simple:ZeroMotion
+  args: {}
+  checkpoint: ''
+  train: []
+  benchmarks: []
+  description: ''
+  max_steps: null
+- name: raw-odometry
+  factory: baselines.simple:RawOdometry
+  args: {}
+  checkpoint: ''
+  train: []
+  benchmarks: []
+  description: ''
+  max_steps: null
+skip_study:
+  benchmarks:
+  - sim
+  - freiburg-079
+  skips:
+  - 1
+  - 2
+  - 4
+  - 8
+  methods:
+  - gridnet
+  - hybrid
+  - csm-bnb
+  - karto
+  - zero-motion
+  max_steps: 600
+quick_max_steps: 40
+quick_benchmarks:
+- sim
+- freiburg-079
+plots: true
+overlay_methods:
+- gridnet
+- gridnet-ft
+- hybrid
+- hybrid-ft
+- csm-bnb
+- csm-bnb-wide
+- karto
+- karto-wide
