@@ -30,6 +30,7 @@ import numba
 import numpy as np
 
 from gridodom.errors import ValidationError
+from gridodom.raster import as_scan_batch
 
 __all__ = ["num_bins", "bin_edges", "bin_scan", "bin_scans", "BinningStats", "binning_stats",
            "collisions_per_frame", "array_density"]
@@ -84,21 +85,6 @@ def _bin_kernel(ranges, angles, n, out, returns, occupied):
         occupied[i] = occ
 
 
-def _as_2d(ranges, angles):
-    r = np.asarray(ranges, np.float64)
-    a = np.asarray(angles, np.float64)
-    single = r.ndim == 1
-    if single:
-        r = r[None]
-    if a.ndim == 1:
-        a = np.broadcast_to(a, r.shape)
-    if r.ndim != 2:
-        raise ValidationError(f"ranges: expected shape (B,) or (M, B), got {np.shape(ranges)}")
-    if a.shape != r.shape:
-        raise ValidationError(f"angles: shape {np.shape(angles)} does not match ranges {np.shape(ranges)}")
-    return np.ascontiguousarray(r), np.ascontiguousarray(a), single
-
-
 @dataclass(frozen=True)
 class BinningStats:
     """Per-scan results of binning with one beta."""
@@ -121,7 +107,7 @@ class BinningStats:
 def binning_stats(ranges, angles, beta_deg: float) -> BinningStats:
     """Bin (M, B) (or (B,)) scans and count returns and occupied bins (always 2D results)."""
     n = num_bins(beta_deg)
-    r, a, _ = _as_2d(ranges, angles)
+    r, a, _ = as_scan_batch(ranges, angles, "binning")
     out = np.zeros((r.shape[0], n), np.float64)
     returns = np.zeros(r.shape[0], np.int64)
     occupied = np.zeros(r.shape[0], np.int64)

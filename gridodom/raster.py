@@ -27,7 +27,7 @@ import numpy as np
 from gridodom.errors import ValidationError
 from gridodom.grid import GridSpec
 
-__all__ = ["disk_offsets", "disk_kernel", "rasterize", "rasterize_points", "rasterize_pairs"]
+__all__ = ["disk_offsets", "disk_kernel", "rasterize", "rasterize_points", "rasterize_pairs", "as_scan_batch"]
 
 # Squared-radius slack so that a footprint radius of exactly k cells includes offset k.
 _EPS = 1e-9
@@ -118,10 +118,16 @@ def _raster_kernel(out, ranges, angles, poses, use_pose, half_span, res, half_w)
             g[k] = g[k] != 0  # centre marks (2) back to occupied (1)
 
 
-def _as_batch(ranges, angles, where="rasterize"):
+def as_scan_batch(ranges, angles, where="rasterize") -> tuple[np.ndarray, np.ndarray, bool]:
+    """(N, B) float64 ranges and angles from (B,) or (N, B) arrays (angles (B,) shared by all scans).
+
+    Returns them contiguous, and whether the input was a single scan; ValidationError naming
+    ``where`` for any other shape.
+    """
     r = np.asarray(ranges)
     a = np.asarray(angles)
-    if r.ndim == 1:
+    single = r.ndim == 1
+    if single:
         r = r[None]
     if a.ndim == 1:
         a = np.broadcast_to(a, r.shape)
@@ -129,7 +135,7 @@ def _as_batch(ranges, angles, where="rasterize"):
         raise ValidationError(f"{where}: ranges must be (N, B) or (B,), got shape {np.shape(ranges)}")
     if a.shape != r.shape:
         raise ValidationError(f"{where}: angles shape {a.shape} does not match ranges {r.shape}")
-    return np.ascontiguousarray(r, np.float64), np.ascontiguousarray(a, np.float64)
+    return np.ascontiguousarray(r, np.float64), np.ascontiguousarray(a, np.float64), single
 
 
 def rasterize(ranges, angles, spec: GridSpec | None = None, poses=None, out=None) -> np.ndarray:
@@ -142,7 +148,7 @@ def rasterize(ranges, angles, spec: GridSpec | None = None, poses=None, out=None
     of a pair batch is not contiguous, so pairs use ``rasterize_pairs``).
     """
     spec = spec or GridSpec()
-    r, a = _as_batch(ranges, angles)
+    r, a, _ = as_scan_batch(ranges, angles)
     n = r.shape[0]
     if poses is None:
         p = np.zeros((n, 3))
@@ -185,8 +191,8 @@ def rasterize_pairs(ranges0, angles0, ranges1, angles1, spec: GridSpec | None = 
     faults on every batch).
     """
     spec = spec or GridSpec()
-    r0, a0 = _as_batch(ranges0, angles0, "rasterize_pairs (scan 0)")
-    r1, a1 = _as_batch(ranges1, angles1, "rasterize_pairs (scan 1)")
+    r0, a0, _ = as_scan_batch(ranges0, angles0, "rasterize_pairs (scan 0)")
+    r1, a1, _ = as_scan_batch(ranges1, angles1, "rasterize_pairs (scan 1)")
     if len(r0) != len(r1):
         raise ValidationError(f"rasterize_pairs: {len(r0)} first scans but {len(r1)} second scans")
     m = len(r0)

@@ -290,23 +290,27 @@ def _heading_map(angles, init, affine):
     return out
 
 
-@nb.njit(cache=True)
-def _cut_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ur, uc):
-    """Cells of heading ``k`` into ``flat[k]``, ``wts[k]``; returns the entry count."""
+@nb.njit(cache=True, inline="always")
+def _cells_of_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, ur, uc):
+    """Pass 1 of a heading cut (branch-free, SIMD): table cells of every point, -1 rows outside the bounds."""
     rx, ry, r0, cx, cy, c0 = hmap[k, 0], hmap[k, 1], hmap[k, 2], hmap[k, 3], hmap[k, 4], hmap[k, 5]
-    m = px.shape[0]
-    # pass 1 (branch-free, SIMD): cells, with everything outside the bounds sent to -1
-    for j in range(m):
+    for j in range(px.shape[0]):
         u = rx * px[j] + ry * py[j] + r0
         v = cx * px[j] + cy * py[j] + c0
         inside = (u >= lo_r) & (u < hi_r) & (v >= lo_c) & (v < hi_c)
         # lo >= 0, so inside the bounds truncation is floor
         ur[j] = np.int32(u) if inside else -1
         uc[j] = np.int32(v)
+
+
+@nb.njit(cache=True)
+def _cut_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ur, uc):
+    """Cells of heading ``k`` into ``flat[k]``, ``wts[k]``; returns the entry count."""
+    _cells_of_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, ur, uc)
     # pass 2: keep the inside ones, merging runs of consecutive points in one cell
     n = 0
     last = -1
-    for j in range(m):
+    for j in range(px.shape[0]):
         if ur[j] < 0:
             continue
         f = ur[j] * width + uc[j]
@@ -323,17 +327,10 @@ def _cut_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ur, 
 @nb.njit(cache=True)
 def _cut_heading_cls(k, px, py, pcls, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ecls, ur, uc):
     """``_cut_heading`` that also keeps each entry's range class (the largest of its merged points)."""
-    rx, ry, r0, cx, cy, c0 = hmap[k, 0], hmap[k, 1], hmap[k, 2], hmap[k, 3], hmap[k, 4], hmap[k, 5]
-    m = px.shape[0]
-    for j in range(m):
-        u = rx * px[j] + ry * py[j] + r0
-        v = cx * px[j] + cy * py[j] + c0
-        inside = (u >= lo_r) & (u < hi_r) & (v >= lo_c) & (v < hi_c)
-        ur[j] = np.int32(u) if inside else -1
-        uc[j] = np.int32(v)
+    _cells_of_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, ur, uc)
     n = 0
     last = -1
-    for j in range(m):
+    for j in range(px.shape[0]):
         if ur[j] < 0:
             continue
         f = ur[j] * width + uc[j]
