@@ -16,7 +16,11 @@ Steps, per pair of scans:
    optimum may lie outside it (the network was further off than its
    covariance said, e.g. on real data it never saw): the pair is matched
    again with the full CSM window (``escalate``), so the hybrid never does
-   worse than the full search on such pairs;
+   worse than the full search on such pairs; likewise when the best mean
+   likelihood is far below that of the sequence's recent pairs
+   (``escalate_score_factor`` of their running median): the window then holds
+   only a poor local optimum (measured on freiburg-079: the two worst steps of
+   the hybrid were such pairs, ratio 0.23 against a median of 0.73);
 5. when the matcher fails (too few points, no overlap) the network's
    estimate and covariance are kept, so a step is only lost if both fail.
 
@@ -27,6 +31,7 @@ many times cheaper, while the final pose is the matcher's (sub-cell accurate).
 from __future__ import annotations
 
 import dataclasses
+from collections import deque
 
 import numpy as np
 
@@ -46,7 +51,8 @@ class HybridOdometry:
     def __init__(self, network, matcher: MatcherConfig | None = None, sigmas: float = 4.0,
                  min_window_m: float = 0.06, max_window_m: float = 0.3,
                  min_window_deg: float = 1.5, max_window_deg: float = 8.0, name: str = "hybrid",
-                 escalate: bool = True, small_method: str = "exhaustive"):
+                 escalate: bool = True, small_method: str = "exhaustive",
+                 escalate_score_factor: float = 0.6, score_history: int = 50):
         if not (sigmas > 0 and 0 < min_window_m <= max_window_m and 0 < min_window_deg <= max_window_deg):
             raise ValueError("HybridOdometry: need sigmas > 0 and 0 < min <= max for both windows")
         self.network = network
@@ -60,8 +66,14 @@ class HybridOdometry:
             raise ValueError(f"HybridOdometry: small_method must be exhaustive or bnb, got {small_method!r}")
         self.small_method = small_method
         self.escalate = bool(escalate)
+        if not (0 <= escalate_score_factor < 1 and score_history >= 1):
+            raise ValueError("HybridOdometry: need 0 <= escalate_score_factor < 1 and score_history >= 1")
+        self.escalate_score_factor = float(escalate_score_factor)
+        self._scores: deque = deque(maxlen=int(score_history))  # recent accepted small-window scores
+        self._sequence = None  # the sequence the scores belong to
         self.fallbacks = 0  # pairs where the matcher failed and the network's estimate was kept
-        self.escalations = 0  # pairs matched again with the full window (best on the small window's border)
+        self.escalations = 0  # pairs matched again with the full window (border or poor score)
+        self.score_escalations = 0  # of which for a poor score
         self.pairs = 0
 
     def window(self, cov: np.ndarray) -> tuple[float, float]:
@@ -93,6 +105,9 @@ class HybridOdometry:
         poses = net.poses.copy()
         cov = net.cov.copy() if net.cov is not None else np.full((len(prev), 3, 3), np.nan)
         ok = net.ok.copy()
+        if seq.name != self._sequence:
+            self._sequence = seq.name
+            self._scores.clear()
         for n, (i, j) in enumerate(zip(prev, cur)):
             init = net.poses[n] if net.ok[n] else np.zeros(3)
             lin, ang = self.window(cov[n])
@@ -103,14 +118,33 @@ class HybridOdometry:
             ref, qry = seq.scan(int(i)), seq.scan(int(j))
             m = match(ref, qry, self.snap(init, qry), cfg)
             self.pairs += 1
-            if self.escalate and m.ok and on_border(m):
+            if self.escalate and m.ok and (on_border(m) or self._poor(m.score)):
                 self.escalations += 1
+                self.score_escalations += not on_border(m)
                 m = match(ref, qry, None, self.matcher)  # the full CSM window, around zero motion
+            elif m.ok:
+                self._scores.append(m.score)
             if m.ok:
                 poses[n], cov[n], ok[n] = m.pose, m.covariance, True
             else:
                 self.fallbacks += 1
         return Estimates(poses, cov, ok)
+
+    def reset_counts(self) -> None:
+        """Zero the counters (``gridodom.compare`` does before each benchmark)."""
+        self.pairs = self.fallbacks = self.escalations = self.score_escalations = 0
+
+    def counts_note(self) -> str:
+        """The counters in words, for the comparison tables."""
+        return (f"{self.escalations} of {self.pairs} pairs re-matched with the full window "
+                f"({self.escalations - self.score_escalations} best on the small window's border, "
+                f"{self.score_escalations} poor score), {self.fallbacks} kept the network's estimate")
+
+    def _poor(self, score: float) -> bool:
+        """A best mean likelihood below ``escalate_score_factor`` x the median of the recent pairs'."""
+        if self.escalate_score_factor <= 0 or len(self._scores) < min(10, self._scores.maxlen):
+            return False
+        return score < self.escalate_score_factor * float(np.median(self._scores))
 
 
 def on_border(m) -> bool:

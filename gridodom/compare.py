@@ -390,7 +390,7 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
             index.append(f"- {b.name}: skipped ({e})\n")
             continue
         max_steps = cfg.quick_max_steps if quick else b.max_steps
-        rows, per_seq, trajs = [], {}, {}
+        rows, per_seq, trajs, counted = [], {}, {}, []
         for name, m in methods.items():
             if not _runs_on(m, b):
                 continue
@@ -400,6 +400,8 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
                 continue
             log(f"== {b.name}: {name}")
             m_steps = _min_steps(max_steps, m.max_steps)
+            if hasattr(est, "reset_counts"):
+                est.reset_counts()
             try:
                 ev = evaluate(est, seqs, b.skip, m_steps, progress=True, log=log)
             except Exception as e:  # noqa: BLE001
@@ -409,6 +411,9 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
             write_evaluation(runs / b.name / name, ev, seqs, {"method": to_dict(m), "benchmark": to_dict(b)},
                              skip=b.skip, max_steps=m_steps, plots=False)
             rows.append(_row(name if m_steps == max_steps else f"{name} (first {m_steps} steps)", ev.summary, est))
+            if hasattr(est, "counts_note"):  # e.g. the hybrid: pairs it re-matched with the full window
+                counted.append(f"- {rows[-1]['method']}: {est.counts_note()}\n")
+                log(f"{name}: {est.counts_note()}")
             if m_steps == max_steps:  # Table 2 compares whole trajectories only
                 per_seq[name] = ev.rows
             if m_steps == max_steps and (not cfg.overlay_methods or name in cfg.overlay_methods):
@@ -418,7 +423,8 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
         heading = f"# {b.name}: {b.description}\n\n{provenance} Split `{b.split}`, skip {b.skip}, " \
                   f"max steps {max_steps or 'all'}; {len(seqs)} sequence(s), " \
                   f"{sum(len(s) for s in seqs)} scans.\n\n"
-        atomic_write_text(out / f"{b.name}.md", heading + table_markdown(rows) + method_notes(rows, methods))
+        atomic_write_text(out / f"{b.name}.md", heading + table_markdown(rows) + method_notes(rows, methods)
+                          + ("\nOn this benchmark:\n\n" + "".join(counted) if counted else ""))
         atomic_write_text(out / f"{b.name}.csv", table_csv(rows))
         index.append(f"- [{b.name}]({b.name}.md): {b.description}\n")
         if b.table2:

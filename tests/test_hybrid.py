@@ -89,3 +89,26 @@ def test_small_window_is_on_the_full_lattice_and_border_optima_escalate():
                          min_window_deg=1.0, max_window_deg=1.0, escalate=False)
     out = off.estimate(seq, np.array([3]), np.array([4]))
     assert np.hypot(*se2.relative(truth, out.poses[0])[:2]) > 0.08  # stuck at the border without it
+
+
+def test_a_poor_score_against_the_recent_pairs_escalates():
+    seq = make_sequence(16, beams=360, seed=7)
+    rng = np.random.default_rng(0)
+    bad = rng.random(360) < 0.6  # scan 14: 60 % of the returns replaced by clutter
+    seq.ranges[14, bad] = rng.uniform(0.5, 3.0, bad.sum())
+    matcher = MatcherConfig(resolution_m=0.03, sigma_m=0.03)
+    prev, cur = np.arange(13), np.arange(1, 14)
+    for factor, want in ((0.6, 1), (0.0, 0)):
+        h = HybridOdometry(NoisyProposal(), matcher, escalate_score_factor=factor)
+        h.estimate(seq, prev, cur)  # 13 ordinary pairs: the history of scores
+        assert h.escalations == 0 and len(h._scores) == 13
+        h.estimate(seq, np.array([13]), np.array([14]))
+        assert h.score_escalations == want and h.escalations == want
+    # the history belongs to one sequence: another one starts afresh (no escalation from 1 pair)
+    import dataclasses
+
+    other = dataclasses.replace(make_sequence(3, beams=360, seed=8), name="other")
+    h.estimate(other, np.array([0]), np.array([1]))
+    assert len(h._scores) == 1
+    with pytest.raises(ValueError, match="escalate_score_factor"):
+        HybridOdometry(NoisyProposal(), escalate_score_factor=1.5)

@@ -115,8 +115,10 @@ def match(reference, query, init=None, config: MatcherConfig | None = None) -> M
     if len(qry) > MAX_QUERY_POINTS:
         raise ValidationError(f"match: query has {len(qry)} points (> {MAX_QUERY_POINTS}); decimate it "
                               "(voxel_m or beam_stride)")
+    # the exhaustive search needs no branch-and-bound blocks: one level, a pad of only the window
+    depth, levels = (1, 0) if cfg.method == "exhaustive" else (cfg.bnb_depth, cfg.bnb_angular_levels)
     window = search_window(qry, cfg.resolution_m, cfg.linear_window_m, cfg.angular_window_deg,
-                           cfg.angular_step_deg, init, cfg.bnb_depth, cfg.bnb_angular_levels)
+                           cfg.angular_step_deg, init, depth, levels)
     if len(ref) < cfg.min_points or len(qry) < cfg.min_points:
         return _failed(f"too few points (reference {len(ref)}, query {len(qry)}; need {cfg.min_points})",
                        init, window, len(qry), candidates=window.num_candidates)

@@ -202,7 +202,8 @@ def search_window(query_points, resolution_m: float, linear_window_m: float, ang
     """Search parameters for a query (M, 2); ``angular_step_deg`` 0, ``depth`` 0, ``angular_levels`` -1: auto."""
     init = np.zeros(3) if init is None else np.asarray(init, np.float64).reshape(3)
     pts = np.asarray(query_points, np.float64).reshape(-1, 2)
-    far = float(np.max(np.hypot(pts[:, 0], pts[:, 1]))) if len(pts) else 0.0
+    rho = np.hypot(pts[:, 0], pts[:, 1])  # as point_classes: the farthest point is in the last class
+    far = float(rho.max()) if len(rho) else 0.0
     if angular_step_deg > 0:
         step = np.radians(angular_step_deg)
     else:
@@ -219,26 +220,36 @@ def search_window(query_points, resolution_m: float, linear_window_m: float, ang
     if angular_levels < 0:
         # heading blocks whose blur E stays within half the top spatial block: the top bound then uses
         # the next pyramid level, and headings and offsets are split in step (auto step: E ~ 2^(a - 1))
-        half = (1 << (depth - 1)) // 2
+        half = max((1 << (depth - 1)) // 2, 1)
         a = 0
-        while (1 << (a + 1)) <= 2 * k + 1:
-            trial = SearchWindow(init, float(resolution_m), lin, float(step), k, int(depth), a + 1, far)
-            if trial.top_blur_cells > max(half, 1):
-                break
+        while (1 << (a + 1)) <= 2 * k + 1 and _blur_cells(far, (1 << a) * step, resolution_m) <= half:
             a += 1
         angular_levels = a
     return SearchWindow(init, float(resolution_m), lin, float(step), k, int(depth), int(angular_levels), far,
-                        _range_classes(pts, far))
+                        _range_classes(rho, far))
+
+
+def _blur_cells(rho: float, angle: float, resolution_m: float) -> int:
+    """Cells a point at range ``rho`` moves when the heading changes by ``angle`` (``SearchWindow._blur``)."""
+    return int(np.ceil(2.0 * rho * np.sin(0.5 * angle) / resolution_m + 1e-9)) if angle > 0 else 0
 
 
 RANGE_QUANTILES = (0.5, 0.75, 0.9)  # range classes: most points are much nearer than the farthest one
 
 
-def _range_classes(pts: np.ndarray, far: float) -> tuple[float, ...]:
-    """Upper ranges of the query's range classes: a few quantiles of the point ranges, then ``far``."""
-    if len(pts) == 0 or far <= 0:
+def _range_classes(rho: np.ndarray, far: float) -> tuple[float, ...]:
+    """Upper ranges of the query's range classes: a few quantiles of the point ranges, then ``far``.
+
+    The quantiles are numpy's default (linear) ones, computed on one sort (``np.quantile`` costs
+    more than the rest of the window set-up).
+    """
+    if len(rho) == 0 or far <= 0:
         return ()
-    q = np.quantile(np.hypot(pts[:, 0], pts[:, 1]), RANGE_QUANTILES)
+    r = np.sort(rho)
+    pos = np.array(RANGE_QUANTILES) * (len(r) - 1)
+    lo = np.floor(pos).astype(np.int64)
+    hi = np.minimum(lo + 1, len(r) - 1)
+    q = r[lo] + (pos - lo) * (r[hi] - r[lo])
     return tuple(sorted({float(x) for x in q if x < far})) + (far,)
 
 
