@@ -14,6 +14,7 @@ benchmarks:
     build: [data_tools.simulate, --config, configs/sim.yaml, --out, data/sim-default]
     split: test
     table2: true
+    calibration: {data: data/sim-default, split: val}  # the simulator's val worlds (same sensor)
   - name: freiburg-079
     description: "real CARMEN log, SICK 180 deg, near 10 Hz stream (reference = SLAM-corrected poses)"
     data: data/carmen/freiburg-079
@@ -25,6 +26,7 @@ benchmarks:
     data: data/carmen/freiburg-079-cut
     build: [data_tools.carmen, ../shared/data/carmen/freiburg-079-corrected.log.gz, --out, data/carmen/freiburg-079-cut, --name, freiburg-079, --cut, "0.6,0.1,0.3"]
     split: test
+    calibration: {data: data/carmen/freiburg-079-cut, split: val, max_steps: null}  # the 10 % before the test part
   - name: intel
     description: "real CARMEN log, keyframes up to ~1.5 m / ~80 deg apart (large-motion regime)"
     data: data/carmen/intel
@@ -39,18 +41,22 @@ benchmarks:
     description: "simulated long featureless corridor"
     data: data/sim-hard-corridor
     build: [data_tools.simulate, --config, configs/sim-hard-corridor.yaml, --out, data/sim-hard-corridor]
+    calibration: {data: data/sim-default, split: val}  # the simulator's val worlds (same sensor)
   - name: hard-fastturn
     description: "simulated fast turns (spinning in place at ~1.5 rad/s)"
     data: data/sim-hard-fastturn
     build: [data_tools.simulate, --config, configs/sim-hard-fastturn.yaml, --out, data/sim-hard-fastturn]
+    calibration: {data: data/sim-default, split: val}  # the simulator's val worlds (same sensor)
   - name: hard-people
     description: "simulated people walking through the scene"
     data: data/sim-hard-people
     build: [data_tools.simulate, --config, configs/sim-hard-people.yaml, --out, data/sim-hard-people]
+    calibration: {data: data/sim-default, split: val}  # the simulator's val worlds (same sensor)
   - name: hard-fov180
     description: "simulated 180 degree field of view"
     data: data/sim-hard-fov180
     build: [data_tools.simulate, --config, configs/sim-hard-fov180.yaml, --out, data/sim-hard-fov180]
+    calibration: {data: data/sim-default, split: val}  # the simulator's val worlds (same sensor)
 methods:
   - name: gridnet
     description: "trained on the default simulator only, on pairs within 0.5 m / 10 deg: it cannot cover intel and aces, whose steps reach ~1.5 m / ~80 deg (rows kept to show it)"

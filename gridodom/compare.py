@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gridodom.calibration import ScaledCovariance, fit_scale
 from gridodom.cli import load_sequences, run_main
 from gridodom.config import load_config, save_config, to_dict
 from gridodom.errors import ConfigError, GridodomError
@@ -44,7 +45,16 @@ from gridodom.evaluation import evaluate, select_indices
 from gridodom.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from gridodom.report import format_value, machine_info, write_evaluation
 
-__all__ = ["BenchmarkSpec", "MethodSpec", "SkipStudy", "CompareConfig", "compare", "main"]
+__all__ = ["BenchmarkSpec", "CalibrationSpec", "MethodSpec", "SkipStudy", "CompareConfig", "compare", "main"]
+
+
+@dataclass
+class CalibrationSpec:
+    """Where a benchmark's covariance scales are learned (``gridodom.calibration``): never its own split."""
+
+    data: str  # dataset folder of the same sensor (e.g. the simulator's, for the simulated hard cases)
+    split: str = "val"
+    max_steps: int | None = 300  # steps per sequence
 
 
 @dataclass
@@ -58,6 +68,8 @@ class BenchmarkSpec:
     methods: list[str] = field(default_factory=list)  # only these methods (empty: all)
     description: str = ""  # one line for the table's heading
     table2: bool = False  # also write the first paper's Table 2 layout for this benchmark
+    # scale every method's covariance by the factor that makes its mean NEES 3 on this split (None: as is)
+    calibration: CalibrationSpec | None = None
 
 
 @dataclass
@@ -165,6 +177,29 @@ def build_method(m: MethodSpec, allow_train: bool, log=print):
     except Exception as e:  # noqa: BLE001 - one broken method must not stop the comparison
         log(f"{m.name}: cannot build: {type(e).__name__}: {e}")
         return None, f"cannot build: {type(e).__name__}: {e}"
+
+
+def calibrated(est, name: str, b: BenchmarkSpec, cal_seqs, cache: dict, max_steps, log=print):
+    """``est`` with its covariance scaled as fitted on ``b.calibration``'s split, and a note; cached per split.
+
+    Methods without a covariance (or whose evaluation there fails) are returned as they are.
+    """
+    c = b.calibration
+    if c is None or cal_seqs is None:
+        return est, ""
+    key = (name, c.data, c.split, b.skip, max_steps)
+    if key not in cache:
+        try:
+            ev = evaluate(est, cal_seqs, b.skip, max_steps, progress=True, log=log)
+            cache[key] = (fit_scale(ev), ev.summary["steps"])
+        except Exception as e:  # noqa: BLE001
+            log(f"{name}: calibration on {c.data} {c.split} failed: {type(e).__name__}: {e}")
+            cache[key] = (None, 0)
+    scale, steps = cache[key]
+    if scale is None:
+        return est, ""
+    log(f"{name}: covariance x {scale:.3g} (mean NEES 3 on {c.data} split {c.split}, {steps} steps)")
+    return ScaledCovariance(est, scale), f"x {scale:.3g}"
 
 
 def _row(method: str, summary: dict, est) -> dict:
@@ -299,6 +334,20 @@ def plot_skip_study(path: Path, study: dict[str, dict[str, list[tuple[float, dic
     atomic_write_bytes(path, _png(fig))
 
 
+def _calibration_sequences(b: BenchmarkSpec, log=print):
+    """The sequences ``b`` calibrates on (None: no calibration, or its data are missing)."""
+    c = b.calibration
+    if c is None:
+        return None
+    if Path(c.data).resolve() == Path(b.data).resolve() and c.split == b.split:
+        raise ConfigError(f"benchmark {b.name}: calibration on the evaluated split itself ({c.data} {c.split})")
+    try:
+        return load_sequences([c.data], c.split)
+    except GridodomError as e:
+        log(f"benchmark {b.name}: no calibration ({e})")
+        return None
+
+
 def _min_steps(a: int | None, b: int | None) -> int | None:
     return b if a is None else a if b is None else min(a, b)
 
@@ -379,6 +428,7 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
     provenance = (f"Written by `{command}` (config `{config_path}`) on {stamp}; machine: {machine['cpu']}, "
                   f"{machine['threads']} threads, device {machine['device']}.")
     results: dict[str, list[dict]] = {}
+    cal_cache: dict = {}
     index = ["# Benchmark results\n", provenance + "\n"]
     for b in benches:
         try:
@@ -390,7 +440,9 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
             index.append(f"- {b.name}: skipped ({e})\n")
             continue
         max_steps = cfg.quick_max_steps if quick else b.max_steps
-        rows, per_seq, trajs, counted = [], {}, {}, []
+        rows, per_seq, trajs, counted, scaled = [], {}, {}, [], []
+        cal_seqs = _calibration_sequences(b, log)
+        cal_steps = cfg.quick_max_steps if quick else (b.calibration.max_steps if b.calibration else None)
         for name, m in methods.items():
             if not _runs_on(m, b):
                 continue
@@ -400,6 +452,9 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
                 continue
             log(f"== {b.name}: {name}")
             m_steps = _min_steps(max_steps, m.max_steps)
+            est, note = calibrated(est, name, b, cal_seqs, cal_cache, _min_steps(cal_steps, m.max_steps), log)
+            if note:
+                scaled.append(f"{name} {note}")
             if hasattr(est, "reset_counts"):
                 est.reset_counts()
             try:
@@ -423,6 +478,14 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
         heading = f"# {b.name}: {b.description}\n\n{provenance} Split `{b.split}`, skip {b.skip}, " \
                   f"max steps {max_steps or 'all'}; {len(seqs)} sequence(s), " \
                   f"{sum(len(s) for s in seqs)} scans.\n\n"
+        if b.calibration is not None:
+            c = b.calibration
+            if cal_seqs is None:
+                counted.insert(0, f"- covariances not calibrated: `{c.data}` split `{c.split}` is missing\n")
+            else:
+                counted.insert(0, f"- covariances scaled to mean NEES 3 on `{c.data}` split `{c.split}` (first "
+                                  f"{cal_steps or 'all'} steps per sequence; `gridodom.calibration`): "
+                                  + (", ".join(scaled) if scaled else "none applicable") + "\n")
         atomic_write_text(out / f"{b.name}.md", heading + table_markdown(rows) + method_notes(rows, methods)
                           + ("\nOn this benchmark:\n\n" + "".join(counted) if counted else ""))
         atomic_write_text(out / f"{b.name}.csv", table_csv(rows))

@@ -110,3 +110,44 @@ def test_redraw_reads_the_saved_trajectories(tmp_path):
     assert redraw_overlays(from_dict(CompareConfig, {**spec, "overlay_methods": ["zero-motion"]}),
                            log=lambda *a: None) == 1
     assert png.is_file()
+
+
+class Overcautious:
+    """Reference motion plus 1 cm / 0.5 deg noise, reporting a covariance 100x too large."""
+
+    name = "overcautious"
+
+    def estimate(self, seq, prev, cur):
+        from gridodom import se2
+        from gridodom.evaluation import Estimates
+
+        rng = np.random.default_rng(int(cur[0]) + 1000 * len(seq))
+        sd = np.array([0.01, 0.01, np.radians(0.5)])
+        poses = se2.compose(se2.relative(seq.poses[prev], seq.poses[cur]), rng.normal(size=(len(prev), 3)) * sd)
+        return Estimates(poses, np.tile(np.diag((10 * sd) ** 2), (len(prev), 1, 1)))
+
+
+def test_covariances_are_scaled_on_the_validation_split(tmp_path):
+    seqs = [(make_sequence(40, beams=90, seed=k, name=f"s{k}"), split)
+            for k, split in enumerate(["val", "val", "test", "test"])]
+    write_dataset(tmp_path / "ds", seqs)
+    spec = {
+        "out": str(tmp_path / "results"), "runs": str(tmp_path / "runs"),
+        "benchmarks": [{"name": "raw", "data": str(tmp_path / "ds")},
+                       {"name": "cal", "data": str(tmp_path / "ds"), "calibration": {"data": str(tmp_path / "ds")}}],
+        "methods": [{"name": "cautious", "factory": "tests.test_compare:Overcautious"},
+                    {"name": "zero-motion", "factory": "baselines.simple:ZeroMotion"}],
+        "plots": False,
+    }
+    res = compare(from_dict(CompareConfig, spec), allow_train=False, log=lambda *a: None)
+    raw = {r["method"]: r for r in res["raw"]}["cautious"]
+    cal = {r["method"]: r for r in res["cal"]}["cautious"]
+    assert raw["nees_mean"] < 0.1  # 100x too large a covariance: NEES ~0.03
+    assert 2.0 < cal["nees_mean"] < 4.0  # scaled on the val sequences, evaluated on the test ones
+    assert cal["rms_trans_m"] == raw["rms_trans_m"]  # the poses are untouched
+    md = (tmp_path / "results" / "cal.md").read_text()
+    assert "split `val`" in md and "cautious x 0.0" in md and "zero-motion x" not in md
+    spec["benchmarks"] = [{"name": "leak", "data": str(tmp_path / "ds"),
+                           "calibration": {"data": str(tmp_path / "ds"), "split": "test"}}]
+    with pytest.raises(ConfigError, match="evaluated split itself"):
+        compare(from_dict(CompareConfig, spec), allow_train=False, log=lambda *a: None)
