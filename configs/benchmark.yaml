@@ -6,7 +6,7 @@ quick_max_steps: 40
 quick_benchmarks: [sim, freiburg-079]
 # the methods drawn in the trajectory overlays (all of them is unreadable); redraw after a change with
 # python -m gridodom.compare --redraw
-overlay_methods: [gridnet, gridnet-ft, hybrid, hybrid-ft, csm-bnb, csm-bnb-wide, karto, karto-wide]
+overlay_methods: [gridnet, gridnet-ft, hybrid, hybrid-ft, csm-bnb, csm-bnb-wide, csm-bnb-odom, karto, karto-wide, karto-odom]
 benchmarks:
   - name: sim
     description: "default simulated test split (worlds never seen in training), RPLidar-A2-like, 10 Hz"
@@ -115,6 +115,11 @@ methods:
     factory: baselines.methods:csm
     args: {config: configs/csm.yaml, overrides: [matcher.linear_window_m=2.0, matcher.angular_window_deg=45.0, matcher.resolution_m=0.03], name: csm-bnb-wide}
     benchmarks: [intel, aces]
+  - name: csm-bnb-odom
+    description: "the CSM (configs/csm.yaml, 0.02 m) with a +-0.5 m / +-20 deg window centred on the odometry increment (raw odometry errs up to 0.38 m / 14.5 deg per step on these logs): what a robot with wheel odometry would run"
+    factory: baselines.methods:csm
+    args: {config: configs/csm.yaml, overrides: [matcher.use_odometry_prior=true, matcher.linear_window_m=0.5, matcher.angular_window_deg=20.0], name: csm-bnb-odom}
+    benchmarks: [freiburg-079, intel, aces]
   - name: karto
     description: "the Karto peer (karto-scanmatcher, OpenKarto's matcher used by slam_toolbox), +-0.4 m / +-20 deg, 0.01 m"
     factory: baselines.methods:karto
@@ -125,6 +130,11 @@ methods:
     factory: baselines.methods:karto
     args: {config: configs/csm.yaml, overrides: [karto.search_size_m=4.0, karto.coarse_angle_offset_deg=45.0, karto.resolution_m=0.02], name: karto-wide}
     benchmarks: [intel, aces]
+  - name: karto-odom
+    description: "the Karto peer with its +-0.5 m / +-20 deg search centred on the odometry increment"
+    factory: baselines.methods:karto
+    args: {config: configs/csm.yaml, overrides: [karto.use_odometry_prior=true, karto.search_size_m=1.0, karto.coarse_angle_offset_deg=20.0], name: karto-odom}
+    benchmarks: [freiburg-079, intel, aces]
   - name: zero-motion
     factory: baselines.simple:ZeroMotion
   - name: raw-odometry
