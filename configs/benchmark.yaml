@@ -14,7 +14,7 @@ benchmarks:
     build: [data_tools.simulate, --config, configs/sim.yaml, --out, data/sim-default]
     split: test
     table2: true
-    calibration: {data: data/sim-default, split: val}  # the simulator's val worlds (same sensor)
+    calibration: {data: data/sim-default, split: val, max_steps: 100}  # the simulator's val worlds (same sensor)
   - name: freiburg-079
     description: "real CARMEN log, SICK 180 deg, near 10 Hz stream (reference = SLAM-corrected poses)"
     data: data/carmen/freiburg-079
@@ -41,22 +41,22 @@ benchmarks:
     description: "simulated long featureless corridor"
     data: data/sim-hard-corridor
     build: [data_tools.simulate, --config, configs/sim-hard-corridor.yaml, --out, data/sim-hard-corridor]
-    calibration: {data: data/sim-default, split: val}  # the simulator's val worlds (same sensor)
+    calibration: {data: data/sim-default, split: val, max_steps: 100}  # the simulator's val worlds (same sensor)
   - name: hard-fastturn
     description: "simulated fast turns (spinning in place at ~1.5 rad/s)"
     data: data/sim-hard-fastturn
     build: [data_tools.simulate, --config, configs/sim-hard-fastturn.yaml, --out, data/sim-hard-fastturn]
-    calibration: {data: data/sim-default, split: val}  # the simulator's val worlds (same sensor)
+    calibration: {data: data/sim-default, split: val, max_steps: 100}  # the simulator's val worlds (same sensor)
   - name: hard-people
     description: "simulated people walking through the scene"
     data: data/sim-hard-people
     build: [data_tools.simulate, --config, configs/sim-hard-people.yaml, --out, data/sim-hard-people]
-    calibration: {data: data/sim-default, split: val}  # the simulator's val worlds (same sensor)
+    calibration: {data: data/sim-default, split: val, max_steps: 100}  # the simulator's val worlds (same sensor)
   - name: hard-fov180
     description: "simulated 180 degree field of view"
     data: data/sim-hard-fov180
     build: [data_tools.simulate, --config, configs/sim-hard-fov180.yaml, --out, data/sim-hard-fov180]
-    calibration: {data: data/sim-default, split: val}  # the simulator's val worlds (same sensor)
+    calibration: {data: data/sim-default, split: val, max_steps: 100}  # the simulator's val worlds (same sensor)
 methods:
   - name: gridnet
     description: "trained on the default simulator only, on pairs within 0.5 m / 10 deg: it cannot cover intel and aces, whose steps reach ~1.5 m / ~80 deg (rows kept to show it)"
@@ -134,7 +134,7 @@ methods:
     description: "the Karto peer with its +-0.5 m / +-20 deg search centred on the odometry increment"
     factory: baselines.methods:karto
     args: {config: configs/csm.yaml, overrides: [karto.use_odometry_prior=true, karto.search_size_m=1.0, karto.coarse_angle_offset_deg=20.0], name: karto-odom}
-    benchmarks: [freiburg-079, intel, aces]
+    benchmarks: [intel, aces]
   - name: zero-motion
     factory: baselines.simple:ZeroMotion
   - name: raw-odometry
@@ -143,4 +143,4 @@ skip_study:
   benchmarks: [sim, freiburg-079]
   skips: [1, 2, 4, 8]
   methods: [gridnet, hybrid, csm-bnb, karto, zero-motion]
-  max_steps: 600
+  max_steps: 300

@@ -483,8 +483,9 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
             if cal_seqs is None:
                 counted.insert(0, f"- covariances not calibrated: `{c.data}` split `{c.split}` is missing\n")
             else:
-                counted.insert(0, f"- covariances scaled to mean NEES 3 on `{c.data}` split `{c.split}` (first "
-                                  f"{cal_steps or 'all'} steps per sequence; `gridodom.calibration`): "
+                counted.insert(0, f"- covariances scaled to mean NEES 3 on `{c.data}` split `{c.split}` ("
+                                  f"{f'first {cal_steps}' if cal_steps else 'all'} steps per sequence; "
+                                  "`gridodom.calibration`): "
                                   + (", ".join(scaled) if scaled else "none applicable") + "\n")
         atomic_write_text(out / f"{b.name}.md", heading + table_markdown(rows) + method_notes(rows, methods)
                           + ("\nOn this benchmark:\n\n" + "".join(counted) if counted else ""))

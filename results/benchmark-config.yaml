@@ -16,6 +16,10 @@ benchmarks:
   description: default simulated test split (worlds never seen in training), RPLidar-A2-like,
     10 Hz
   table2: true
+  calibration:
+    data: data/sim-default
+    split: val
+    max_steps: 300
 - name: freiburg-079
   data: data/carmen/freiburg-079
   split: test
@@ -34,6 +38,7 @@ benchmarks:
   description: real CARMEN log, SICK 180 deg, near 10 Hz stream (reference = SLAM-corrected
     poses)
   table2: true
+  calibration: null
 - name: freiburg-079-last30
   data: data/carmen/freiburg-079-cut
   split: test
@@ -53,6 +58,10 @@ benchmarks:
     fine-tuned networks, which trained on the first 60 % and chose their epoch on
     the next 10 %
   table2: false
+  calibration:
+    data: data/carmen/freiburg-079-cut
+    split: val
+    max_steps: null
 - name: intel
   data: data/carmen/intel
   split: test
@@ -71,6 +80,7 @@ benchmarks:
   description: real CARMEN log, keyframes up to ~1.5 m / ~80 deg apart (large-motion
     regime)
   table2: false
+  calibration: null
 - name: aces
   data: data/carmen/aces
   split: test
@@ -88,6 +98,7 @@ benchmarks:
   methods: []
   description: real CARMEN log, keyframes ~1 m apart (large-motion regime)
   table2: false
+  calibration: null
 - name: hard-corridor
   data: data/sim-hard-corridor
   split: test
@@ -102,6 +113,10 @@ benchmarks:
   methods: []
   description: simulated long featureless corridor
   table2: false
+  calibration:
+    data: data/sim-default
+    split: val
+    max_steps: 300
 - name: hard-fastturn
   data: data/sim-hard-fastturn
   split: test
@@ -116,6 +131,10 @@ benchmarks:
   methods: []
   description: simulated fast turns (spinning in place at ~1.5 rad/s)
   table2: false
+  calibration:
+    data: data/sim-default
+    split: val
+    max_steps: 300
 - name: hard-people
   data: data/sim-hard-people
   split: test
@@ -130,6 +149,10 @@ benchmarks:
   methods: []
   description: simulated people walking through the scene
   table2: false
+  calibration:
+    data: data/sim-default
+    split: val
+    max_steps: 300
 - name: hard-fov180
   data: data/sim-hard-fov180
   split: test
@@ -144,6 +167,10 @@ benchmarks:
   methods: []
   description: simulated 180 degree field of view
   table2: false
+  calibration:
+    data: data/sim-default
+    split: val
+    max_steps: 300
 methods:
 - name: gridnet
   factory: gridodom.odometer:estimator_from_checkpoint
@@ -240,7 +267,8 @@ methods:
   - hard-people
   - hard-fov180
   description: gridnet's estimate and covariance centre a small exact CSM window on
-    the CSM's lattice; a best on the window's border re-matches with the full window
+    the CSM's lattice; a best on the window's border, or a score far below the recent
+    pairs', re-matches with the full window
   max_steps: null
 - name: hybrid-ft
   factory: baselines.hybrid:hybrid_from_checkpoint
@@ -302,6 +330,25 @@ methods:
   - aces
   description: the CSM with the +-2 m / +-45 deg window the keyframe logs need
   max_steps: null
+- name: csm-bnb-odom
+  factory: baselines.methods:csm
+  args:
+    config: configs/csm.yaml
+    overrides:
+    - matcher.use_odometry_prior=true
+    - matcher.linear_window_m=0.5
+    - matcher.angular_window_deg=20.0
+    name: csm-bnb-odom
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - freiburg-079
+  - intel
+  - aces
+  description: 'the CSM (configs/csm.yaml, 0.02 m) with a +-0.5 m / +-20 deg window
+    centred on the odometry increment (raw odometry errs up to 0.38 m / 14.5 deg per
+    step on these logs): what a robot with wheel odometry would run'
+  max_steps: null
 - name: karto
   factory: baselines.methods:karto
   args:
@@ -336,6 +383,24 @@ methods:
   description: the Karto peer with a +-2 m / +-45 deg search at 0.02 m for the keyframe
     logs (at 0.03 m karto-scanmatcher 1.0.0 throws index-out-of-range errors inside
     its grid)
+  max_steps: null
+- name: karto-odom
+  factory: baselines.methods:karto
+  args:
+    config: configs/csm.yaml
+    overrides:
+    - karto.use_odometry_prior=true
+    - karto.search_size_m=1.0
+    - karto.coarse_angle_offset_deg=20.0
+    name: karto-odom
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - freiburg-079
+  - intel
+  - aces
+  description: the Karto peer with its +-0.5 m / +-20 deg search centred on the odometry
+    increment
   max_steps: null
 - name: zero-motion
   factory: baselines.simple:ZeroMotion
@@ -381,5 +446,7 @@ overlay_methods:
 - hybrid-ft
 - csm-bnb
 - csm-bnb-wide
+- csm-bnb-odom
 - karto
 - karto-wide
+- karto-odom
