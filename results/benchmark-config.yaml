@@ -19,7 +19,7 @@ benchmarks:
   calibration:
     data: data/sim-default
     split: val
-    max_steps: 300
+    max_steps: 100
 - name: freiburg-079
   data: data/carmen/freiburg-079
   split: test
@@ -116,7 +116,7 @@ benchmarks:
   calibration:
     data: data/sim-default
     split: val
-    max_steps: 300
+    max_steps: 100
 - name: hard-fastturn
   data: data/sim-hard-fastturn
   split: test
@@ -134,7 +134,7 @@ benchmarks:
   calibration:
     data: data/sim-default
     split: val
-    max_steps: 300
+    max_steps: 100
 - name: hard-people
   data: data/sim-hard-people
   split: test
@@ -152,7 +152,7 @@ benchmarks:
   calibration:
     data: data/sim-default
     split: val
-    max_steps: 300
+    max_steps: 100
 - name: hard-fov180
   data: data/sim-hard-fov180
   split: test
@@ -170,7 +170,7 @@ benchmarks:
   calibration:
     data: data/sim-default
     split: val
-    max_steps: 300
+    max_steps: 100
 methods:
 - name: gridnet
   factory: gridodom.odometer:estimator_from_checkpoint
@@ -396,7 +396,6 @@ methods:
   checkpoint: ''
   train: []
   benchmarks:
-  - freiburg-079
   - intel
   - aces
   description: the Karto peer with its +-0.5 m / +-20 deg search centred on the odometry
@@ -433,7 +432,7 @@ skip_study:
   - csm-bnb
   - karto
   - zero-motion
-  max_steps: 600
+  max_steps: 300
 quick_max_steps: 40
 quick_benchmarks:
 - sim
