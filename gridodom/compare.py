@@ -11,7 +11,8 @@ Steps:
    why it is absent;
 3. run every method on every benchmark through ``gridodom.evaluation`` (one
    evaluation loop, one set of metrics) and keep each run's files
-   (``metrics.json``, trajectories) under ``runs/compare/<benchmark>/<method>/``;
+   (``metrics.json``, trajectories) under ``runs/compare/<benchmark>/<method>/``
+   (``runs/compare-quick/`` for ``--quick``);
 4. write per-benchmark tables (markdown and CSV), the first paper's Table 2
    layout, the frame-skip study (error against step length), trajectory
    overlays and a bar chart of per-step error and speed into ``results/``.
@@ -607,6 +608,8 @@ def main(argv=None) -> int:
     cfg = load_config(CompareConfig, a.config, a.set)
     if a.out:
         cfg.out = a.out
+    if a.quick and not any(x.startswith("runs=") for x in a.set):
+        cfg.runs = cfg.runs.rstrip("/") + "-quick"  # a smoke run must not overwrite the full run's files
     if a.redraw:
         redraw_overlays(cfg)
         return 0

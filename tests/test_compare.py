@@ -151,3 +151,16 @@ def test_covariances_are_scaled_on_the_validation_split(tmp_path):
                            "calibration": {"data": str(tmp_path / "ds"), "split": "test"}}]
     with pytest.raises(ConfigError, match="evaluated split itself"):
         compare(from_dict(CompareConfig, spec), allow_train=False, log=lambda *a: None)
+
+
+def test_quick_runs_do_not_overwrite_the_full_runs(tmp_path):
+    from gridodom.compare import main
+
+    write_dataset(tmp_path / "ds", [(make_sequence(12, beams=90, seed=5, name="q"), "test")])
+    cfg = {"out": str(tmp_path / "results"), "runs": str(tmp_path / "runs"), "plots": False,
+           "benchmarks": [{"name": "tiny", "data": str(tmp_path / "ds")}],
+           "methods": [{"name": "zero-motion", "factory": "baselines.simple:ZeroMotion"}]}
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(cfg))
+    assert main(["--config", str(tmp_path / "c.yaml"), "--quick"]) == 0
+    assert (tmp_path / "runs-quick" / "tiny" / "zero-motion" / "metrics.json").exists()
+    assert not (tmp_path / "runs").exists()
