@@ -93,3 +93,21 @@ def test_bench_rows(data):
         assert r["throughput_per_s"] > 1e6 and np.isnan(r["karto_ms"])
     text = bench_table(rows)
     assert text.count("\n") == 4 and "| tiny |" in text
+
+
+def test_evaluate_calibrates_the_covariance_on_another_split(tmp_path, capsys):
+    root = tmp_path / "ds"
+    write_dataset(root, [(make_sequence(n=6, beams=180, fov_deg=180.0, seed=3, name="v"), "val"),
+                         (make_sequence(n=6, beams=180, fov_deg=180.0, seed=4, name="t"), "test")], "cal test")
+    base = ["evaluate", "--data", str(root), "--no-progress", "--no-plots", *FAST]
+    assert run_main(main, [*base, "--out", str(tmp_path / "raw")]) == 0
+    assert run_main(main, [*base, "--out", str(tmp_path / "cal"), "--calibrate-split", "val"]) == 0
+    raw = json.loads((tmp_path / "raw" / "metrics.json").read_text())
+    cal = json.loads((tmp_path / "cal" / "metrics.json").read_text())
+    c = cal["config"]["covariance_calibration"]
+    assert c["split"] == "val" and c["scale"] > 0 and "covariance x" in capsys.readouterr().out
+    # same poses, covariance times the scale fitted on the val sequence: NEES divides by it
+    assert cal["summary"]["rms_trans_m"] == raw["summary"]["rms_trans_m"]
+    assert cal["summary"]["nees_mean"] == pytest.approx(raw["summary"]["nees_mean"] / c["scale"], rel=1e-9)
+    assert run_main(main, [*base, "--out", str(tmp_path / "x"), "--calibrate-split", "test"]) == 2
+    assert "evaluated split itself" in capsys.readouterr().err

@@ -3,12 +3,16 @@
     python -m baselines.csm evaluate --data DIR [--split test] [--out DIR] [--max-steps N]
         [--skip K] [--method bnb|exhaustive] [--resolution-m R] [--sigma-m S]
         [--linear-window-m W] [--angular-window-deg A] [--no-refine]
-        [--config configs/csm.yaml] [--set matcher.k=v] [--karto]
+        [--config configs/csm.yaml] [--set matcher.k=v] [--karto] [--calibrate-split val]
     python -m baselines.csm bench --data DIR [--pairs N] [--exhaustive-pairs N] [--no-karto]
 
 ``evaluate`` writes the DESIGN.md evaluation files into OUT (default
 runs/eval/csm-<method>) and, with ``--karto``, the Karto peer's on the same
-steps into OUT/karto/. ``bench`` prints the speed table of ``bench.py``.
+steps into OUT/karto/. With ``--calibrate-split`` each method is first run on
+that split of the same data folders and its covariance scaled so that its mean
+NEES there is 3 (``gridodom.calibration``: the covariance constants of
+configs/csm.yaml were fitted on one SICK log; another sensor needs its own
+scale). ``bench`` prints the speed table of ``bench.py``.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import sys
 from pathlib import Path
 
 from baselines.csm.config import METHODS, CSMConfig
+from gridodom.calibration import ScaledCovariance, fit_scale
 from gridodom.cli import add_eval_args, load_sequences, run_main
 from gridodom.config import load_config, save_config, to_dict
 from gridodom.errors import GridodomError
@@ -49,18 +54,30 @@ def resolve_config(args) -> CSMConfig:
 
 
 def run_evaluation(sequences, config: CSMConfig, skip: int = 1, max_steps: int | None = None,
-                   karto: bool = False, progress: bool = True, log=print) -> dict[str, Evaluation]:
-    """Evaluate the CSM (and, with ``karto``, the Karto peer) on the same steps: name -> Evaluation."""
+                   karto: bool = False, progress: bool = True, log=print,
+                   calibration=None) -> tuple[dict[str, Evaluation], dict[str, float]]:
+    """Evaluate the CSM (and, with ``karto``, the Karto peer) on the same steps.
+
+    ``calibration``: sequences (another split) on which each method's covariance scale is fitted
+    first (``gridodom.calibration``). Returns (name -> Evaluation, name -> fitted scale).
+    """
     from baselines.csm.odometry import CSMOdometry
 
-    out = {config.matcher.name: evaluate(CSMOdometry(config.matcher), sequences, skip, max_steps,
-                                         progress=progress, log=log)}
+    methods = {config.matcher.name: CSMOdometry(config.matcher)}
     if karto:
         from baselines.peers.karto import KartoOdometry
 
-        out["karto"] = evaluate(KartoOdometry(config.karto), sequences, skip, max_steps,
-                                progress=progress, log=log)
-    return out
+        methods["karto"] = KartoOdometry(config.karto)
+    out, scales = {}, {}
+    for name, est in methods.items():
+        if calibration:
+            scale = fit_scale(evaluate(est, calibration, skip, max_steps, progress=progress, log=log))
+            if scale is not None:
+                log(f"{name}: covariance x {scale:.4g} (mean NEES 3 on the calibration split)")
+                scales[name] = scale
+                est = ScaledCovariance(est, scale)
+        out[name] = evaluate(est, sequences, skip, max_steps, progress=progress, log=log)
+    return out, scales
 
 
 def _evaluate_cmd(args) -> int:
@@ -75,11 +92,18 @@ def _evaluate_cmd(args) -> int:
         if not karto_available():
             raise GridodomError("--karto needs the optional package karto-scanmatcher "
                                 "(pip install karto-scanmatcher)")
-    evs = run_evaluation(seqs, cfg, args.skip, args.max_steps, args.karto, not args.no_progress)
+    cal = None
+    if args.calibrate_split:
+        if args.calibrate_split == args.split:
+            raise GridodomError(f"--calibrate-split {args.calibrate_split} is the evaluated split itself")
+        cal = load_sequences(args.data, args.calibrate_split, None)
+    evs, scales = run_evaluation(seqs, cfg, args.skip, args.max_steps, args.karto, not args.no_progress, calibration=cal)
     rows = []
     for name, ev in evs.items():
         folder = Path(out) if name != "karto" else Path(out) / "karto"
         section = to_dict(cfg.matcher) if name != "karto" else to_dict(cfg.karto)
+        if name in scales:
+            section["covariance_calibration"] = {"split": args.calibrate_split, "scale": scales[name]}
         write_evaluation(folder, ev, seqs, section, "cpu", args.skip, args.max_steps, not args.no_plots)
         save_config(folder / "config.yaml", cfg)
         rows.append({**ev.summary, "name": name})
@@ -114,6 +138,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--angular-window-deg", dest="angular_window_deg", type=float, default=None)
     ev.add_argument("--no-refine", action="store_true", help="no sub-cell refinement")
     ev.add_argument("--karto", action="store_true", help="also run the Karto peer into OUT/karto/")
+    ev.add_argument("--calibrate-split", default=None, metavar="SPLIT",
+                    help="fit each method's covariance scale on this split of --data first (e.g. val)")
     b = sub.add_parser("bench", help="speed table: exhaustive vs branch and bound vs Karto")
     b.add_argument("--data", required=True, action="append", help="dataset folder or sequence .npz")
     b.add_argument("--split", default="all")
