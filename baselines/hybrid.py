@@ -36,8 +36,7 @@ from collections import deque
 import numpy as np
 
 from baselines.csm.config import CSMConfig, MatcherConfig
-from baselines.csm.matcher import match, scan_points
-from baselines.csm.search import auto_angular_step
+from baselines.csm.matcher import match, scan_points, window_of
 from gridodom.config import load_config
 from gridodom.evaluation import Estimates
 from gridodom.scan import Sequence
@@ -90,10 +89,7 @@ class HybridOdometry:
     def snap(self, init: np.ndarray, query) -> np.ndarray:
         """``init`` rounded to the full search's lattice (zero-motion centred) for this query scan."""
         cfg = self.matcher
-        pts = scan_points(query, cfg, query=True)
-        far = float(np.max(np.hypot(pts[:, 0], pts[:, 1]))) if len(pts) else 1.0
-        step = np.radians(cfg.angular_step_deg) if cfg.angular_step_deg > 0 else \
-            auto_angular_step(cfg.resolution_m, far if far > 0 else 1.0)
+        step = window_of(scan_points(query, cfg, query=True), cfg).angular_step_rad  # the full search's
         res = cfg.resolution_m
         return np.array([np.round(init[0] / res) * res, np.round(init[1] / res) * res,
                          np.round(init[2] / step) * step])

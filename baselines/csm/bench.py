@@ -21,13 +21,12 @@ import numpy as np
 from baselines.csm import covariance as cv
 from baselines.csm.config import CSMConfig, MatcherConfig
 from baselines.csm.lookup import build_likelihood_field
-from baselines.csm.matcher import match, scan_points
+from baselines.csm.matcher import match, scan_points, window_of
 from baselines.csm.search import (
     box_max,
     branch_and_bound,
     discretize,
     exhaustive_scores,
-    search_window,
 )
 from gridodom.scan import Sequence
 
@@ -56,6 +55,16 @@ def _timed(fn, *args):
     return out, time.perf_counter() - t0
 
 
+def _prepared(seq: Sequence, i: int, j: int, cfg: MatcherConfig):
+    """Query points, search window and reference field of pair (i, j), as ``match`` builds them."""
+    ref = scan_points(seq.scan(i), cfg, query=False)
+    qry = scan_points(seq.scan(j), cfg, query=True)
+    w = window_of(qry, cfg)
+    f = build_likelihood_field(ref, cfg.resolution_m, cfg.sigma_m, w.pad_cells,
+                               cfg.kernel_cutoff_sigmas, cfg.segment_max_gap_m)
+    return qry, w, f
+
+
 def kernel_throughput(seq: Sequence, pairs, cfg: MatcherConfig) -> tuple[float, float]:
     """The exhaustive kernel alone: (candidate poses x query points, x merged cell entries) per second.
 
@@ -64,12 +73,7 @@ def kernel_throughput(seq: Sequence, pairs, cfg: MatcherConfig) -> tuple[float, 
     """
     points, entries, secs = 0.0, 0.0, 0.0
     for i, j in pairs:
-        ref = scan_points(seq.scan(i), cfg, query=False)
-        qry = scan_points(seq.scan(j), cfg, query=True)
-        w = search_window(qry, cfg.resolution_m, cfg.linear_window_m, cfg.angular_window_deg,
-                          cfg.angular_step_deg, None, cfg.bnb_depth, cfg.bnb_angular_levels)
-        f = build_likelihood_field(ref, cfg.resolution_m, cfg.sigma_m, w.pad_cells,
-                                   cfg.kernel_cutoff_sigmas, cfg.segment_max_gap_m)
+        qry, w, f = _prepared(seq, i, j, dataclasses.replace(cfg, method="exhaustive"))
         cells = discretize(qry, w, f)
         _, dt = _timed(exhaustive_scores, f, cells, w)
         secs += dt
@@ -90,12 +94,7 @@ def search_only(seq: Sequence, pairs, cfg: MatcherConfig) -> tuple[float, float,
     te, tb, same = 0.0, 0.0, True
     drop = cv.score_drop(cfg.covariance_beta, cfg.covariance_truncation)
     for n, (i, j) in enumerate([pairs[0]] + list(pairs)):  # the first pair twice: a warm-up, not counted
-        ref = scan_points(seq.scan(i), cfg, query=False)
-        qry = scan_points(seq.scan(j), cfg, query=True)
-        w = search_window(qry, cfg.resolution_m, cfg.linear_window_m, cfg.angular_window_deg,
-                          cfg.angular_step_deg, None, cfg.bnb_depth, cfg.bnb_angular_levels)
-        f = build_likelihood_field(ref, cfg.resolution_m, cfg.sigma_m, w.pad_cells,
-                                   cfg.kernel_cutoff_sigmas, cfg.segment_max_gap_m)
+        qry, w, f = _prepared(seq, i, j, dataclasses.replace(cfg, method="bnb"))  # one field for both
         # branch and bound first: the exhaustive kernel's worker threads may still spin after it
         t0 = time.perf_counter()
         best, _, _, leaves, _ = branch_and_bound(box_max(f, w, reuse=True), qry, w, f, drop,

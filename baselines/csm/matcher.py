@@ -41,7 +41,7 @@ from gridodom import se2
 from gridodom.errors import ValidationError
 from gridodom.scan import Scan
 
-__all__ = ["Match", "match", "scan_points", "MAX_QUERY_POINTS"]
+__all__ = ["Match", "match", "scan_points", "window_of", "MAX_QUERY_POINTS"]
 
 MAX_QUERY_POINTS = 65_000  # QMAX * points must fit the int32 score
 
@@ -92,6 +92,15 @@ def scan_points(x, config: MatcherConfig, query: bool, name: str = "scan") -> np
     return np.ascontiguousarray(p)
 
 
+def window_of(query_points, config: MatcherConfig, init=None) -> SearchWindow:
+    """The search window ``match`` uses for ``config`` around ``init`` (None: zero motion)."""
+    cfg = config
+    # the exhaustive search needs no branch-and-bound blocks: one level, a pad of only the window
+    depth, levels = (1, 0) if cfg.method == "exhaustive" else (cfg.bnb_depth, cfg.bnb_angular_levels)
+    return search_window(query_points, cfg.resolution_m, cfg.linear_window_m, cfg.angular_window_deg,
+                         cfg.angular_step_deg, init, depth, levels)
+
+
 def _failed(reason: str, init, window: SearchWindow | None, n: int = 0, score=0.0, **kw) -> Match:
     """A failed match: the initial guess, with the whole window's covariance."""
     cov = cv.uniform_covariance(window) if window is not None else np.diag([1.0, 1.0, 1.0])
@@ -115,10 +124,7 @@ def match(reference, query, init=None, config: MatcherConfig | None = None) -> M
     if len(qry) > MAX_QUERY_POINTS:
         raise ValidationError(f"match: query has {len(qry)} points (> {MAX_QUERY_POINTS}); decimate it "
                               "(voxel_m or beam_stride)")
-    # the exhaustive search needs no branch-and-bound blocks: one level, a pad of only the window
-    depth, levels = (1, 0) if cfg.method == "exhaustive" else (cfg.bnb_depth, cfg.bnb_angular_levels)
-    window = search_window(qry, cfg.resolution_m, cfg.linear_window_m, cfg.angular_window_deg,
-                           cfg.angular_step_deg, init, depth, levels)
+    window = window_of(qry, cfg, init)
     if len(ref) < cfg.min_points or len(qry) < cfg.min_points:
         return _failed(f"too few points (reference {len(ref)}, query {len(qry)}; need {cfg.min_points})",
                        init, window, len(qry), candidates=window.num_candidates)

@@ -315,9 +315,15 @@ def _cells_of_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, ur, uc):
 
 
 @nb.njit(cache=True)
-def _cut_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ur, uc):
-    """Cells of heading ``k`` into ``flat[k]``, ``wts[k]``; returns the entry count."""
+def _cut_heading(k, px, py, pcls, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ecls, ur, uc):
+    """Cells of heading ``k`` into ``flat[k]``, ``wts[k]``; returns the entry count.
+
+    With range classes (``pcls`` of the points, not empty) each entry also keeps its class in
+    ``ecls[k]``: the largest of its merged points (the branch and bound's blur); without, ``ecls``
+    is not touched.
+    """
     _cells_of_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, ur, uc)
+    keep_cls = pcls.shape[0] > 0
     # pass 2: keep the inside ones, merging runs of consecutive points in one cell
     n = 0
     last = -1
@@ -327,32 +333,13 @@ def _cut_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ur, 
         f = ur[j] * width + uc[j]
         if f == last:
             wts[k, n - 1] += 1
-        else:
-            flat[k, n] = f
-            wts[k, n] = 1
-            n += 1
-            last = f
-    return n
-
-
-@nb.njit(cache=True)
-def _cut_heading_cls(k, px, py, pcls, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ecls, ur, uc):
-    """``_cut_heading`` that also keeps each entry's range class (the largest of its merged points)."""
-    _cells_of_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, ur, uc)
-    n = 0
-    last = -1
-    for j in range(px.shape[0]):
-        if ur[j] < 0:
-            continue
-        f = ur[j] * width + uc[j]
-        if f == last:
-            wts[k, n - 1] += 1
-            if pcls[j] > ecls[k, n - 1]:
+            if keep_cls and pcls[j] > ecls[k, n - 1]:
                 ecls[k, n - 1] = pcls[j]
         else:
             flat[k, n] = f
             wts[k, n] = 1
-            ecls[k, n] = pcls[j]
+            if keep_cls:
+                ecls[k, n] = pcls[j]
             n += 1
             last = f
     return n
@@ -366,8 +353,11 @@ def _discretize(px, py, hmap, lo_r, hi_r, lo_c, hi_c, width):
     counts = np.zeros(a_n, np.int64)
     ur = np.empty(m, np.int32)
     uc = np.empty(m, np.int32)
+    no_cls = np.empty(0, np.int64)  # no range classes
+    no_ecls = np.empty((0, 0), np.int32)
     for k in range(a_n):
-        counts[k] = _cut_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ur, uc)
+        counts[k] = _cut_heading(k, px, py, no_cls, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, no_ecls,
+                                 ur, uc)
     return flat, wts, counts
 
 
@@ -515,8 +505,8 @@ def _bnb(levels, size_lev, width, px, py, pcls, hmap, bounds, lin, a_top, h_top,
             kc = min(k0 + (1 << (a - 1)), kend)
             d = max(kc - k0, kend - kc)
         if counts[kc] < 0:
-            counts[kc] = _cut_heading_cls(kc, px, py, pcls, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts,
-                                          ecls, ur, uc)
+            counts[kc] = _cut_heading(kc, px, py, pcls, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ecls,
+                                      ur, uc)
         # per range class c: its blur E_c, and the smallest square of at least 2^h + 2 E_c cells
         for c in range(n_cls):
             e = cblur[c, d]
