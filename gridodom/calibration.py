@@ -10,16 +10,17 @@ of the same sensor, the maximum-likelihood scale of a Gaussian (the rule
 evaluated with it.
 
 Steps: ``fit_scale`` (evaluation on the validation split -> scale),
-``ScaledCovariance`` (the method with its covariance scaled).
+``ScaledCovariance`` (the method with its covariance scaled); ``calibrate``
+does both for a method and validation sequences.
 """
 
 from __future__ import annotations
 
 import math
 
-from gridodom.evaluation import Estimates, Evaluation
+from gridodom.evaluation import Estimates, Evaluation, evaluate
 
-__all__ = ["fit_scale", "ScaledCovariance"]
+__all__ = ["fit_scale", "ScaledCovariance", "calibrate"]
 
 
 def fit_scale(ev: Evaluation) -> float | None:
@@ -51,3 +52,11 @@ class ScaledCovariance:
         if key == "inner":
             raise AttributeError(key)
         return getattr(self.inner, key)
+
+
+def calibrate(est, sequences, skip: int = 1, max_steps: int | None = None, progress: bool = True, log=print):
+    """``est`` run on validation ``sequences``: (``est`` scaled, or as it is without a covariance; scale or None;
+    the validation Evaluation)."""
+    ev = evaluate(est, sequences, skip, max_steps, progress=progress, log=log)
+    scale = fit_scale(ev)
+    return (est if scale is None else ScaledCovariance(est, scale)), scale, ev

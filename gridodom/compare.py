@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gridodom.calibration import ScaledCovariance, fit_scale
+from gridodom.calibration import ScaledCovariance, calibrate
 from gridodom.cli import load_sequences, run_main
 from gridodom.config import load_config, save_config, to_dict
 from gridodom.errors import ConfigError, GridodomError
@@ -191,8 +191,8 @@ def calibrated(est, name: str, b: BenchmarkSpec, cal_seqs, cache: dict, max_step
     key = (name, c.data, c.split, b.skip, max_steps)
     if key not in cache:
         try:
-            ev = evaluate(est, cal_seqs, b.skip, max_steps, progress=True, log=log)
-            cache[key] = (fit_scale(ev), ev.summary["steps"])
+            _, scale, ev = calibrate(est, cal_seqs, b.skip, max_steps, log=log)
+            cache[key] = (scale, ev.summary["steps"])
         except Exception as e:  # noqa: BLE001
             log(f"{name}: calibration on {c.data} {c.split} failed: {type(e).__name__}: {e}")
             cache[key] = (None, 0)

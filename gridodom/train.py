@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from gridodom.calibration import fit_scale
 from gridodom.checkpoint import check_same_model, load_checkpoint, save_checkpoint
 from gridodom.cli import run_main
 from gridodom.config import apply_overrides, from_dict, load_config, save_config, to_dict
@@ -352,9 +353,9 @@ def validate(model, encoder: Encoder, mean, std, sequences: list[Sequence], max_
         cov = np.concatenate([r.cov for r in ev.results])
         q = nees(err[ok], cov[ok])
         q = q[np.isfinite(q)]
-        raw = float(q.mean()) if len(q) else float("nan")
-        out["nees_raw"] = raw
-        out["cov_scale"] = raw / 3.0 if np.isfinite(raw) and raw > 0 else 1.0
+        out["nees_raw"] = float(q.mean()) if len(q) else float("nan")
+        scale = fit_scale(ev)  # mean NEES / 3 over these same steps
+        out["cov_scale"] = scale if scale is not None else 1.0
         q = q / out["cov_scale"]
     else:
         e = err[ok]

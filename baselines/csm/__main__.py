@@ -22,7 +22,7 @@ import sys
 from pathlib import Path
 
 from baselines.csm.config import METHODS, CSMConfig
-from gridodom.calibration import ScaledCovariance, fit_scale
+from gridodom.calibration import calibrate
 from gridodom.cli import add_eval_args, load_sequences, run_main
 from gridodom.config import load_config, save_config, to_dict
 from gridodom.errors import GridodomError
@@ -71,11 +71,10 @@ def run_evaluation(sequences, config: CSMConfig, skip: int = 1, max_steps: int |
     out, scales = {}, {}
     for name, est in methods.items():
         if calibration:
-            scale = fit_scale(evaluate(est, calibration, skip, max_steps, progress=progress, log=log))
+            est, scale, _ = calibrate(est, calibration, skip, max_steps, progress, log)
             if scale is not None:
                 log(f"{name}: covariance x {scale:.4g} (mean NEES 3 on the calibration split)")
                 scales[name] = scale
-                est = ScaledCovariance(est, scale)
         out[name] = evaluate(est, sequences, skip, max_steps, progress=progress, log=log)
     return out, scales
 
