@@ -96,7 +96,8 @@ def _evaluate_cmd(args) -> int:
         if args.calibrate_split == args.split:
             raise GridodomError(f"--calibrate-split {args.calibrate_split} is the evaluated split itself")
         cal = load_sequences(args.data, args.calibrate_split, None)
-    evs, scales = run_evaluation(seqs, cfg, args.skip, args.max_steps, args.karto, not args.no_progress, calibration=cal)
+    evs, scales = run_evaluation(seqs, cfg, args.skip, args.max_steps, args.karto, not args.no_progress,
+                                 calibration=cal)
     rows = []
     for name, ev in evs.items():
         folder = Path(out) if name != "karto" else Path(out) / "karto"

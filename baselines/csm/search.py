@@ -77,7 +77,8 @@ class SearchWindow:
     angular_levels: int = 0  # top blocks of 2^angular_levels headings (0: headings one by one)
     max_range_m: float = 0.0  # farthest query point (bounds how far a heading change moves a point)
     # range classes of the query points, ascending upper ranges ending at max_range_m (empty: one
-    # class at max_range_m); a heading change moves a point of class c by at most class_blur_cells()[c]
+    # class at max_range_m); a heading change of s steps moves a point of class c by at most
+    # _class_blur[c, s] cells
     range_classes: tuple[float, ...] = ()
 
     @property
@@ -101,10 +102,6 @@ class SearchWindow:
         e = np.ceil(chord / self.resolution_m + 1e-9).astype(np.int64)  # same guard as angular_blur_cells
         e[:, 0] = 0
         return np.minimum(e, self._blur[None, :])
-
-    def class_blur_cells(self) -> np.ndarray:
-        """(G, 2^angular_levels + 1): cells a point of range class c moves when the heading changes by s steps."""
-        return self._class_blur.copy()
 
     @property
     def angles(self) -> np.ndarray:
