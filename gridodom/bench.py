@@ -67,7 +67,7 @@ def bench_raster(spec: GridSpec, n: int = 4096, beams: int = 360) -> float:
 
 
 def bench_inference(model, encoder: Encoder, pairs: int = 1024, precision: str = "fp32",
-                    batch_size: int = 256) -> float:
+                    batch_size: int | None = None) -> float:
     """Pairs per second of batched estimation, rasterization included."""
     est = NetworkEstimator(model, encoder, np.zeros(3), np.ones(3), precision=precision, batch_size=batch_size)
     r, a = room_scans(pairs + 1)

@@ -29,7 +29,7 @@ from gridodom.evaluation import Estimates
 from gridodom.models import get_model, import_plugin, prepare_for_inference, split_output
 from gridodom.scan import Scan, Sequence
 
-__all__ = ["model_from_checkpoint", "bf16_supported", "NetworkEstimator", "Odometer", "covariance_from_params",
+__all__ = ["model_from_checkpoint", "bf16_supported", "default_batch_size", "NetworkEstimator", "Odometer", "covariance_from_params",
            "estimator_from_checkpoint"]
 
 
@@ -84,16 +84,28 @@ def covariance_from_params(params: np.ndarray, poses: np.ndarray, std: np.ndarra
     return J @ sigma @ np.swapaxes(J, 1, 2)
 
 
+def default_batch_size(device) -> int:
+    """Pairs per network call: 64 on a CPU, 256 on a GPU.
+
+    On the CPU smaller batches keep each layer's activations closer to the
+    caches: gridnet in bf16 on this project's 2-core Xeon ran 0.34 ms/pair at
+    64 pairs against 0.75 ms/pair at 256 (0.39 at 32, 0.40 at 16),
+    rasterisation included.
+    """
+    return 256 if torch.device(device).type == "cuda" else 64
+
+
 class NetworkEstimator:
     """A trained pose network as a ``gridodom.evaluation.PairEstimator`` (batched).
 
     ``precision``: "fp32", "bf16" (weights and activations; about twice as fast
-    on CPUs with AMX) or "auto" (bf16 where ``bf16_supported``).
+    on CPUs with AMX) or "auto" (bf16 where ``bf16_supported``). ``batch_size``:
+    pairs per network call (None: ``default_batch_size``).
     """
 
     def __init__(self, model: torch.nn.Module, encoder: Encoder, target_mean, target_std,
                  cov_scale: float = 1.0, cov_const=None, name: str = "gridnet",
-                 device: str = "cpu", precision: str = "fp32", batch_size: int = 256,
+                 device: str = "cpu", precision: str = "fp32", batch_size: int | None = None,
                  min_returns: int = 10):
         if precision == "auto":
             precision = "bf16" if bf16_supported(device) else "fp32"
@@ -110,12 +122,12 @@ class NetworkEstimator:
         self.std = np.asarray(target_std, np.float64).reshape(3)
         self.cov_scale = float(cov_scale)
         self.cov_const = None if cov_const is None else np.asarray(cov_const, np.float64).reshape(3, 3)
-        self.batch_size = int(batch_size)
+        self.batch_size = int(batch_size or default_batch_size(self.device))
         self.min_returns = int(min_returns)
         self._buf = None
 
     @classmethod
-    def from_checkpoint(cls, path, device: str = "cpu", precision: str = "fp32", batch_size: int = 256,
+    def from_checkpoint(cls, path, device: str = "cpu", precision: str = "fp32", batch_size: int | None = None,
                         encoder: Encoder | None = None, **kw) -> NetworkEstimator:
         """Load a checkpoint file or run folder; ``encoder``, if given, must make the trained input."""
         ckpt = load_checkpoint(path)

@@ -112,3 +112,23 @@ def test_a_poor_score_against_the_recent_pairs_escalates():
     assert len(h._scores) == 1
     with pytest.raises(ValueError, match="escalate_score_factor"):
         HybridOdometry(NoisyProposal(), escalate_score_factor=1.5)
+
+
+def test_a_border_best_moves_the_window_before_the_full_search():
+    from baselines.csm.matcher import match
+
+    seq = make_sequence(12, beams=360, seed=7)
+    matcher = MatcherConfig(resolution_m=0.02, sigma_m=0.03)
+    full = match(seq.scan(3), seq.scan(4), None, matcher)
+    kw = dict(min_window_m=0.04, max_window_m=0.04, min_window_deg=1.0, max_window_deg=1.0)
+    # 0.07 m off with a +-0.04 m window: the first best sits on its face, moves reach the optimum
+    h = HybridOdometry(NoisyProposal(err=(0.07, 0.0, 0.0)), matcher, **kw)
+    out = h.estimate(seq, np.array([3]), np.array([4]))
+    assert (h.walked_pairs, h.escalations) == (1, 0) and h.walks in (1, 2)
+    np.testing.assert_allclose(out.poses[0], full.pose, atol=1e-9)
+    assert f"1 of 1 pairs moved their small window ({h.walks} moves), 0 re-matched" in h.counts_note()
+    # without moves the same pair needs the full window
+    h0 = HybridOdometry(NoisyProposal(err=(0.07, 0.0, 0.0)), matcher, max_walks=0, **kw)
+    out0 = h0.estimate(seq, np.array([3]), np.array([4]))
+    assert (h0.walks, h0.escalations) == (0, 1)
+    np.testing.assert_allclose(out0.poses[0], full.pose, atol=1e-9)

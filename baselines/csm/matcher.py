@@ -34,6 +34,7 @@ from baselines.csm.search import (
     branch_and_bound,
     discretize,
     exhaustive_scores,
+    heading_step,
     search_window,
     volume_above,
 )
@@ -41,7 +42,7 @@ from gridodom import se2
 from gridodom.errors import ValidationError
 from gridodom.scan import Scan
 
-__all__ = ["Match", "match", "scan_points", "window_of", "MAX_QUERY_POINTS"]
+__all__ = ["Match", "match", "match_points", "scan_points", "window_of", "lattice_step", "MAX_QUERY_POINTS"]
 
 MAX_QUERY_POINTS = 65_000  # QMAX * points must fit the int32 score
 
@@ -92,13 +93,22 @@ def scan_points(x, config: MatcherConfig, query: bool, name: str = "scan") -> np
     return np.ascontiguousarray(p)
 
 
-def window_of(query_points, config: MatcherConfig, init=None) -> SearchWindow:
-    """The search window ``match`` uses for ``config`` around ``init`` (None: zero motion)."""
+def window_of(query_points, config: MatcherConfig, init=None, size=None) -> SearchWindow:
+    """The search window ``match`` uses for ``config`` around ``init`` (None: zero motion).
+
+    ``size``: (linear_window_m, angular_window_deg) in place of the config's.
+    """
     cfg = config
+    lin, ang = (cfg.linear_window_m, cfg.angular_window_deg) if size is None else size
     # the exhaustive search needs no branch-and-bound blocks: one level, a pad of only the window
     depth, levels = (1, 0) if cfg.method == "exhaustive" else (cfg.bnb_depth, cfg.bnb_angular_levels)
-    return search_window(query_points, cfg.resolution_m, cfg.linear_window_m, cfg.angular_window_deg,
-                         cfg.angular_step_deg, init, depth, levels)
+    return search_window(query_points, cfg.resolution_m, float(lin), float(ang), cfg.angular_step_deg, init,
+                         depth, levels)
+
+
+def lattice_step(query_points, config: MatcherConfig) -> float:
+    """The heading step (rad) of ``config``'s search lattice for prepared query points (``scan_points``)."""
+    return heading_step(query_points, config.resolution_m, config.angular_step_deg)
 
 
 def _failed(reason: str, init, window: SearchWindow | None, n: int = 0, score=0.0, **kw) -> Match:
@@ -116,15 +126,26 @@ def match(reference, query, init=None, config: MatcherConfig | None = None) -> M
     means zero motion. Returns the query's pose in the reference frame.
     """
     cfg = config or MatcherConfig()
+    ref = scan_points(reference, cfg, query=False, name="reference")
+    qry = scan_points(query, cfg, query=True, name="query")
+    return match_points(ref, qry, init, cfg)
+
+
+def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherConfig | None = None,
+                 size=None) -> Match:
+    """``match`` on prepared points: ``scan_points`` of the reference and of the query.
+
+    ``size``: the window's (linear_window_m, angular_window_deg) in place of the
+    config's (the hybrid sizes one per pair).
+    """
+    cfg = config or MatcherConfig()
     init = np.zeros(3) if init is None else se2.as_pose(init, "match: init").reshape(3).copy()
     if not np.all(np.isfinite(init)):
         raise ValidationError(f"match: init must be finite, got {init}")
-    ref = scan_points(reference, cfg, query=False, name="reference")
-    qry = scan_points(query, cfg, query=True, name="query")
     if len(qry) > MAX_QUERY_POINTS:
         raise ValidationError(f"match: query has {len(qry)} points (> {MAX_QUERY_POINTS}); decimate it "
                               "(voxel_m or beam_stride)")
-    window = window_of(qry, cfg, init)
+    window = window_of(qry, cfg, init, size)
     if len(ref) < cfg.min_points or len(qry) < cfg.min_points:
         return _failed(f"too few points (reference {len(ref)}, query {len(qry)}; need {cfg.min_points})",
                        init, window, len(qry), candidates=window.num_candidates)

@@ -53,7 +53,8 @@ import numpy as np
 from baselines.csm.lookup import LikelihoodField, box_max_levels
 
 __all__ = ["SearchWindow", "QueryCells", "search_window", "discretize", "exhaustive_scores", "best_of_volume",
-           "BoxMax", "box_max", "branch_and_bound", "volume_above", "auto_angular_step"]
+           "BoxMax", "box_max", "branch_and_bound", "volume_above", "auto_angular_step",
+           "heading_step"]
 
 
 TWO_PASS_CANDIDATES = 200_000  # branch_and_bound: from this many candidates, collect leaves in a second pass
@@ -193,6 +194,19 @@ def auto_angular_step(resolution_m: float, max_range_m: float) -> float:
     return float(np.arccos(1.0 - resolution_m**2 / (2.0 * d * d))) * (1.0 - 1e-6)
 
 
+def heading_step(query_points, resolution_m: float, angular_step_deg: float = 0.0) -> float:
+    """The heading step (rad) ``search_window`` uses for a query (M, 2) (0: auto, from its farthest point)."""
+    pts = np.asarray(query_points, np.float64).reshape(-1, 2)
+    far = float(np.hypot(pts[:, 0], pts[:, 1]).max()) if len(pts) else 0.0  # as search_window
+    return _heading_step(far, resolution_m, angular_step_deg)
+
+
+def _heading_step(far: float, resolution_m: float, angular_step_deg: float) -> float:
+    if angular_step_deg > 0:
+        return float(np.radians(angular_step_deg))
+    return auto_angular_step(resolution_m, far if far > 0 else 1.0)
+
+
 def search_window(query_points, resolution_m: float, linear_window_m: float, angular_window_deg: float,
                   angular_step_deg: float = 0.0, init=None, depth: int = 0,
                   angular_levels: int = -1) -> SearchWindow:
@@ -201,10 +215,7 @@ def search_window(query_points, resolution_m: float, linear_window_m: float, ang
     pts = np.asarray(query_points, np.float64).reshape(-1, 2)
     rho = np.hypot(pts[:, 0], pts[:, 1])  # as point_classes: the farthest point is in the last class
     far = float(rho.max()) if len(rho) else 0.0
-    if angular_step_deg > 0:
-        step = np.radians(angular_step_deg)
-    else:
-        step = auto_angular_step(resolution_m, far if far > 0 else 1.0)
+    step = _heading_step(far, resolution_m, angular_step_deg)
     window = np.radians(angular_window_deg)
     k = int(np.ceil(window / step - 1e-9)) if window > 0 else 0
     lin = int(np.ceil(linear_window_m / resolution_m - 1e-9))
