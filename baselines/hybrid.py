@@ -7,11 +7,16 @@ Steps, per pair of scans:
 2. a search window is sized from ``Sigma_net``: ``+- k sigma`` in x / y and in
    heading, clipped to ``[min, max]`` (a few cells and a few degrees), and
    centred on ``T_net`` snapped to the full search's lattice (cells of the
-   resolution, heading steps of the same auto step), so that its candidates
-   are a subset of the full-window CSM's: where the full search's optimum lies
-   inside the small window, both return the same pose;
-3. the exact branch-and-bound correlative matcher (``baselines.csm``) searches
-   that window centred on ``T_net`` and refines the best pose sub-cell;
+   resolution, heading steps of the same auto step); its headings are every
+   ``angular_step_factor``-th heading of that lattice (default 2), so its
+   candidates are a subset of the full-window CSM's;
+3. that window is searched exhaustively (a few thousand candidates: cheaper
+   than building branch and bound's max-pooled levels) and the best pose is
+   refined sub-cell like the full CSM's (``baselines.csm``). Measured on
+   freiburg-079 (all 4790 pairs): with every heading of the full lattice the
+   poses are the full CSM's but for the 5 pairs below (per-step RMS equal,
+   10 m segment drift 1.005 % / 0.152 deg/m); with every 2nd heading 0.971 %
+   / 0.163 deg/m, per-step RMS equal, at half the cost of the headings;
 4. when the best candidate lies on the border of that window, the true
    optimum may lie outside it (the network was further off than its
    covariance said, e.g. on real data it never saw): a window of the same
@@ -30,12 +35,17 @@ Steps, per pair of scans:
 
 The window is much smaller than the full-window CSM's, so the exact search is
 many times cheaper, while the final pose is the matcher's (sub-cell accurate).
+With ``pipeline`` the network estimates the next chunk of pairs on a second
+thread while this chunk is matched (torch and the numba kernels release the
+GIL): on two cores the network's time then hides behind the matching's; the
+CPU time per pair is unchanged.
 """
 
 from __future__ import annotations
 
 import dataclasses
 from collections import deque
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -55,7 +65,8 @@ class HybridOdometry:
                  min_window_m: float = 0.06, max_window_m: float = 0.3,
                  min_window_deg: float = 1.5, max_window_deg: float = 8.0, name: str = "hybrid",
                  escalate: bool = True, small_method: str = "exhaustive",
-                 escalate_score_factor: float = 0.6, score_history: int = 50, max_walks: int = 2):
+                 escalate_score_factor: float = 0.6, score_history: int = 50, max_walks: int = 2,
+                 pipeline: bool = True, chunk: int = 64, angular_step_factor: int = 2):
         if not (sigmas > 0 and 0 < min_window_m <= max_window_m and 0 < min_window_deg <= max_window_deg):
             raise ValueError("HybridOdometry: need sigmas > 0 and 0 < min <= max for both windows")
         self.network = network
@@ -77,6 +88,13 @@ class HybridOdometry:
         if max_walks < 0:
             raise ValueError(f"HybridOdometry: max_walks must be >= 0, got {max_walks}")
         self.max_walks = int(max_walks)
+        if chunk < 1:
+            raise ValueError(f"HybridOdometry: chunk must be >= 1, got {chunk}")
+        self.pipeline, self.chunk = bool(pipeline), int(chunk)  # network ahead on a thread, by chunks
+        if angular_step_factor < 1 or int(angular_step_factor) != angular_step_factor:
+            raise ValueError(f"HybridOdometry: angular_step_factor must be a whole number >= 1, "
+                             f"got {angular_step_factor}")
+        self.angular_step_factor = int(angular_step_factor)  # small windows: every n-th full-lattice heading
         # the small window's search: a few thousand candidates, where the exhaustive kernel beats branch
         # and bound's max-pooled levels (measured: 0.9 ms to build them, ~0.1 ms to score every candidate)
         self._small = dataclasses.replace(self.matcher, method=self.small_method)
@@ -112,28 +130,48 @@ class HybridOdometry:
         """
         cfg = self.matcher
         q = scan_points(query, cfg, query=True) if isinstance(query, Scan) else query
-        step = lattice_step(q, cfg)  # the full search's (and the small window's) heading step
-        res = cfg.resolution_m
+        return self._snap(init, lattice_step(q, cfg))
+
+    def _snap(self, init: np.ndarray, step: float) -> np.ndarray:
+        res = self.matcher.resolution_m
         return np.array([np.round(init[0] / res) * res, np.round(init[1] / res) * res,
                          np.round(init[2] / step) * step])
 
     def estimate(self, seq: Sequence, prev, cur) -> Estimates:
         prev = np.asarray(prev, np.int64).reshape(-1)
         cur = np.asarray(cur, np.int64).reshape(-1)
-        net = self.network.estimate(seq, prev, cur)
-        poses = net.poses.copy()
-        cov = net.cov.copy() if net.cov is not None else np.full((len(prev), 3, 3), np.nan)
-        ok = net.ok.copy()
         if seq.name != self._sequence:
             self._sequence = seq.name
             self._scores.clear()
-        lins, angs = self.windows(cov)
         points = _PreparedScans(seq, self.matcher)  # consecutive pairs share scans: each is prepared once
+        if not self.pipeline or len(prev) <= self.chunk:
+            return self._refine(self.network.estimate(seq, prev, cur), prev, cur, points)
+        # the network's next chunk runs on another thread while this one is matched: torch and the
+        # numba kernels release the GIL, so the two overlap on a multi-core machine (same results)
+        parts = [slice(s, s + self.chunk) for s in range(0, len(prev), self.chunk)]
+        out = []
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="hybrid-network") as pool:
+            ahead = pool.submit(self.network.estimate, seq, prev[parts[0]], cur[parts[0]])
+            for n, part in enumerate(parts):
+                net = ahead.result()
+                if n + 1 < len(parts):
+                    ahead = pool.submit(self.network.estimate, seq, prev[parts[n + 1]], cur[parts[n + 1]])
+                out.append(self._refine(net, prev[part], cur[part], points))
+        return Estimates(np.concatenate([e.poses for e in out]), np.concatenate([e.cov for e in out]),
+                         np.concatenate([e.ok for e in out]))
+
+    def _refine(self, net: Estimates, prev: np.ndarray, cur: np.ndarray, points) -> Estimates:
+        """The network's estimates of pairs (prev, cur) matched in their small windows."""
+        poses = net.poses.copy()
+        cov = net.cov.copy() if net.cov is not None else np.full((len(prev), 3, 3), np.nan)
+        ok = net.ok.copy()
+        lins, angs = self.windows(cov)
         for n, (i, j) in enumerate(zip(prev, cur)):
             ref, qry = points.reference(int(i)), points.query(int(j))
             init = net.poses[n] if net.ok[n] else np.zeros(3)
-            size = (lins[n], angs[n])
-            m = match_points(ref, qry, self.snap(init, qry), self._small, size)
+            step = lattice_step(qry, self.matcher)  # the full search's heading step
+            size = (lins[n], angs[n], float(np.degrees(self.angular_step_factor * step)))
+            m = match_points(ref, qry, self._snap(init, step), self._small, size)
             self.pairs += 1
             walks = 0
             while self.escalate and m.ok and on_border(m) and walks < self.max_walks:
@@ -187,6 +225,8 @@ class _PreparedScans:
         return self._ref[i]
 
     def query(self, i: int) -> np.ndarray:
+        if self.config.beam_stride <= 1 and self.config.voxel_m <= 0:
+            return self.reference(i)  # no decimation: the same points
         if i not in self._qry:  # the range limits again (no-op), then the query's decimation
             self._qry[i] = scan_points(self.reference(i), self.config, query=True, name=f"scan {i}")
         return self._qry[i]

@@ -60,7 +60,7 @@ def disk_kernel(radius_cells: float) -> np.ndarray:
     return k
 
 
-@numba.njit(parallel=True, cache=True)
+@numba.njit(parallel=True, cache=True, nogil=True)
 def _raster_kernel(out, ranges, angles, poses, use_pose, half_span, res, half_w):
     n, b = ranges.shape
     size = out.shape[1]

@@ -132,3 +132,32 @@ def test_a_border_best_moves_the_window_before_the_full_search():
     out0 = h0.estimate(seq, np.array([3]), np.array([4]))
     assert (h0.walks, h0.escalations) == (0, 1)
     np.testing.assert_allclose(out0.poses[0], full.pose, atol=1e-9)
+
+
+def test_the_pipelined_network_gives_the_same_estimates_in_the_same_order():
+    seq = make_sequence(12, beams=360, seed=7)
+    matcher = MatcherConfig(resolution_m=0.03, sigma_m=0.03)
+    prev, cur = np.arange(11), np.arange(1, 12)
+    got = [HybridOdometry(NoisyProposal(), matcher, pipeline=p, chunk=3).estimate(seq, prev, cur)
+           for p in (False, True)]
+    np.testing.assert_array_equal(got[0].poses, got[1].poses)
+    np.testing.assert_array_equal(got[0].cov, got[1].cov)
+    np.testing.assert_array_equal(got[0].ok, got[1].ok)
+
+
+def test_small_windows_search_every_second_heading_of_the_full_lattice():
+    from baselines.csm.matcher import lattice_step, match_points, scan_points
+
+    seq = make_sequence(6, beams=360, seed=7)
+    matcher = MatcherConfig(resolution_m=0.02, sigma_m=0.03)
+    h = HybridOdometry(NoisyProposal(), matcher)
+    qry = scan_points(seq.scan(4), matcher, query=True)
+    step = lattice_step(qry, matcher)
+    m = match_points(scan_points(seq.scan(3), matcher, query=False), qry, h.snap(np.zeros(3), qry),
+                     h._small, (0.04, 1.0, float(np.degrees(h.angular_step_factor * step))))
+    assert h.angular_step_factor == 2
+    assert m.window.angular_step_rad == pytest.approx(2 * step, rel=1e-12)
+    headings = m.window.init[2] + m.window.angles
+    np.testing.assert_allclose(headings / step, np.round(headings / step), atol=1e-6)  # full-lattice nodes
+    with pytest.raises(ValueError, match="angular_step_factor"):
+        HybridOdometry(NoisyProposal(), angular_step_factor=1.5)

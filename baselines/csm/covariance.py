@@ -20,12 +20,14 @@ records where their values came from).
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
 from baselines.csm.lookup import QMAX
 from baselines.csm.search import SearchWindow
 
-__all__ = ["score_drop", "score_threshold", "score_covariance", "uniform_covariance", "to_local_frame", "calibrate"]
+__all__ = ["score_drop", "score_threshold", "score_covariance", "volume_covariance", "uniform_covariance",
+           "to_local_frame", "calibrate"]
 
 
 def score_drop(beta: float, truncation: float) -> int:
@@ -65,6 +67,57 @@ def score_covariance(cands: np.ndarray, window: SearchWindow, beta: float) -> np
     d = x - u
     cov = (d * w[:, None]).T @ d
     return 0.5 * (cov + cov.T) + lattice_variance(window)
+
+
+@nb.njit(cache=True, nogil=True)
+def _volume_moments(vol, threshold, best, beta):
+    """Count, weight sum, weighted mean and second moment (about the first best) of (k, dr, dc) over
+    the candidates scoring >= threshold, weights exp(beta (S - best) / QMAX)."""
+    a_n, n, _ = vol.shape
+    k0 = r0 = c0 = -1
+    for k in range(a_n):  # the first best in C order: offsets are taken from it (small numbers)
+        for r in range(n):
+            for c in range(n):
+                if k0 < 0 and vol[k, r, c] == best:
+                    k0, r0, c0 = k, r, c
+    count = 0
+    sw = 0.0
+    m1 = np.zeros(3)
+    m2 = np.zeros((3, 3))
+    d = np.zeros(3)
+    for k in range(a_n):
+        for r in range(n):
+            for c in range(n):
+                v = vol[k, r, c]
+                if v < threshold:
+                    continue
+                count += 1
+                w = np.exp(beta * (v - best) / QMAX)
+                d[0], d[1], d[2] = k - k0, r - r0, c - c0
+                sw += w
+                for i in range(3):
+                    m1[i] += w * d[i]
+                    for j in range(3):
+                        m2[i, j] += w * d[i] * d[j]
+    return count, sw, m1, m2
+
+
+def volume_covariance(vol: np.ndarray, threshold: int, cap: int, window: SearchWindow,
+                      beta: float) -> tuple[np.ndarray, bool]:
+    """``score_covariance`` of the candidates of an exhaustive volume scoring ``>= threshold``, in one
+    pass (no candidate list); (covariance, complete): not complete beyond ``cap`` candidates."""
+    best = int(vol.max())
+    count, sw, m1, m2 = _volume_moments(vol, int(threshold), best, float(beta))
+    if count > cap:
+        return uniform_covariance(window), False
+    if count == 0:
+        return lattice_variance(window), True
+    mean = m1 / sw
+    c_idx = m2 / sw - np.outer(mean, mean)  # of (k, dr, dc)
+    r, a = window.resolution_m, window.angular_step_rad
+    to_pose = np.array([[0.0, 0.0, r], [0.0, -r, 0.0], [a, 0.0, 0.0]])  # (k, dr, dc) -> (x, y, theta)
+    cov = to_pose @ c_idx @ to_pose.T
+    return 0.5 * (cov + cov.T) + lattice_variance(window), True
 
 
 def uniform_covariance(window: SearchWindow) -> np.ndarray:

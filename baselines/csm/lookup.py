@@ -150,7 +150,7 @@ def _splat(table, r0, c0, r1, c1, cutoff_cells, cut2, scale, lut):
                     table[r, c] = v
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _render(table, seg_rc, sigma_cells, cutoff_cells, lut):
     """Max-splat the Gaussian likelihood of segments (S, 4) given in continuous (row, col) coordinates."""
     cut2 = cutoff_cells * cutoff_cells
@@ -160,7 +160,7 @@ def _render(table, seg_rc, sigma_cells, cutoff_cells, lut):
     return table
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _render_polyline(table, rc, max_gap_cells, sigma_cells, cutoff_cells, lut):
     """``_render(reference_segments(points))`` without building the segments: points (M, 2) in cells."""
     cut2 = cutoff_cells * cutoff_cells

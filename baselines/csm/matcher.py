@@ -36,7 +36,6 @@ from baselines.csm.search import (
     exhaustive_scores,
     heading_step,
     search_window,
-    volume_above,
 )
 from gridodom import se2
 from gridodom.errors import ValidationError
@@ -96,14 +95,16 @@ def scan_points(x, config: MatcherConfig, query: bool, name: str = "scan") -> np
 def window_of(query_points, config: MatcherConfig, init=None, size=None) -> SearchWindow:
     """The search window ``match`` uses for ``config`` around ``init`` (None: zero motion).
 
-    ``size``: (linear_window_m, angular_window_deg) in place of the config's.
+    ``size``: (linear_window_m, angular_window_deg) in place of the config's, or
+    (linear_window_m, angular_window_deg, angular_step_deg) to set the heading step too.
     """
     cfg = config
-    lin, ang = (cfg.linear_window_m, cfg.angular_window_deg) if size is None else size
+    lin, ang, step = (cfg.linear_window_m, cfg.angular_window_deg, cfg.angular_step_deg)
+    if size is not None:
+        lin, ang, step = (*size, step) if len(size) == 2 else size
     # the exhaustive search needs no branch-and-bound blocks: one level, a pad of only the window
     depth, levels = (1, 0) if cfg.method == "exhaustive" else (cfg.bnb_depth, cfg.bnb_angular_levels)
-    return search_window(query_points, cfg.resolution_m, float(lin), float(ang), cfg.angular_step_deg, init,
-                         depth, levels)
+    return search_window(query_points, cfg.resolution_m, float(lin), float(ang), float(step), init, depth, levels)
 
 
 def lattice_step(query_points, config: MatcherConfig) -> float:
@@ -135,8 +136,8 @@ def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherCon
                  size=None) -> Match:
     """``match`` on prepared points: ``scan_points`` of the reference and of the query.
 
-    ``size``: the window's (linear_window_m, angular_window_deg) in place of the
-    config's (the hybrid sizes one per pair).
+    ``size``: the window's (linear_window_m, angular_window_deg[, angular_step_deg])
+    in place of the config's (the hybrid sizes one per pair; ``window_of``).
     """
     cfg = config or MatcherConfig()
     init = np.zeros(3) if init is None else se2.as_pose(init, "match: init").reshape(3).copy()
@@ -152,7 +153,7 @@ def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherCon
     fld = build_likelihood_field(ref, cfg.resolution_m, cfg.sigma_m, window.pad_cells,
                                  cfg.kernel_cutoff_sigmas, cfg.segment_max_gap_m)
     vol = leaves = None
-    complete = False
+    complete = False  # whether leaves holds every candidate above the covariance's cut
     drop = cv.score_drop(cfg.covariance_beta, cfg.covariance_truncation)  # the covariance's cut
     if cfg.method == "exhaustive":
         vol = exhaustive_scores(fld, discretize(qry, window, fld), window)
@@ -170,8 +171,9 @@ def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherCon
                        len(qry), ratio, lattice_index=idx, lattice_score=best,
                        candidates=window.num_candidates, evaluated=evaluated)
     if vol is not None:
-        leaves, complete = volume_above(vol, best - drop, cfg.covariance_max_candidates)
-    cov = cv.score_covariance(leaves, window, cfg.covariance_beta) if complete else cv.uniform_covariance(window)
+        cov, _ = cv.volume_covariance(vol, best - drop, cfg.covariance_max_candidates, window, cfg.covariance_beta)
+    else:
+        cov = cv.score_covariance(leaves, window, cfg.covariance_beta) if complete else cv.uniform_covariance(window)
 
     pose, refined = lattice, False
     if cfg.refine:

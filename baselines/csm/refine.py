@@ -19,7 +19,7 @@ from baselines.csm.lookup import QMAX, LikelihoodField
 __all__ = ["refine_pose", "interpolated_cost"]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _cost_grad(table, affine, pts, pose, qinv, want_j):
     h, w = table.shape
     m = pts.shape[0]
@@ -67,7 +67,7 @@ def _cost_grad(table, affine, pts, pose, qinv, want_j):
     return cost, jtj, jtr
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _lm(table, affine, pts, pose0, iters, qinv):
     pose = pose0.copy()
     cost, jtj, jtr = _cost_grad(table, affine, pts, pose, qinv, True)

@@ -292,7 +292,7 @@ class QueryCells:
         return np.stack([f // self.width, f % self.width], axis=1)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _heading_map(angles, init, affine):
     """(A, 6): per heading, (row, col) = (rx x + ry y + r0, cx x + cy y + c0) of a query point (x, y)."""
     out = np.empty((angles.shape[0], 6))
@@ -322,7 +322,7 @@ def _cells_of_heading(k, px, py, hmap, lo_r, hi_r, lo_c, hi_c, ur, uc):
         uc[j] = np.int32(v)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _cut_heading(k, px, py, pcls, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts, ecls, ur, uc):
     """Cells of heading ``k`` into ``flat[k]``, ``wts[k]``; returns the entry count.
 
@@ -353,7 +353,7 @@ def _cut_heading(k, px, py, pcls, hmap, lo_r, hi_r, lo_c, hi_c, width, flat, wts
     return n
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _discretize(px, py, hmap, lo_r, hi_r, lo_c, hi_c, width):
     a_n, m = hmap.shape[0], px.shape[0]
     flat = np.empty((a_n, m), np.int32)
@@ -394,7 +394,7 @@ def discretize(query_points, window: SearchWindow, field: LikelihoodField) -> Qu
     return QueryCells(flat, wts, counts, int(w))
 
 
-@nb.njit(parallel=True, cache=True)
+@nb.njit(parallel=True, cache=True, nogil=True)
 def _exhaustive(table, flat, wts, counts, lin):
     a_n = flat.shape[0]
     width = table.shape[1]
@@ -434,7 +434,7 @@ def exhaustive_scores(field: LikelihoodField, cells: QueryCells, window: SearchW
 SERIAL_WORK_LIMIT = 4_000_000
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _exhaustive_serial(table, flat, wts, counts, lin):
     """``_exhaustive`` on one thread (same sums, same order per heading)."""
     a_n = flat.shape[0]
@@ -480,7 +480,7 @@ def _ceil_log2_nb(n):
     return g
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _bnb(levels, size_lev, width, px, py, pcls, hmap, bounds, lin, a_top, h_top, blur, cblur, margin, cap, known):
     """Best-first depth-first branch and bound over (heading block, offset block) nodes.
 
