@@ -115,7 +115,8 @@ TABLE_COLUMNS = (
     ("seg20_trans_pct", "seg20 %"), ("seg2_rot_deg_per_m", "seg2 deg/m"),
     ("seg5_rot_deg_per_m", "seg5 deg/m"), ("seg10_rot_deg_per_m", "seg10 deg/m"),
     ("seg20_rot_deg_per_m", "seg20 deg/m"), ("nees_mean", "NEES"), ("cov95_coverage", "cov95"),
-    ("ms_per_pair", "ms/pair"), ("pairs_per_s", "pairs/s"), ("parameters", "params"),
+    ("ms_per_pair", "ms/pair"), ("cpu_ms_per_pair", "CPU ms/pair"), ("pairs_per_s", "pairs/s"),
+    ("parameters", "params"),
 )
 
 
@@ -360,7 +361,7 @@ def _runs_on(m: MethodSpec, b: BenchmarkSpec) -> bool:
 HEADLINE_COLUMNS = (
     ("method", "method"), ("rms_trans_m", "RMS m"), ("rms_rot_deg", "RMS deg"), ("fail_rate", "fail"),
     ("seg10_trans_pct", "seg10 %"), ("seg10_rot_deg_per_m", "seg10 deg/m"), ("end_trans_m", "end m"),
-    ("end_pct", "end %"), ("nees_mean", "NEES"), ("ms_per_pair", "ms/pair"),
+    ("end_pct", "end %"), ("nees_mean", "NEES"), ("ms_per_pair", "ms/pair"), ("cpu_ms_per_pair", "CPU ms/pair"),
 )
 
 
@@ -380,7 +381,9 @@ def headline_markdown(results: dict[str, list[dict]], benches: list[BenchmarkSpe
     """One short table per benchmark: the figures that answer "which drifts least, at what cost?"."""
     parts = ["# Headline: every method on every benchmark\n\n", provenance, "\n\n",
              "Per-step RMS error, failure rate, 10 m segment drift (translation % of distance, heading deg per m), "
-             "end-of-trajectory error (m and % of path), mean NEES (3 = calibrated) and time per pair. "
+             "end-of-trajectory error (m and % of path), mean NEES (3 = calibrated) and time per pair: wall-clock "
+             "(ms/pair) and CPU time of all the process's threads (CPU ms/pair; above ms/pair where a method "
+             "uses more than one core). "
              "Full tables (MAE, 2/5/20 m segments, coverage, pairs/s, parameters) are in each benchmark's file.\n"]
     for b in benches:
         if b.name not in results:

@@ -86,7 +86,7 @@ def run_sequence(est: PairEstimator, seq: Sequence, skip: int = 1, max_steps: in
         raise ValidationError(f"{seq.name}: fewer than two scans to pair (len {len(seq)}, skip {skip})")
     prev, cur = idx[:-1], idx[1:]
     poses, covs, oks = [], [], []
-    seconds = 0.0
+    seconds = cpu = 0.0
     bar = None
     if progress:
         from tqdm import tqdm
@@ -94,9 +94,10 @@ def run_sequence(est: PairEstimator, seq: Sequence, skip: int = 1, max_steps: in
         bar = tqdm(total=len(prev), desc=f"{est.name} {seq.name}", unit="pair", leave=False)
     for s in range(0, len(prev), batch_size):
         p, c = prev[s : s + batch_size], cur[s : s + batch_size]
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = _estimate_safely(est, seq, p, c, log)
         seconds += time.perf_counter() - t0
+        cpu += time.process_time() - c0  # of every thread of the process
         poses.append(out.poses)
         covs.append(out.cov)
         oks.append(out.ok)
@@ -118,6 +119,7 @@ def run_sequence(est: PairEstimator, seq: Sequence, skip: int = 1, max_steps: in
         cov=cov,
         flagged=~ok,
         seconds=seconds,
+        cpu_seconds=cpu,
     )
 
 

@@ -54,7 +54,7 @@ ROW_KEYS = (
     "mae_dtheta_deg", "fail_rate", "flagged_rate", "drift_rms_m", "drift_rms_deg", "end_trans_m",
     "end_rot_deg", "end_pct",
     *[f"seg{int(L)}_{k}" for L in SEGMENT_LENGTHS_M for k in ("trans_pct", "rot_deg_per_m")],
-    "nees_mean", "cov95_coverage", "ms_per_pair", "pairs_per_s",
+    "nees_mean", "cov95_coverage", "ms_per_pair", "pairs_per_s", "cpu_ms_per_pair",
 )
 
 
@@ -69,6 +69,7 @@ class StepResult:
     flagged:  (N,) bool, steps the method itself reported as failed
     timestamps: (N + 1,) seconds
     seconds:  wall time spent estimating all N steps
+    cpu_seconds: CPU time of the process (all its threads) over the same calls
     """
 
     name: str
@@ -78,6 +79,7 @@ class StepResult:
     cov: np.ndarray | None = None
     flagged: np.ndarray | None = None
     seconds: float = float("nan")
+    cpu_seconds: float = float("nan")
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -202,6 +204,8 @@ def sequence_row(res: StepResult) -> dict:
     if np.isfinite(res.seconds) and res.steps:
         row["ms_per_pair"] = 1000.0 * res.seconds / res.steps
         row["pairs_per_s"] = res.steps / res.seconds if res.seconds > 0 else float("nan")
+    if np.isfinite(res.cpu_seconds) and res.steps:
+        row["cpu_ms_per_pair"] = 1000.0 * res.cpu_seconds / res.steps
     if res.ref_poses is None or res.steps == 0:
         row["path_length_m"] = float("nan")
         return row
@@ -249,4 +253,7 @@ def summary_row(results: list[StepResult], rows: list[dict] | None = None) -> di
     if out["steps"] and seconds > 0:
         out["ms_per_pair"] = 1000.0 * seconds / out["steps"]
         out["pairs_per_s"] = out["steps"] / seconds
+    cpu = [r.cpu_seconds for r in results]
+    if out["steps"] and all(np.isfinite(cpu)):
+        out["cpu_ms_per_pair"] = 1000.0 * sum(cpu) / out["steps"]
     return out

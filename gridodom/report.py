@@ -88,7 +88,7 @@ _MD_COLUMNS = (
     ("drift_rms_m", "drift RMS m"), ("drift_rms_deg", "drift RMS deg"), ("end_trans_m", "end m"),
     ("end_rot_deg", "end deg"), ("end_pct", "end %"), ("seg10_trans_pct", "seg10 %"),
     ("seg10_rot_deg_per_m", "seg10 deg/m"), ("nees_mean", "NEES"), ("cov95_coverage", "cov95"),
-    ("ms_per_pair", "ms/pair"),
+    ("ms_per_pair", "ms/pair"), ("cpu_ms_per_pair", "CPU ms/pair"),
 )
 
 

@@ -1,6 +1,7 @@
 """Metrics against hand-computed values, and the evaluation loop's failure handling."""
 
 import json
+import time
 
 import numpy as np
 import pytest
@@ -147,6 +148,32 @@ def test_evaluate_and_write_files(tmp_path):
     assert (tmp_path / "trajectories" / "a.ref.tum").exists()
     assert (tmp_path / "trajectories" / "a.png").read_bytes()[:4] == b"\x89PNG"
     assert "| all |" in (tmp_path / "metrics.md").read_text()
+
+
+def test_cpu_time_per_pair_counts_the_work_of_every_thread():
+    from concurrent.futures import ThreadPoolExecutor
+
+    class Busy(Oracle):
+        """Spins for ~2 ms of CPU per call on each of two threads."""
+
+        name = "busy"
+
+        def estimate(self, seq, prev, cur):
+            def spin():
+                t = time.thread_time()
+                while time.thread_time() - t < 0.002:
+                    pass
+
+            with ThreadPoolExecutor(2) as pool:
+                list(pool.map(lambda _: spin(), range(2)))
+            return super().estimate(seq, prev, cur)
+
+    seq = make_sequence(9, beams=60)
+    ev = evaluate(Busy(), [seq], batch_size=1, progress=False)
+    row = ev.rows[0]
+    # two threads' worth of CPU per pair, whatever the wall-clock time on a busy machine
+    assert row["cpu_ms_per_pair"] >= 3.9 and ev.summary["cpu_ms_per_pair"] == pytest.approx(row["cpu_ms_per_pair"])
+    assert np.isfinite(row["ms_per_pair"])
 
 
 def test_floor_baselines():
