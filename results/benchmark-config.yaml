@@ -266,9 +266,10 @@ methods:
   - hard-fastturn
   - hard-people
   - hard-fov180
-  description: gridnet's estimate and covariance centre a small exact CSM window on
-    the CSM's lattice; a best on the window's border, or a score far below the recent
-    pairs', re-matches with the full window
+  description: gridnet's estimate and covariance centre a small exact CSM window (every
+    2nd heading of the CSM's lattice); a best on its border moves the window (up to
+    twice), then re-matches with the full window, as does a score far below the recent
+    pairs'; the network runs one chunk ahead on a second thread
   max_steps: null
 - name: hybrid-ft
   factory: baselines.hybrid:hybrid_from_checkpoint
