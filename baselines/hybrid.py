@@ -44,6 +44,7 @@ CPU time per pair is unchanged.
 from __future__ import annotations
 
 import dataclasses
+import statistics
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 
@@ -208,7 +209,8 @@ class HybridOdometry:
         """A best mean likelihood below ``escalate_score_factor`` x the median of the recent pairs'."""
         if self.escalate_score_factor <= 0 or len(self._scores) < min(10, self._scores.maxlen):
             return False
-        return score < self.escalate_score_factor * float(np.median(self._scores))
+        # statistics.median: the same value as np.median, without turning the deque into an array
+        return score < self.escalate_score_factor * float(statistics.median(self._scores))
 
 
 class _PreparedScans:

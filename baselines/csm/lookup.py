@@ -216,7 +216,8 @@ def build_likelihood_field(points, resolution_m: float, sigma_m: float, pad_cell
     affine = _affine_of(spec, centre)
     table = np.zeros((h, w), np.uint16)
     # the map is affine, so segments of the points' cell coordinates are the cells of the segments
-    _render_polyline(table, np.ascontiguousarray(spec.metres_to_cells(p, centre)), segment_max_gap_m / res,
+    rc = p @ affine[:, :2].T + affine[:, 2]  # spec.metres_to_cells(p, centre), through its affine map
+    _render_polyline(table, rc, segment_max_gap_m / res,
                      sigma_m / res, cutoff_m / res, _value_lut(cutoff_sigmas))
     return LikelihoodField(table, spec, centre, affine, int(pad_cells), float(sigma_m))
 
