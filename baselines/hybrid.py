@@ -21,11 +21,11 @@ Steps, per pair of scans:
    optimum may lie outside it (the network was further off than its
    covariance said, e.g. on real data it never saw): a window of the same
    size is searched around that best, up to ``max_walks`` times (measured on
-   freiburg-079: 111 of the 116 pairs that used to go to the full window need
-   one or two such moves, ~1 ms each against ~11 ms for the full window, with
-   the same poses); a best still on the border re-matches with the full CSM
-   window (``escalate``), so the hybrid does no worse than the full search on
-   such pairs; likewise when the best mean
+   freiburg-079 with every heading of the lattice: 111 of the 116 pairs that
+   went to the full window needed one or two such moves, ~1 ms each against
+   ~11 ms for the full window, with the same poses); a best still on the
+   border re-matches with the full CSM window (``escalate``); likewise when the
+   best mean
    likelihood is far below that of the sequence's recent pairs
    (``escalate_score_factor`` of their running median): the window then holds
    only a poor local optimum (measured on freiburg-079: the two worst steps of
@@ -175,15 +175,17 @@ class HybridOdometry:
             m = match_points(ref, qry, self._snap(init, step), self._small, size)
             self.pairs += 1
             walks = 0
-            while self.escalate and m.ok and on_border(m) and walks < self.max_walks:
+            border = m.ok and on_border(m)
+            while self.escalate and border and walks < self.max_walks:
                 # the best lies on the window's face: search a window of the same size around it
                 m = match_points(ref, qry, m.lattice_pose, self._small, size)
+                border = m.ok and on_border(m)
                 walks += 1
             self.walks += walks
             self.walked_pairs += walks > 0
-            if self.escalate and m.ok and (on_border(m) or self._poor(m.score)):
+            if self.escalate and m.ok and (border or self._poor(m.score)):
                 self.escalations += 1
-                self.score_escalations += not on_border(m)
+                self.score_escalations += not border
                 m = match_points(ref, qry, None, self.matcher)  # the full CSM window, around zero motion
             elif m.ok:
                 self._scores.append(m.score)

@@ -3,7 +3,7 @@
 import numpy as np
 
 from baselines.csm import covariance as cv
-from baselines.csm.search import search_window, volume_above
+from baselines.csm.search import best_of_volume, search_window, volume_above
 
 
 def test_volume_covariance_equals_the_moments_of_the_listed_candidates():
@@ -17,15 +17,15 @@ def test_volume_covariance_equals_the_moments_of_the_listed_candidates():
         vol = (10_000_000 - 200_000 * ((k + a * r) ** 2 + (r + b * c) ** 2 + c * c)
                + rng.integers(0, 300_000, size=shape))
         vol = np.maximum(vol, 0).astype(np.int32)
-        best = int(vol.max())
+        best, idx = best_of_volume(vol)
         threshold = best - cv.score_drop(0.1, 0.001)
         leaves, complete = volume_above(vol, threshold, 200_000)
         assert complete and 1 < len(leaves) < vol.size, trial
         want = cv.score_covariance(leaves, w, 0.1)
-        got, ok = cv.volume_covariance(vol, threshold, 200_000, w, 0.1)
+        got, ok = cv.volume_covariance(vol, idx, threshold, 200_000, w, 0.1)
         assert ok
         np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-15)
         # over the cap: the whole window's ("don't know") covariance, flagged incomplete
-        capped, ok = cv.volume_covariance(vol, threshold, len(leaves) - 1, w, 0.1)
+        capped, ok = cv.volume_covariance(vol, idx, threshold, len(leaves) - 1, w, 0.1)
         assert not ok
         np.testing.assert_array_equal(capped, cv.uniform_covariance(w))

@@ -70,16 +70,12 @@ def score_covariance(cands: np.ndarray, window: SearchWindow, beta: float) -> np
 
 
 @nb.njit(cache=True, nogil=True)
-def _volume_moments(vol, threshold, best, beta):
-    """Count, weight sum, weighted mean and second moment (about the first best) of (k, dr, dc) over
-    the candidates scoring >= threshold, weights exp(beta (S - best) / QMAX)."""
+def _volume_moments(vol, threshold, k0, r0, c0, beta):
+    """Count, weight sum, weighted mean and second moment of the offsets (k, dr, dc) - (k0, r0, c0)
+    (the best candidate: small numbers) over the candidates scoring >= threshold, weights
+    exp(beta (S - S_best) / QMAX)."""
     a_n, n, _ = vol.shape
-    k0 = r0 = c0 = -1
-    for k in range(a_n):  # the first best in C order: offsets are taken from it (small numbers)
-        for r in range(n):
-            for c in range(n):
-                if k0 < 0 and vol[k, r, c] == best:
-                    k0, r0, c0 = k, r, c
+    best = vol[k0, r0, c0]
     count = 0
     sw = 0.0
     m1 = np.zeros(3)
@@ -102,12 +98,13 @@ def _volume_moments(vol, threshold, best, beta):
     return count, sw, m1, m2
 
 
-def volume_covariance(vol: np.ndarray, threshold: int, cap: int, window: SearchWindow,
+def volume_covariance(vol: np.ndarray, best_index, threshold: int, cap: int, window: SearchWindow,
                       beta: float) -> tuple[np.ndarray, bool]:
     """``score_covariance`` of the candidates of an exhaustive volume scoring ``>= threshold``, in one
-    pass (no candidate list); (covariance, complete): not complete beyond ``cap`` candidates."""
-    best = int(vol.max())
-    count, sw, m1, m2 = _volume_moments(vol, int(threshold), best, float(beta))
+    pass (no candidate list). ``best_index``: (k, dr, dc) of the best candidate (``best_of_volume``).
+    Returns (covariance, complete): not complete beyond ``cap`` candidates."""
+    k0, r0, c0 = (int(i) for i in best_index)
+    count, sw, m1, m2 = _volume_moments(vol, int(threshold), k0, r0, c0, float(beta))
     if count > cap:
         return uniform_covariance(window), False
     if count == 0:

@@ -171,7 +171,8 @@ def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherCon
                        len(qry), ratio, lattice_index=idx, lattice_score=best,
                        candidates=window.num_candidates, evaluated=evaluated)
     if vol is not None:
-        cov, _ = cv.volume_covariance(vol, best - drop, cfg.covariance_max_candidates, window, cfg.covariance_beta)
+        cov, _ = cv.volume_covariance(vol, idx, best - drop, cfg.covariance_max_candidates, window,
+                                      cfg.covariance_beta)
     else:
         cov = cv.score_covariance(leaves, window, cfg.covariance_beta) if complete else cv.uniform_covariance(window)
 
