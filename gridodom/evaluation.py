@@ -5,22 +5,31 @@ pairs (previous, current) it returns the relative poses ``T^ = inv(P_prev) *
 P_cur`` with covariances and a per-pair ok flag. ``run_sequence`` walks a
 sequence (every ``skip``-th scan, at most ``max_steps`` steps), times the
 method, substitutes zero motion for a failed step (and counts it) instead of
-crashing, and returns a ``metrics.StepResult``.
+crashing, and returns a ``metrics.StepResult``. ``evaluate`` runs a method on
+sequences; given a folder it writes each sequence's estimates there
+(``save_estimates``) as soon as the sequence is done, before any metric runs,
+so neither a metric error nor a stop by a signal loses them.
 """
 
 from __future__ import annotations
 
+import io
+import json
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from gridodom.errors import ValidationError
+from gridodom.errors import DataFormatError, ValidationError
+from gridodom.interrupt import Interrupted
+from gridodom.io import atomic_write_bytes
 from gridodom.metrics import StepResult, sequence_row, summary_row
 from gridodom.scan import Sequence
 
-__all__ = ["Estimates", "PairEstimator", "select_indices", "run_sequence", "evaluate", "Evaluation"]
+__all__ = ["Estimates", "PairEstimator", "select_indices", "run_sequence", "evaluate", "Evaluation",
+           "save_estimates", "load_estimates"]
 
 
 @dataclass
@@ -125,18 +134,72 @@ def run_sequence(est: PairEstimator, seq: Sequence, skip: int = 1, max_steps: in
 
 @dataclass
 class Evaluation:
-    """A method's results over a set of sequences."""
+    """A method's results over a set of sequences.
+
+    ``failures``: "sequence: error" of the sequences that could not be run at all (the others are scored);
+    ``interrupted``: the run was stopped by a signal and holds the sequences finished before it.
+    """
 
     method: str
     results: list[StepResult]
     rows: list[dict]
     summary: dict
+    failures: list[str] = field(default_factory=list)
+    interrupted: bool = False
+
+
+def save_estimates(path, res: StepResult) -> Path:
+    """Write one sequence's estimates (poses, covariances, flags, stamps, reference, timings) atomically."""
+    arrays = {"est_rel": res.est_rel, "timestamps": np.asarray(res.timestamps, np.float64),
+              "flagged": res.flagged, "seconds": np.float64(res.seconds), "cpu_seconds": np.float64(res.cpu_seconds),
+              "name": np.array(json.dumps(res.name))}
+    if res.ref_poses is not None:
+        arrays["ref_poses"] = res.ref_poses
+    if res.cov is not None:
+        arrays["cov"] = res.cov
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def load_estimates(path) -> StepResult:
+    """The ``StepResult`` written by ``save_estimates`` (no pickle: a file from elsewhere cannot run code)."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return StepResult(name=json.loads(str(z["name"])), est_rel=z["est_rel"], timestamps=z["timestamps"],
+                              ref_poses=z["ref_poses"] if "ref_poses" in z else None,
+                              cov=z["cov"] if "cov" in z else None, flagged=z["flagged"],
+                              seconds=float(z["seconds"]), cpu_seconds=float(z["cpu_seconds"]))
+    except (OSError, ValueError, KeyError) as e:
+        raise DataFormatError(f"{path}: not a readable estimates file ({type(e).__name__}: {e})") from e
 
 
 def evaluate(est: PairEstimator, sequences: list[Sequence], skip: int = 1,
              max_steps: int | None = None, batch_size: int = 256, progress: bool = True,
-             log=print) -> Evaluation:
-    """Run ``est`` on every sequence and compute the metric rows and the pooled summary."""
-    results = [run_sequence(est, s, skip, max_steps, batch_size, progress, log) for s in sequences]
+             log=print, estimates_dir=None) -> Evaluation:
+    """Run ``est`` on every sequence and compute the metric rows and the pooled summary.
+
+    With ``estimates_dir`` each sequence's estimates go to ``<estimates_dir>/<name>.npz`` as soon as it
+    is done. A sequence that cannot be run is named in ``failures`` and the others are still scored. A
+    stop by a signal (``Interrupted``) is raised again with the finished part as its ``partial`` attribute.
+    """
+    results, failures = [], []
+    for s in sequences:
+        try:
+            res = run_sequence(est, s, skip, max_steps, batch_size, progress, log)
+        except Interrupted as e:
+            e.partial = _score(est.name, results, failures, interrupted=True)
+            raise
+        except Exception as e:  # noqa: BLE001 - one sequence that cannot run must not lose the others
+            failures.append(f"{s.name}: {type(e).__name__}: {e}")
+            log(f"{est.name}: {s.name} not evaluated: {type(e).__name__}: {e}")
+            continue
+        if estimates_dir is not None:
+            save_estimates(Path(estimates_dir) / f"{s.name}.npz", res)
+        results.append(res)
+    return _score(est.name, results, failures)
+
+
+def _score(method: str, results: list[StepResult], failures: list[str], interrupted: bool = False) -> Evaluation:
     rows = [sequence_row(r) for r in results]
-    return Evaluation(est.name, results, rows, summary_row(results, rows))
+    return Evaluation(method, results, rows, summary_row(results, rows), failures, interrupted)

@@ -14,7 +14,9 @@ estimates ``T^_1..T^_N``:
   2, 5, 10, 20 m of reference path starting every 10th pose, the error of the
   estimated relative pose over the segment, in % of its length and deg/m;
 - covariance honesty: mean NEES ``E_i^T inv(Sigma_i) E_i`` (ideal 3) and the
-  share of steps inside the 95 % ellipse (chi-square, 3 dof: 7.815).
+  share of steps inside the 95 % ellipse (chi-square, 3 dof: 7.815), over the
+  steps whose covariance is usable; singular or non-finite covariances are
+  counted (``cov_degenerate_steps``), not scored.
 
 Everything takes arrays and returns numbers; no file is opened here.
 """
@@ -38,6 +40,8 @@ __all__ = [
     "chain",
     "segment_drift",
     "nees",
+    "degenerate_covariances",
+    "COV_RCOND",
     "sequence_row",
     "summary_row",
     "ROW_KEYS",
@@ -54,7 +58,7 @@ ROW_KEYS = (
     "mae_dtheta_deg", "fail_rate", "flagged_rate", "drift_rms_m", "drift_rms_deg", "end_trans_m",
     "end_rot_deg", "end_pct",
     *[f"seg{int(L)}_{k}" for L in SEGMENT_LENGTHS_M for k in ("trans_pct", "rot_deg_per_m")],
-    "nees_mean", "cov95_coverage", "ms_per_pair", "pairs_per_s", "cpu_ms_per_pair",
+    "nees_mean", "cov95_coverage", "cov_degenerate_steps", "ms_per_pair", "pairs_per_s", "cpu_ms_per_pair",
 )
 
 
@@ -145,23 +149,35 @@ def segment_drift(ref_poses, est_poses, length_m: float, start_every: int = SEGM
     return float(trans.mean()), float(rot.mean()), int(len(starts))
 
 
+COV_RCOND = 1e-12  # smallest eigenvalue over the largest below which a covariance counts as singular
+
+
+def degenerate_covariances(cov) -> np.ndarray:
+    """(N,) bool: covariances that are non-finite, not positive definite, or singular to ``COV_RCOND``."""
+    cov = np.asarray(cov, np.float64).reshape(-1, 3, 3)
+    bad = ~np.all(np.isfinite(cov.reshape(len(cov), -1)), axis=1)
+    ok = ~bad
+    if ok.any():
+        eig = np.linalg.eigvalsh(0.5 * (cov[ok] + np.swapaxes(cov[ok], 1, 2)))
+        bad[ok] = ~((eig[:, 0] > COV_RCOND * eig[:, -1]) & (eig[:, -1] > 0))
+    return bad
+
+
 def nees(errors, cov):
     """Per-step NEES ``E^T inv(Sigma) E`` for (N, 3) errors and (N, 3, 3) covariances.
 
-    Steps whose covariance is not positive definite (or non-finite) get NaN.
+    Computed through the eigendecomposition of the symmetrised Sigma, so it
+    never raises; a step whose covariance is degenerate (see
+    ``degenerate_covariances``) or whose error is non-finite gets NaN.
     """
-    errors = np.asarray(errors, np.float64)
-    cov = np.asarray(cov, np.float64)
+    errors = np.asarray(errors, np.float64).reshape(-1, 3)
+    cov = np.asarray(cov, np.float64).reshape(-1, 3, 3)
     out = np.full(len(errors), np.nan)
-    good = np.all(np.isfinite(cov.reshape(len(cov), -1)), axis=1)
+    good = ~degenerate_covariances(cov) & np.all(np.isfinite(errors), axis=1)
     if good.any():
-        c = cov[good]
-        c = 0.5 * (c + np.swapaxes(c, 1, 2))
-        eig = np.linalg.eigvalsh(c)
-        pd = eig[:, 0] > 0
-        idx = np.flatnonzero(good)[pd]
-        sol = np.linalg.solve(c[pd], errors[idx][..., None])[..., 0]
-        out[idx] = np.einsum("ni,ni->n", errors[idx], sol)
+        w, v = np.linalg.eigh(0.5 * (cov[good] + np.swapaxes(cov[good], 1, 2)))
+        z = np.einsum("nji,nj->ni", v, errors[good])  # the error in the eigenbasis
+        out[good] = np.sum(z**2 / w, axis=1)
     return out
 
 
@@ -185,9 +201,11 @@ def _step_stats(err: np.ndarray, flagged: np.ndarray, cov: np.ndarray | None) ->
         "flagged_rate": float(np.mean(flagged)) if len(err) else float("nan"),
         "nees_mean": float("nan"),
         "cov95_coverage": float("nan"),
+        "cov_degenerate_steps": 0,
     }
     if cov is not None:
         use = ~flagged
+        row["cov_degenerate_steps"] = int(degenerate_covariances(cov[use]).sum())
         q = nees(err[use], cov[use])
         q = q[np.isfinite(q)]
         if len(q):
@@ -196,8 +214,36 @@ def _step_stats(err: np.ndarray, flagged: np.ndarray, cov: np.ndarray | None) ->
     return row
 
 
+def _guarded(row: dict, metric: str, fn) -> None:
+    """``row.update(fn())``; an error names the metric in ``row["metric_errors"]`` instead of losing the row."""
+    try:
+        row.update(fn())
+    except Exception as e:  # noqa: BLE001 - the estimates are scored by the metrics that can be computed
+        row.setdefault("metric_errors", []).append(f"{metric}: {type(e).__name__}: {e}")
+
+
+def _drift(ref: np.ndarray, est: np.ndarray, path: float) -> dict:
+    pos_err = np.linalg.norm(est[:, :2] - ref[:, :2], axis=1)
+    head_err = np.degrees(np.abs(se2.wrap_angle(est[:, 2] - ref[:, 2])))
+    return {"drift_rms_m": _rms(pos_err[1:]), "drift_rms_deg": _rms(head_err[1:]),
+            "end_trans_m": float(pos_err[-1]), "end_rot_deg": float(head_err[-1]),
+            "end_pct": float(100.0 * pos_err[-1] / path) if path > 0 else float("nan")}
+
+
+def _segments(ref: np.ndarray, est: np.ndarray) -> dict:
+    row = {}
+    for L in SEGMENT_LENGTHS_M:
+        t, r, _ = segment_drift(ref, est, L)
+        row[f"seg{int(L)}_trans_pct"] = t
+        row[f"seg{int(L)}_rot_deg_per_m"] = r
+    return row
+
+
 def sequence_row(res: StepResult) -> dict:
-    """The DESIGN.md metrics ROW of one sequence (NaN where a figure is undefined)."""
+    """The DESIGN.md metrics ROW of one sequence (NaN where a figure is undefined).
+
+    A metric that raises leaves its figures NaN and is named in ``metric_errors``.
+    """
     row: dict = {k: float("nan") for k in ROW_KEYS}
     row["name"] = res.name
     row["steps"] = res.steps
@@ -210,22 +256,12 @@ def sequence_row(res: StepResult) -> dict:
         row["path_length_m"] = float("nan")
         return row
     ref = res.ref_poses
-    err = res.errors()
-    row.update(_step_stats(err, res.flagged, res.cov))
     path = float(np.linalg.norm(np.diff(ref[:, :2], axis=0), axis=1).sum())
     row["path_length_m"] = path
+    _guarded(row, "per-step errors", lambda: _step_stats(res.errors(), res.flagged, res.cov))
     est = res.est_poses()
-    pos_err = np.linalg.norm(est[:, :2] - ref[:, :2], axis=1)
-    head_err = np.degrees(np.abs(se2.wrap_angle(est[:, 2] - ref[:, 2])))
-    row["drift_rms_m"] = _rms(pos_err[1:])
-    row["drift_rms_deg"] = _rms(head_err[1:])
-    row["end_trans_m"] = float(pos_err[-1])
-    row["end_rot_deg"] = float(head_err[-1])
-    row["end_pct"] = float(100.0 * pos_err[-1] / path) if path > 0 else float("nan")
-    for L in SEGMENT_LENGTHS_M:
-        t, r, _ = segment_drift(ref, est, L)
-        row[f"seg{int(L)}_trans_pct"] = t
-        row[f"seg{int(L)}_rot_deg_per_m"] = r
+    _guarded(row, "drift", lambda: _drift(ref, est, path))
+    _guarded(row, "segment drift", lambda: _segments(ref, est))
     return row
 
 
@@ -242,8 +278,11 @@ def summary_row(results: list[StepResult], rows: list[dict] | None = None) -> di
         cov = None
         if all(r.cov is not None for r in with_ref):
             cov = np.concatenate([r.cov for r in with_ref])
-        out.update(_step_stats(err, flagged, cov))
+        _guarded(out, "per-step errors", lambda: _step_stats(err, flagged, cov))
         out["path_length_m"] = float(sum(row["path_length_m"] for row in rows if np.isfinite(row["path_length_m"])))
+    errors = [f"{row['name']}: {e}" for row in rows for e in row.get("metric_errors", [])]
+    if errors:
+        out["metric_errors"] = [*out.get("metric_errors", []), *errors]
     averaged = [k for k in ROW_KEYS if k.startswith(("drift_", "end_", "seg"))]
     for k in averaged:
         vals = np.array([row[k] for row in rows], np.float64)

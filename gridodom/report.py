@@ -16,13 +16,14 @@ from pathlib import Path
 import numpy as np
 
 from gridodom import se2
-from gridodom.evaluation import Evaluation
+from gridodom.evaluation import Evaluation, evaluate
+from gridodom.interrupt import Interrupted
 from gridodom.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from gridodom.metrics import ROW_KEYS
 from gridodom.scan import Sequence
 
-__all__ = ["machine_info", "tum_text", "markdown_table", "write_evaluation", "plot_trajectory",
-           "format_value"]
+__all__ = ["machine_info", "tum_text", "markdown_table", "write_evaluation", "evaluate_and_write",
+           "plot_trajectory", "format_value"]
 
 
 def machine_info(device: str = "cpu") -> dict:
@@ -88,7 +89,7 @@ _MD_COLUMNS = (
     ("drift_rms_m", "drift RMS m"), ("drift_rms_deg", "drift RMS deg"), ("end_trans_m", "end m"),
     ("end_rot_deg", "end deg"), ("end_pct", "end %"), ("seg10_trans_pct", "seg10 %"),
     ("seg10_rot_deg_per_m", "seg10 deg/m"), ("nees_mean", "NEES"), ("cov95_coverage", "cov95"),
-    ("ms_per_pair", "ms/pair"), ("cpu_ms_per_pair", "CPU ms/pair"),
+    ("cov_degenerate_steps", "degenerate cov"), ("ms_per_pair", "ms/pair"), ("cpu_ms_per_pair", "CPU ms/pair"),
 )
 
 
@@ -167,6 +168,8 @@ def write_evaluation(out, ev: Evaluation, sequences: list[Sequence], config: dic
         "max_steps": max_steps,
         "sequences": [_clean(r) for r in ev.rows],
         "summary": _clean(ev.summary),
+        "failures": list(ev.failures),  # sequences that could not be run at all
+        "interrupted": bool(ev.interrupted),  # stopped by a signal: the sequences finished before it
     }
     if extra:
         doc.update(extra)
@@ -175,8 +178,37 @@ def write_evaluation(out, ev: Evaluation, sequences: list[Sequence], config: dic
           f"Machine: {machine['cpu']}, {machine['threads']} threads, device {machine['device']}; "
           f"skip {skip}, max steps {max_steps or 'all'}.\n",
           markdown_table([*ev.rows, ev.summary])]
+    if ev.interrupted:
+        md.append(f"\nInterrupted: {len(ev.results)} sequence(s) finished before the stop.\n")
+    notes = [*ev.failures, *ev.summary.get("metric_errors", [])]
+    if notes:
+        md.append("\nNot scored:\n\n" + "".join(f"- {n}\n" for n in notes))
     atomic_write_text(out / "metrics.md", "\n".join(md))
     return out
+
+
+def evaluate_and_write(est, sequences: list[Sequence], out, config: dict, skip: int = 1,
+                       max_steps: int | None = None, device: str = "cpu", plots: bool = True,
+                       progress: bool = True, log=print, extra: dict | None = None) -> Evaluation:
+    """The evaluation pipeline of every evaluating command: run ``est`` (each sequence's estimates written
+    to ``out/estimates/`` as it ends), then the metrics and the DESIGN.md files.
+
+    Stopped by a signal, it writes the metrics of the finished sequences and raises the stop again,
+    saying so.
+    """
+    out = Path(out)
+    try:
+        ev = evaluate(est, sequences, skip, max_steps, progress=progress, log=log, estimates_dir=out / "estimates")
+    except Interrupted as e:
+        partial = getattr(e, "partial", None)
+        if partial is not None:
+            write_evaluation(out, partial, sequences, config, device, skip, max_steps, plots=False,
+                             extra=extra)
+            e.message = (f"{len(partial.results)} of {len(sequences)} sequence(s) finished, their estimates "
+                         f"and metrics are in {out}; run the same command again to evaluate them all")
+        raise
+    write_evaluation(out, ev, sequences, config, device, skip, max_steps, plots, extra)
+    return ev
 
 
 def _clean(row: dict) -> dict:

@@ -26,10 +26,11 @@ from gridodom.calibration import calibrate
 from gridodom.cli import add_eval_args, load_sequences, run_main
 from gridodom.config import load_config, save_config, to_dict
 from gridodom.errors import GridodomError
-from gridodom.evaluation import Evaluation, evaluate
-from gridodom.report import markdown_table, write_evaluation
+from gridodom.evaluation import Evaluation
+from gridodom.interrupt import graceful_stop
+from gridodom.report import evaluate_and_write, markdown_table
 
-__all__ = ["main", "resolve_config", "run_evaluation"]
+__all__ = ["main", "resolve_config", "methods_of", "run_evaluation"]
 
 # command-line sugar for the most used matcher options: flag -> config key
 _MATCHER_FLAGS = {
@@ -53,30 +54,42 @@ def resolve_config(args) -> CSMConfig:
     return load_config(CSMConfig, args.config, overrides)
 
 
-def run_evaluation(sequences, config: CSMConfig, skip: int = 1, max_steps: int | None = None,
-                   karto: bool = False, progress: bool = True, log=print,
-                   calibration=None) -> tuple[dict[str, Evaluation], dict[str, float]]:
-    """Evaluate the CSM (and, with ``karto``, the Karto peer) on the same steps.
-
-    ``calibration``: sequences (another split) on which each method's covariance scale is fitted
-    first (``gridodom.calibration``). Returns (name -> Evaluation, name -> fitted scale).
-    """
+def methods_of(config: CSMConfig, karto: bool = False) -> dict:
+    """name -> PairEstimator: the CSM of ``config`` and, with ``karto``, the Karto peer."""
     from baselines.csm.odometry import CSMOdometry
 
     methods = {config.matcher.name: CSMOdometry(config.matcher)}
     if karto:
-        from baselines.peers.karto import KartoOdometry
+        from baselines.peers.karto import KartoOdometry, karto_available
 
+        if not karto_available():
+            raise GridodomError("--karto needs the optional package karto-scanmatcher "
+                                "(pip install karto-scanmatcher)")
         methods["karto"] = KartoOdometry(config.karto)
-    out, scales = {}, {}
-    for name, est in methods.items():
+    return methods
+
+
+def run_evaluation(sequences, config: CSMConfig, out, skip: int = 1, max_steps: int | None = None,
+                   karto: bool = False, progress: bool = True, plots: bool = True, log=print,
+                   calibration=None, calibration_split: str = "") -> dict[str, Evaluation]:
+    """Evaluate the CSM (and, with ``karto``, the Karto peer into ``out/karto``) on the same steps.
+
+    ``calibration``: sequences (another split) on which each method's covariance scale is fitted
+    first (``gridodom.calibration``), recorded in its metrics.json.
+    """
+    evs = {}
+    for name, est in methods_of(config, karto).items():
+        folder = Path(out) if name != "karto" else Path(out) / "karto"
+        section = to_dict(config.matcher) if name != "karto" else to_dict(config.karto)
         if calibration:
             est, scale, _ = calibrate(est, calibration, skip, max_steps, progress, log)
             if scale is not None:
                 log(f"{name}: covariance x {scale:.4g} (mean NEES 3 on the calibration split)")
-                scales[name] = scale
-        out[name] = evaluate(est, sequences, skip, max_steps, progress=progress, log=log)
-    return out, scales
+                section["covariance_calibration"] = {"split": calibration_split, "scale": scale}
+        evs[name] = evaluate_and_write(est, sequences, folder, section, skip, max_steps, "cpu", plots, progress,
+                                       log)
+        save_config(folder / "config.yaml", config)
+    return evs
 
 
 def _evaluate_cmd(args) -> int:
@@ -85,29 +98,15 @@ def _evaluate_cmd(args) -> int:
     if not seqs:
         raise GridodomError(f"no sequence to evaluate in {args.data} (split {args.split})")
     out = args.out or Path("runs/eval") / cfg.matcher.name
-    if args.karto:
-        from baselines.peers.karto import karto_available
-
-        if not karto_available():
-            raise GridodomError("--karto needs the optional package karto-scanmatcher "
-                                "(pip install karto-scanmatcher)")
     cal = None
     if args.calibrate_split:
         if args.calibrate_split == args.split:
             raise GridodomError(f"--calibrate-split {args.calibrate_split} is the evaluated split itself")
         cal = load_sequences(args.data, args.calibrate_split, None)
-    evs, scales = run_evaluation(seqs, cfg, args.skip, args.max_steps, args.karto, not args.no_progress,
-                                 calibration=cal)
-    rows = []
-    for name, ev in evs.items():
-        folder = Path(out) if name != "karto" else Path(out) / "karto"
-        section = to_dict(cfg.matcher) if name != "karto" else to_dict(cfg.karto)
-        if name in scales:
-            section["covariance_calibration"] = {"split": args.calibrate_split, "scale": scales[name]}
-        write_evaluation(folder, ev, seqs, section, "cpu", args.skip, args.max_steps, not args.no_plots)
-        save_config(folder / "config.yaml", cfg)
-        rows.append({**ev.summary, "name": name})
-    print(markdown_table(rows), end="")
+    with graceful_stop("raise"):
+        evs = run_evaluation(seqs, cfg, out, args.skip, args.max_steps, args.karto, not args.no_progress,
+                             not args.no_plots, calibration=cal, calibration_split=args.calibrate_split or "")
+    print(markdown_table([{**ev.summary, "name": name} for name, ev in evs.items()]), end="")
     print(f"wrote {out}")
     return 0
 
