@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from gridodom.errors import GridodomError
+from gridodom.interrupt import Interrupted
 from gridodom.io import SPLITS, load_dataset, load_sequence
 from gridodom.scan import Sequence
 
@@ -59,12 +60,16 @@ def load_sequences(paths, split: str = "test", names=None) -> list[Sequence]:
 
 
 def run_main(main, argv=None) -> int:
-    """Run ``main(argv)``; a GridodomError becomes a one-line message and exit code 2."""
+    """Run ``main(argv)``; a GridodomError becomes a one-line message and exit code 2, a stop by a
+    signal (``gridodom.interrupt``) its message and exit code 128 + signal."""
     try:
         return int(main(argv) or 0)
     except GridodomError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except Interrupted as e:
+        print(str(e), file=sys.stderr)
+        return e.exit_code
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

@@ -17,6 +17,8 @@ import torch
 from gridodom.checkpoint import load_checkpoint, resolve_checkpoint
 from gridodom.cli import add_eval_args, load_sequences, run_main
 from gridodom.errors import ConfigError
+from gridodom.interrupt import graceful_stop
+from gridodom.threads import set_cpu_threads
 from gridodom.train import evaluate_checkpoint
 
 __all__ = ["main"]
@@ -35,15 +37,16 @@ def main(argv=None) -> int:
     if args.device.startswith("cuda") and not torch.cuda.is_available():
         raise ConfigError("--device cuda but no CUDA device is available")
     if args.threads:
-        torch.set_num_threads(args.threads)
+        set_cpu_threads(args.threads)
     ckpt_path = resolve_checkpoint(args.checkpoint)
     name = load_checkpoint(ckpt_path)["model"]["name"]
     out = args.out or Path("runs") / "eval" / name
     seqs = load_sequences(args.data, args.split, args.sequence)
     if not seqs:
         raise ConfigError(f"no sequences to evaluate in {args.data} (split {args.split})")
-    evaluate_checkpoint(ckpt_path, seqs, out, args.precision, args.device, args.skip, args.max_steps,
-                        plots=not args.no_plots, progress=not args.no_progress, batch_size=args.batch_size)
+    with graceful_stop("raise"):  # SIGTERM as Ctrl-C: the finished sequences are written, then exit 143
+        evaluate_checkpoint(ckpt_path, seqs, out, args.precision, args.device, args.skip, args.max_steps,
+                            plots=not args.no_plots, progress=not args.no_progress, batch_size=args.batch_size)
     return 0
 
 

@@ -1,0 +1,91 @@
+"""SIGTERM / SIGINT: training writes its checkpoint and resumes to the uninterrupted end; evaluations keep what
+they finished; the comparison reuses its finished evaluations."""
+
+import csv
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+
+from gridodom.checkpoint import load_checkpoint
+from gridodom.config import load_config
+from gridodom.interrupt import Interrupted, graceful_stop
+from gridodom.io import write_dataset
+from gridodom.train import TrainRoot, resolve_config, train
+from tests.synthetic import make_sequence
+
+REPO = Path(__file__).resolve().parents[1]
+TINY = REPO / "configs" / "tiny.yaml"
+EPOCHS = 30  # ~0.15 s each here: long enough for a signal to land mid-run
+
+
+@pytest.fixture(scope="module")
+def tiny_data(tmp_path_factory):
+    root = tmp_path_factory.mktemp("data") / "tiny"
+    splits = ["train"] * 4 + ["val", "test"]
+    write_dataset(root, [(make_sequence(n=30, beams=180, seed=k, name=f"room{k}", noise_m=0.005), s)
+                         for k, s in enumerate(splits)])
+    return root
+
+
+def _overrides(data, out):
+    return [f"data.root={data}", f"train.out_dir={out}", "train.eval_test=false", f"train.epochs={EPOCHS}"]
+
+
+@pytest.fixture(scope="module")
+def whole_run(tiny_data, tmp_path_factory):
+    out = tmp_path_factory.mktemp("whole")
+    return train(load_config(TrainRoot, TINY, _overrides(tiny_data, out)), log=lambda *a: None)
+
+
+def _figures(run):  # everything in metrics.csv but the timings
+    with open(run / "metrics.csv") as f:
+        return [{k: v for k, v in r.items() if "per_s" not in k} for r in csv.DictReader(f)]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_mid_training_writes_last_pt_and_resume_gives_the_uninterrupted_run(
+        tiny_data, whole_run, tmp_path, sig):
+    cmd = [sys.executable, "-m", "gridodom.train", "--config", str(TINY), "--no-progress"]
+    for o in _overrides(tiny_data, tmp_path):
+        cmd += ["--set", o]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONPATH": str(REPO)})
+    run = tmp_path / "tiny"
+    deadline = time.monotonic() + 120
+    while not (run / "last.pt").is_file():  # training has started (first checkpoint at step 5)
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+        time.sleep(0.02)
+    delay = random.Random().uniform(0.0, 1.5)  # a random step
+    time.sleep(delay)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + sig, err
+    assert f"python -m gridodom.train --resume {run}" in err
+    cut = load_checkpoint(run / "last.pt")["train"]
+    total = EPOCHS * 12
+    assert 0 < cut["step"] < total, f"signal after {delay:.2f} s landed outside the run"
+    resumed = train(resolve_config(resume=run), resume=run, log=lambda *a: None)
+    a, b = load_checkpoint(whole_run.last)["state_dict"], load_checkpoint(resumed.last)["state_dict"]
+    assert a.keys() == b.keys()
+    for k in a:
+        assert torch.equal(a[k], b[k]), f"{k} differs after a stop at step {cut['step']}"
+    assert _figures(whole_run.run_dir) == _figures(resumed.run_dir)
+
+
+def test_flag_mode_waits_for_the_loop_and_a_second_signal_raises_at_once():
+    with graceful_stop("flag") as stop:
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.01)
+        assert stop.requested == signal.SIGTERM  # the first one only asks
+        with pytest.raises(Interrupted) as e:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(1.0)
+        assert e.value.exit_code == 128 + signal.SIGTERM
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handler is gone after the block
