@@ -29,6 +29,7 @@ from gridodom.models import count_parameters, get_model, model_entry
 from gridodom.odometer import NetworkEstimator, bf16_supported
 from gridodom.raster import rasterize
 from gridodom.report import machine_info
+from gridodom.threads import set_cpu_threads
 
 __all__ = ["room_scans", "bench_raster", "bench_inference", "bench_training", "main"]
 
@@ -114,7 +115,7 @@ def main(argv=None) -> int:
     p.add_argument("--json", default=None, help="also write the figures to this JSON file")
     args = p.parse_args(argv)
     if args.threads:
-        torch.set_num_threads(args.threads)
+        set_cpu_threads(args.threads)
     if args.checkpoint:
         from gridodom.checkpoint import load_checkpoint
         from gridodom.odometer import model_from_checkpoint

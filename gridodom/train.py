@@ -49,6 +49,7 @@ from gridodom.encoders import Encoder, build_encoder
 from gridodom.errors import ConfigError, DataFormatError, GridodomError
 from gridodom.evaluation import evaluate
 from gridodom.grid import GridSpec
+from gridodom.interrupt import graceful_stop
 from gridodom.io import atomic_write_bytes, atomic_write_text, load_dataset
 from gridodom.metrics import CHI2_3DOF_95, nees
 from gridodom.models import (
@@ -62,6 +63,7 @@ from gridodom.models import (
 from gridodom.odometer import NetworkEstimator, bf16_supported
 from gridodom.pairs import Augment, PairLoader, PairSet
 from gridodom.scan import Sequence
+from gridodom.threads import ThreadTuner, cpu_cores, set_cpu_threads
 
 __all__ = ["GridConfig", "ModelConfig", "DataConfig", "AugmentConfig", "TrainConfig", "TrainRoot",
            "TrainResult", "train", "ensure_default_data", "lr_at", "main", "DEFAULT_DATA_ROOT"]
@@ -127,7 +129,7 @@ class TrainConfig:
     loss: str = "l1+nll"  # l1 | nll (Gaussian, predicted covariance) | l1+nll (nll with the mean detached)
     device: str = "cpu"  # cpu | cuda | cuda:N
     amp: bool = True  # bf16 autocast where the device supports it
-    threads: int = 0  # torch/numba threads on CPU; 0 = auto: re-measured every few hundred steps (see ThreadTuner)
+    threads: int = 0  # torch/numba threads on CPU; 0 = auto: re-measured when steps slow down (gridodom.threads)
     ckpt_every_steps: int = 250  # also write last.pt every N steps (mid-epoch resume)
     log_every_steps: int = 25  # training loss averaged over N steps in train_log.csv
     eval_precision: str = "auto"  # inference for validation/test: fp32 | bf16 | auto
@@ -163,57 +165,6 @@ class TrainResult:
     history: list[dict]
     test_summary: dict | None = None
     interrupted: bool = False
-
-
-class ThreadTuner:
-    """Pick the fastest CPU thread count while training, and re-check it now and then.
-
-    On a shared machine OpenMP threads that outnumber the free cores spin
-    against each other: measured here, 2 threads ran a training step 8x
-    slower than 1 thread while two other processes were busy, and 2x faster
-    when the machine was idle. Every ``period`` steps each candidate count is
-    timed for ``probe`` steps (the first one discarded) and the fastest kept.
-    The thread count changes float summation order, so exact reproduction
-    needs a fixed ``train.threads``.
-    """
-
-    def __init__(self, max_threads: int, period: int = 300, probe: int = 4):
-        self.candidates = list(range(1, max(max_threads, 1) + 1))
-        self.period, self.probe = period, probe
-        self.best = self.candidates[-1]
-        self.times: dict[int, list[float]] = {}
-        self._current = None
-
-    def threads_for(self, step: int) -> int:
-        k = step % self.period
-        phase = k // self.probe
-        if len(self.candidates) > 1 and phase < len(self.candidates):
-            n = self.candidates[phase]
-        else:
-            if len(self.candidates) > 1 and phase == len(self.candidates) and k % self.probe == 0:
-                self._pick()
-            n = self.best
-        self._set(n)
-        return n
-
-    def record(self, step: int, seconds: float) -> None:
-        k = step % self.period
-        if len(self.candidates) > 1 and k // self.probe < len(self.candidates) and k % self.probe:
-            self.times.setdefault(self._current, []).append(seconds)
-
-    def _pick(self) -> None:
-        means = {n: float(np.median(t)) for n, t in self.times.items() if t}
-        if means:
-            self.best = min(means, key=means.get)
-        self.times = {}
-
-    def _set(self, n: int) -> None:
-        if n != self._current:
-            import numba
-
-            torch.set_num_threads(n)
-            numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
-            self._current = n
 
 
 class _Stop(Exception):
@@ -444,9 +395,9 @@ def train(cfg: TrainRoot, resume=None, log=print, stop_after_step: int | None = 
     say = log if main_rank else (lambda *a, **k: None)
     tuner = None
     if device == "cpu":
-        cores = max((os.cpu_count() or 1) // world, 1)
+        cores = max(cpu_cores() // world, 1)
         if cfg.train.threads:
-            torch.set_num_threads(cfg.train.threads)
+            set_cpu_threads(cfg.train.threads)
         else:
             tuner = ThreadTuner(cores)
     amp = cfg.train.amp and bf16_supported(device)
@@ -581,6 +532,15 @@ def train(cfg: TrainRoot, resume=None, log=print, stop_after_step: int | None = 
                    dynamic_ncols=True)
     interrupted = False
     groups = None  # parameter groups clipped apart (found on the first batch)
+    stopper = graceful_stop("flag")  # SIGTERM / SIGINT: finish the step, write last.pt, exit non-zero
+    stop = stopper.__enter__()
+
+    def stop_here() -> None:
+        if main_rank:
+            checkpoint(run_dir / "last.pt", True)
+            write_logs()
+        stop.raise_if_requested(f"wrote {run_dir / 'last.pt'} at step {step} of {total_steps}; "
+                                f"continue with: python -m gridodom.train --resume {run_dir}")
     step_in_epoch = start_in_epoch
     try:
         while epoch < cfg.train.epochs:
@@ -589,7 +549,7 @@ def train(cfg: TrainRoot, resume=None, log=print, stop_after_step: int | None = 
             for step_in_epoch, (xb, yb) in enumerate(loader.epoch(epoch, start_in_epoch), start=start_in_epoch):
                 t_step = time.perf_counter()
                 if tuner is not None:
-                    tuner.threads_for(step)
+                    tuner.begin()
                 for g in opt.param_groups:
                     g["lr"] = lr_at(step, total_steps, cfg.train)
                 x = torch.from_numpy(xb).to(device, non_blocking=True)
@@ -610,7 +570,7 @@ def train(cfg: TrainRoot, resume=None, log=print, stop_after_step: int | None = 
                         torch.nn.utils.clip_grad_norm_(group, cfg.train.grad_clip)
                 opt.step()
                 if tuner is not None:
-                    tuner.record(step, time.perf_counter() - t_step)
+                    tuner.end(time.perf_counter() - t_step)
                 step += 1
                 pairs_seen += len(yb) * world
                 acc_loss, acc_l1, acc_n = acc_loss + loss.item(), acc_l1 + l1.item(), acc_n + 1
@@ -628,6 +588,8 @@ def train(cfg: TrainRoot, resume=None, log=print, stop_after_step: int | None = 
                     write_logs()
                 if stop_after_step is not None and step >= stop_after_step:
                     raise _Stop()
+                if step_in_epoch < steps_per_epoch and _any_rank(bool(stop), world, device):
+                    stop_here()
             train_rate = pairs_seen / max(time.perf_counter() - t_epoch, 1e-9)
             # -- end of epoch: validate, calibrate, checkpoint ------------------------------------
             epoch += 1
@@ -664,9 +626,12 @@ def train(cfg: TrainRoot, resume=None, log=print, stop_after_step: int | None = 
                     say(msg)
             if world > 1:
                 torch.distributed.barrier()
+            if epoch < cfg.train.epochs and _any_rank(bool(stop), world, device):
+                stop_here()  # last.pt of this epoch is written
     except _Stop:
         interrupted = True
     finally:
+        stopper.__exit__(None, None, None)
         if bar is not None:
             bar.close()
     if world > 1 and not interrupted:
@@ -682,6 +647,17 @@ def train(cfg: TrainRoot, resume=None, log=print, stop_after_step: int | None = 
                                                   run_dir / "test", precision, device, log=say,
                                                   progress=cfg.train.progress)
     return result
+
+
+def _any_rank(flag: bool, world: int, device: str = "cpu") -> bool:
+    """``flag`` on any rank (a signal may reach the ranks at different steps; all must stop at the same one)."""
+    if world == 1:
+        return flag
+    import torch.distributed as dist
+
+    t = torch.tensor([1.0 if flag else 0.0], device=device)  # nccl reduces CUDA tensors only
+    dist.all_reduce(t, op=dist.ReduceOp.MAX)
+    return bool(t.item())
 
 
 def _check_ranks_agree(model: torch.nn.Module) -> None:
@@ -703,16 +679,14 @@ def evaluate_checkpoint(ckpt_path, sequences: list[Sequence], out: Path, precisi
                         device: str = "cpu", skip: int = 1, max_steps: int | None = None, plots: bool = True,
                         log=print, progress: bool = True, batch_size: int = 256) -> dict:
     """Evaluate a checkpoint on sequences, write the evaluation files into ``out``, print the table."""
-    from gridodom.report import markdown_table, write_evaluation
+    from gridodom.report import evaluate_and_write, markdown_table
 
     ckpt = load_checkpoint(ckpt_path)
     est = NetworkEstimator.from_checkpoint(ckpt_path, device=device, precision=precision, batch_size=batch_size)
-    ev = evaluate(est, sequences, skip=skip, max_steps=max_steps, progress=progress, log=log)
     config = {"checkpoint": str(ckpt_path), "precision": est.precision, "train_config": ckpt.get("config", {}),
               "model": ckpt["model"], "encoder": ckpt["encoder"], "parameters": ckpt.get("parameters"),
               "calibration": ckpt["calibration"], "trained_steps": ckpt.get("step")}
-    write_evaluation(out, ev, sequences, config, device=device, skip=skip, max_steps=max_steps, plots=plots,
-                     extra={"zero_motion": _zero_motion(ev)})
+    ev = evaluate_and_write(est, sequences, out, config, skip, max_steps, device, plots, progress, log)
     zm = _zero_motion(ev)
     log(f"\n{ev.method} on {len(sequences)} sequences -> {out}\n{markdown_table([*ev.rows, ev.summary])}"
         f"zero motion for comparison: RMS {zm['rms_trans_m']:.4f} m / {zm['rms_rot_deg']:.3f} deg")

@@ -16,6 +16,7 @@ import argparse
 import sys
 
 from gridodom.cli import run_main
+from gridodom.threads import set_cpu_threads
 
 __all__ = ["bench", "main"]
 
@@ -79,10 +80,9 @@ def _bench_main(argv) -> int:
                    help="torch threads (default 1: two threads of tiny convolutions stall on a busy 2-core CPU; 0 = all)")
     p.add_argument("--json", default=None, help="also write the figures to this JSON file")
     args = p.parse_args(argv)
-    import torch
 
     if args.threads:
-        torch.set_num_threads(args.threads)
+        set_cpu_threads(args.threads)
     res = bench(args.model, args.checkpoint, args.pairs, args.batch_size, args.beta_deg, args.uncertainty,
                 args.precision)
     m = res["machine"]
