@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import importlib
 import io
 import math
@@ -43,8 +44,10 @@ from gridodom.cli import load_sequences, run_main
 from gridodom.config import load_config, save_config, to_dict
 from gridodom.errors import ConfigError, GridodomError
 from gridodom.evaluation import evaluate, select_indices
+from gridodom.interrupt import Interrupted, graceful_stop
 from gridodom.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from gridodom.report import format_value, machine_info, write_evaluation
+from gridodom.runcache import code_version, data_digest, file_digest, forget_run, load_run, save_run
 
 __all__ = ["BenchmarkSpec", "CalibrationSpec", "MethodSpec", "SkipStudy", "CompareConfig", "compare", "main"]
 
@@ -336,6 +339,46 @@ def plot_skip_study(path: Path, study: dict[str, dict[str, list[tuple[float, dic
     atomic_write_bytes(path, _png(fig))
 
 
+def run_key(m: MethodSpec, b: BenchmarkSpec, skip: int, max_steps: int | None, data_path,
+            cal_steps: int | None) -> dict:
+    """What a saved evaluation of ``m`` on ``b`` must have been made with to be reused
+    (``gridodom.runcache``): configs, the digests of the data and of every file the method reads, the code."""
+    method = {k: v for k, v in to_dict(m).items() if k != "description"}
+    files = {}
+    for v in [m.checkpoint, *m.args.values()]:
+        if isinstance(v, str) and v and Path(v).is_file():
+            files[v] = file_digest(v)
+    cal = None
+    if b.calibration is not None and cal_steps is not None:
+        cal = {**to_dict(b.calibration), "max_steps": cal_steps, "digest": data_digest(b.calibration.data)}
+    return {"method": method, "benchmark": {"name": b.name, "data": b.data, "split": b.split},
+            "skip": skip, "max_steps": max_steps, "calibration": cal, "data": data_digest(data_path),
+            "files": files, "code": code_version()}
+
+
+def evaluate_method(est, m: MethodSpec, b: BenchmarkSpec, seqs, folder: Path, key: dict, skip: int,
+                    max_steps: int | None, calibrate_fn=None, log=print) -> tuple:
+    """(Evaluation, info) of ``est`` on ``seqs``: reused from ``folder`` when saved under ``key``, else run
+    (after ``calibrate_fn(est) -> (est, note)``) with its estimates, files and run record written there."""
+    saved = load_run(folder, key)
+    if saved is not None:
+        ev, info = saved
+        log(f"{m.name}: reused the saved estimates in {folder} (same configs, data and code)")
+        return ev, {**info, "reused": True}
+    forget_run(folder)
+    note = ""
+    if calibrate_fn is not None:
+        est, note = calibrate_fn(est)
+    if hasattr(est, "reset_counts"):
+        est.reset_counts()
+    ev = evaluate(est, seqs, skip, max_steps, progress=True, log=log, estimates_dir=folder / "estimates")
+    write_evaluation(folder, ev, seqs, {"method": to_dict(m), "benchmark": to_dict(b)}, skip=skip,
+                     max_steps=max_steps, plots=False)
+    info = {"scale_note": note, "counts_note": est.counts_note() if hasattr(est, "counts_note") else ""}
+    save_run(folder, key, ev, info)
+    return ev, info
+
+
 def _calibration_sequences(b: BenchmarkSpec, log=print):
     """The sequences ``b`` calibrates on (None: no calibration, or its data are missing)."""
     c = b.calibration
@@ -433,6 +476,7 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
                   f"{machine['threads']} threads, device {machine['device']}.")
     results: dict[str, list[dict]] = {}
     cal_cache: dict = {}
+    reused: list[str] = []  # evaluations taken from a previous run's saved estimates
     index = ["# Benchmark results\n", provenance + "\n"]
     for b in benches:
         try:
@@ -456,23 +500,27 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
                 continue
             log(f"== {b.name}: {name}")
             m_steps = _min_steps(max_steps, m.max_steps)
-            est, note = calibrated(est, name, b, cal_seqs, cal_cache, _min_steps(cal_steps, m.max_steps), log)
-            if note:
-                scaled.append(f"{name} {note}")
-            if hasattr(est, "reset_counts"):
-                est.reset_counts()
+            m_cal_steps = _min_steps(cal_steps, m.max_steps)
+            key = run_key(m, b, b.skip, m_steps, data[b.name], m_cal_steps if cal_seqs is not None else None)
             try:
-                ev = evaluate(est, seqs, b.skip, m_steps, progress=True, log=log)
+                ev, info = evaluate_method(est, m, b, seqs, runs / b.name / name, key, b.skip, m_steps,
+                                           functools.partial(calibrated, name=name, b=b, cal_seqs=cal_seqs,
+                                                             cache=cal_cache, max_steps=m_cal_steps, log=log),
+                                           log)
             except Exception as e:  # noqa: BLE001
                 traceback.print_exc()
                 rows.append({"method": name, "absent": f"evaluation failed: {type(e).__name__}: {e}"})
                 continue
-            write_evaluation(runs / b.name / name, ev, seqs, {"method": to_dict(m), "benchmark": to_dict(b)},
-                             skip=b.skip, max_steps=m_steps, plots=False)
+            if info.get("reused"):
+                reused.append(f"{b.name}/{name}")
+            if info.get("scale_note"):
+                scaled.append(f"{name} {info['scale_note']}")
             rows.append(_row(name if m_steps == max_steps else f"{name} (first {m_steps} steps)", ev.summary, est))
-            if hasattr(est, "counts_note"):  # e.g. the hybrid: pairs it re-matched with the full window
-                counted.append(f"- {rows[-1]['method']}: {est.counts_note()}\n")
-                log(f"{name}: {est.counts_note()}")
+            if info.get("counts_note"):  # e.g. the hybrid: pairs it re-matched with the full window
+                counted.append(f"- {rows[-1]['method']}: {info['counts_note']}\n")
+                log(f"{name}: {info['counts_note']}")
+            for why in [*ev.failures, *ev.summary.get("metric_errors", [])]:
+                counted.append(f"- {rows[-1]['method']}: not scored: {why}\n")
             if m_steps == max_steps:  # Table 2 compares whole trajectories only
                 per_seq[name] = ev.rows
             if m_steps == max_steps and (not cfg.overlay_methods or name in cfg.overlay_methods):
@@ -531,12 +579,16 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
                 continue
             for k in st.skips:
                 log(f"== skip study {bname}: {name}, skip {k}")
+                k_steps = _min_steps(max_steps, methods[name].max_steps)
+                key = run_key(methods[name], b, k, k_steps, data[b.name], None)
                 try:
-                    ev = evaluate(est, seqs, k, _min_steps(max_steps, methods[name].max_steps), progress=True,
-                                  log=log)
+                    ev, info = evaluate_method(est, methods[name], b, seqs, runs / f"{bname}-skip{k}" / name, key,
+                                               k, k_steps, log=log)
                 except Exception as e:  # noqa: BLE001
                     log(f"{name} skip {k} failed: {e}")
                     continue
+                if info.get("reused"):
+                    reused.append(f"{bname}-skip{k}/{name}")
                 step = _mean_step_m(seqs, k, max_steps)
                 study.setdefault(bname, {}).setdefault(name, []).append((step, ev.summary))
                 skip_rows.append({"benchmark": bname, "skip": k, "mean_step_m": step, **_row(name, ev.summary, est)})
@@ -552,6 +604,10 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
         atomic_write_text(out / "headline.md", headline_markdown(results, benches, provenance, cfg.methods))
         index.insert(2, "- [headline](headline.md): per-step error, 10 m segment drift, end error and speed of "
                         "every method on every benchmark\n")
+    if reused:
+        index.append(f"\n{len(reused)} evaluation(s) reused from the saved estimates of an earlier run with the "
+                     f"same configs, data and code: {', '.join(reused)}.\n")
+        log(f"reused {len(reused)} saved evaluation(s): {', '.join(reused)}")
     atomic_write_text(out / "index.md", "".join(index))
     save_config(out / "benchmark-config.yaml", cfg)
     atomic_write_json(out / "summary.json", {"provenance": provenance, "machine": machine, "benchmarks": results,
@@ -617,7 +673,14 @@ def main(argv=None) -> int:
         redraw_overlays(cfg)
         return 0
     command = "python -m gridodom.compare " + " ".join(argv if argv is not None else sys.argv[1:])
-    res = compare(cfg, quick=a.quick, allow_train=not a.no_train, command=command.strip(), config_path=a.config)
+    with graceful_stop("raise"):
+        try:
+            res = compare(cfg, quick=a.quick, allow_train=not a.no_train, command=command.strip(),
+                          config_path=a.config)
+        except Interrupted as e:
+            e.message = (f"the evaluations finished so far are saved under {cfg.runs}; run the same command "
+                         "again and it reuses them")
+            raise
     for bench, rows in res.items():
         print(f"\n## {bench}\n")
         print(table_markdown(rows, TABLE_COLUMNS[:13]))

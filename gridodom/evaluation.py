@@ -29,7 +29,7 @@ from gridodom.metrics import StepResult, sequence_row, summary_row
 from gridodom.scan import Sequence
 
 __all__ = ["Estimates", "PairEstimator", "select_indices", "run_sequence", "evaluate", "Evaluation",
-           "save_estimates", "load_estimates"]
+           "save_estimates", "load_estimates", "score"]
 
 
 @dataclass
@@ -188,7 +188,7 @@ def evaluate(est: PairEstimator, sequences: list[Sequence], skip: int = 1,
         try:
             res = run_sequence(est, s, skip, max_steps, batch_size, progress, log)
         except Interrupted as e:
-            e.partial = _score(est.name, results, failures, interrupted=True)
+            e.partial = score(est.name, results, failures, interrupted=True)
             raise
         except Exception as e:  # noqa: BLE001 - one sequence that cannot run must not lose the others
             failures.append(f"{s.name}: {type(e).__name__}: {e}")
@@ -197,9 +197,11 @@ def evaluate(est: PairEstimator, sequences: list[Sequence], skip: int = 1,
         if estimates_dir is not None:
             save_estimates(Path(estimates_dir) / f"{s.name}.npz", res)
         results.append(res)
-    return _score(est.name, results, failures)
+    return score(est.name, results, failures)
 
 
-def _score(method: str, results: list[StepResult], failures: list[str], interrupted: bool = False) -> Evaluation:
+def score(method: str, results: list[StepResult], failures: list[str] | None = None,
+          interrupted: bool = False) -> Evaluation:
+    """The metric rows and pooled summary of ``results``."""
     rows = [sequence_row(r) for r in results]
-    return Evaluation(method, results, rows, summary_row(results, rows), failures, interrupted)
+    return Evaluation(method, results, rows, summary_row(results, rows), list(failures or []), interrupted)

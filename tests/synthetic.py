@@ -86,3 +86,22 @@ def make_sequence(n=40, beams=360, fov_deg=360.0, step_m=0.08, turn_deg=2.0, noi
                         max_range_m=max_range, rate_hz=10.0, source="tests/synthetic.py")
     return Sequence(name, ranges.astype(np.float32), angles.astype(np.float32),
                     np.arange(n) * 0.1, sensor, poses, extra={"seed": seed})
+
+
+class SlowNoisyTruth:
+    """A test method for the comparison: the reference motion plus seeded noise, ``seconds_per_pair`` slow."""
+
+    def __init__(self, name: str = "slow", seed: int = 0, seconds_per_pair: float = 0.01, sigma_m: float = 0.01):
+        import time
+
+        self.name, self.seed, self.sigma_m = name, seed, sigma_m
+        self._sleep = lambda n: time.sleep(seconds_per_pair * n)
+
+    def estimate(self, seq, prev, cur):
+        from gridodom.evaluation import Estimates
+
+        self._sleep(len(prev))
+        rng = np.random.default_rng([self.seed, int(prev[0])])
+        noise = rng.normal(0.0, [self.sigma_m, self.sigma_m, self.sigma_m / 5], (len(prev), 3))
+        cov = np.tile(np.diag([self.sigma_m**2, self.sigma_m**2, (self.sigma_m / 5) ** 2]), (len(prev), 1, 1))
+        return Estimates(se2.relative(seq.poses[prev], seq.poses[cur]) + noise, cov)

@@ -164,3 +164,29 @@ def test_quick_runs_do_not_overwrite_the_full_runs(tmp_path):
     assert main(["--config", str(tmp_path / "c.yaml"), "--quick"]) == 0
     assert (tmp_path / "runs-quick" / "tiny" / "zero-motion" / "metrics.json").exists()
     assert not (tmp_path / "runs").exists()
+
+
+def test_a_second_run_reuses_saved_evaluations_only_under_the_same_key(tmp_path):
+    write_dataset(tmp_path / "ds", [(make_sequence(12, beams=90, seed=1, name="r"), "test")])
+
+    def cfg(seed_b):
+        return from_dict(CompareConfig, {
+            "out": str(tmp_path / "results"), "runs": str(tmp_path / "runs"), "plots": False,
+            "benchmarks": [{"name": "b", "data": str(tmp_path / "ds")}],
+            "methods": [{"name": n, "factory": "tests.synthetic:SlowNoisyTruth",
+                         "args": {"name": n, "seed": s, "seconds_per_pair": 0.0}}
+                        for n, s in (("a", 0), ("b", seed_b))]})
+
+    def run(c):
+        logs = []
+        res = compare(c, allow_train=False, log=lambda *a: logs.append(" ".join(map(str, a))))
+        return {r["method"]: r["rms_trans_m"] for r in res["b"]}, [x.split(":")[0] for x in logs if "reused" in x]
+
+    first, reused = run(cfg(1))
+    assert reused == []
+    again, reused = run(cfg(1))
+    assert again == first and reused[:2] == ["a", "b"]
+    (tmp_path / "runs" / "b" / "a" / "estimates" / "r.npz").write_bytes(b"not an npz")  # a damaged file
+    changed, reused = run(cfg(2))
+    assert reused == []  # a: its estimates are unreadable; b: another seed
+    assert changed["a"] == first["a"] and changed["b"] != first["b"]

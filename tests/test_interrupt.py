@@ -89,3 +89,52 @@ def test_flag_mode_waits_for_the_loop_and_a_second_signal_raises_at_once():
             time.sleep(1.0)
         assert e.value.exit_code == 128 + signal.SIGTERM
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handler is gone after the block
+
+
+def _compare_cfg(tmp, data, tag):
+    methods = [{"name": f"slow-{k}", "factory": "tests.synthetic:SlowNoisyTruth",
+                "args": {"name": f"slow-{k}", "seed": k, "seconds_per_pair": 0.02}} for k in range(4)]
+    return {"out": str(tmp / tag / "results"), "runs": str(tmp / tag / "runs"), "plots": False,
+            "benchmarks": [{"name": "rooms", "data": str(data)}], "methods": methods}
+
+
+def _figures_of(summary_path):
+    import json
+
+    doc = json.loads(Path(summary_path).read_text())
+    drop = ("ms_per_pair", "pairs_per_s", "cpu_ms_per_pair")
+    return {r["method"]: {k: v for k, v in r.items() if k not in drop} for r in doc["benchmarks"]["rooms"]}
+
+
+def test_a_stopped_comparison_reuses_its_finished_evaluations_and_ends_as_an_uninterrupted_one(tmp_path):
+    import yaml
+
+    from gridodom.compare import CompareConfig, compare
+    from gridodom.config import from_dict
+
+    data = tmp_path / "ds"
+    write_dataset(data, [(make_sequence(n=25, beams=90, seed=k, name=f"r{k}"), "test") for k in range(2)])
+    compare(from_dict(CompareConfig, _compare_cfg(tmp_path, data, "whole")), allow_train=False, log=lambda *a: None)
+
+    cfg_file = tmp_path / "cut.yaml"
+    cfg_file.write_text(yaml.safe_dump(_compare_cfg(tmp_path, data, "cut")))
+    proc = subprocess.Popen([sys.executable, "-m", "gridodom.compare", "--config", str(cfg_file), "--no-train"],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONPATH": str(REPO)})
+    first = tmp_path / "cut" / "runs" / "rooms" / "slow-0" / "run.json"
+    deadline = time.monotonic() + 120
+    while not first.is_file():
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+        time.sleep(0.02)
+    time.sleep(random.Random().uniform(0.0, 1.5))  # each method takes ~1 s: stop in one of the others
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "run the same command again" in err
+
+    logs = []
+    compare(from_dict(CompareConfig, _compare_cfg(tmp_path, data, "cut")), allow_train=False,
+            log=lambda *a: logs.append(" ".join(map(str, a))))
+    assert any("slow-0: reused the saved estimates" in line for line in logs)
+    assert _figures_of(tmp_path / "cut" / "results" / "summary.json") == \
+        _figures_of(tmp_path / "whole" / "results" / "summary.json")
