@@ -25,7 +25,7 @@ from gridodom.config import load_config
 from gridodom.errors import GridodomError
 from gridodom.io import MANIFEST, load_dataset
 
-__all__ = ["main"]
+__all__ = ["simulate", "main"]
 
 
 def _clear(out: Path) -> None:
@@ -39,6 +39,19 @@ def _clear(out: Path) -> None:
     for p in (out / "previews").glob("*.png"):
         p.unlink()
     (out / MANIFEST).unlink(missing_ok=True)
+
+
+def simulate(out, config=None, overrides=(), force: bool = False, previews: bool = True,
+             progress: bool = True):
+    """Build the simulated data set of ``config`` (a YAML file, ``None`` for the defaults) into ``out``."""
+    out = Path(out)
+    res = resolve(load_config(SimConfig, config, list(overrides)))
+    if (out / MANIFEST).exists():
+        if not force:
+            raise GridodomError(f"{out} already holds a data set; use --force to replace it")
+        _clear(out)
+    label = Path(config).name if config is not None else ""
+    return build_dataset(res, out, label, previews=previews, progress=progress)
 
 
 def main(argv=None) -> int:
@@ -61,14 +74,8 @@ def main(argv=None) -> int:
     if args.out is None:
         p.error("--out is required")
     overrides = list(args.overrides) + ([f"seed={args.seed}"] if args.seed is not None else [])
-    res = resolve(load_config(SimConfig, args.config, overrides))
-    if (args.out / MANIFEST).exists():
-        if not args.force:
-            raise GridodomError(f"{args.out} already holds a data set; use --force to replace it")
-        _clear(args.out)
     t0 = time.perf_counter()
-    label = args.config.name if args.config is not None else ""
-    ds = build_dataset(res, args.out, label, previews=not args.no_previews, progress=not args.no_progress)
+    ds = simulate(args.out, args.config, overrides, args.force, not args.no_previews, not args.no_progress)
     counts = {s: sum(e.scans for e in ds.entries if e.split == s) for s in ("train", "val", "test")}
     n = {s: len(ds.names(s)) for s in ("train", "val", "test")}
     print(f"wrote {args.out}: " + ", ".join(f"{s} {n[s]} sequences / {counts[s]} scans" for s in n)

@@ -20,7 +20,8 @@ import yaml
 
 from gridodom.errors import ConfigError
 
-__all__ = ["from_dict", "to_dict", "load_config", "parse_override", "apply_overrides", "save_config"]
+__all__ = [
+    "find_config", "PACKAGED_CONFIGS", "from_dict", "to_dict", "load_config", "parse_override", "apply_overrides", "save_config"]
 
 T = TypeVar("T")
 
@@ -181,14 +182,28 @@ def apply_overrides(data: dict, overrides: list[str] | None, cls=None) -> dict:
     return out
 
 
+PACKAGED_CONFIGS = Path(__file__).parent / "configs"  # the repository's configs/, shipped in the package
+
+
+def find_config(path) -> Path:
+    """``path`` if it is a file, else the packaged config of that name (``configs/csm.yaml`` or ``csm.yaml``
+    -> ``gridodom/configs/csm.yaml``), so that an installed package runs from any working directory."""
+    p = Path(path)
+    if p.is_file():
+        return p
+    rel = Path(*p.parts[1:]) if p.parts and p.parts[0] == "configs" else p
+    if not p.is_absolute() and (PACKAGED_CONFIGS / rel).is_file():
+        return PACKAGED_CONFIGS / rel
+    raise ConfigError(f"config file {path} does not exist (looked in {Path.cwd()} and in the packaged "
+                      f"configs {PACKAGED_CONFIGS})")
+
+
 def load_config(cls: type[T], path=None, overrides: list[str] | None = None) -> T:
-    """Root config ``cls`` from an optional YAML file plus overrides, validated."""
+    """Root config ``cls`` from an optional YAML file (see ``find_config``) plus overrides, validated."""
     data: dict = {}
     where = "config"
     if path is not None:
-        path = Path(path)
-        if not path.is_file():
-            raise ConfigError(f"config file {path} does not exist")
+        path = find_config(path)
         try:
             data = yaml.safe_load(path.read_text("utf-8")) or {}
         except yaml.YAMLError as e:

@@ -32,7 +32,6 @@ import dataclasses
 import io
 import math
 import os
-import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
@@ -41,10 +40,18 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from data_tools.simulate import simulate
 from gridodom.calibration import fit_scale
 from gridodom.checkpoint import check_same_model, load_checkpoint, save_checkpoint
 from gridodom.cli import run_main
-from gridodom.config import apply_overrides, from_dict, load_config, save_config, to_dict
+from gridodom.config import (
+    apply_overrides,
+    find_config,
+    from_dict,
+    load_config,
+    save_config,
+    to_dict,
+)
 from gridodom.encoders import Encoder, build_encoder
 from gridodom.errors import ConfigError, DataFormatError, GridodomError
 from gridodom.evaluation import evaluate
@@ -69,7 +76,6 @@ __all__ = ["GridConfig", "ModelConfig", "DataConfig", "AugmentConfig", "TrainCon
            "TrainResult", "train", "ensure_default_data", "lr_at", "main", "DEFAULT_DATA_ROOT"]
 
 DEFAULT_DATA_ROOT = "data/sim-default"
-REPO_ROOT = Path(__file__).resolve().parents[1]
 
 
 # ---------------------------------------------------------------------------- config
@@ -98,7 +104,7 @@ class ModelConfig:
 class DataConfig:
     root: str = DEFAULT_DATA_ROOT  # dataset folder with manifest.json (splits come from the manifest)
     build_default: bool = True  # simulate data.root when it is missing and is the default or sim_config is set
-    sim_config: str = ""  # simulator config to build data.root with ("" = <repo>/configs/sim.yaml)
+    sim_config: str = ""  # simulator config to build data.root with ("" = configs/sim.yaml)
     max_gap_frames: int = 3  # training pairs (i, j) with 1 <= j - i <= this ...
     max_dist_m: float = 0.5  # ... and a relative translation of at most this (the first paper: 0.5 m)
     max_angle_deg: float = 10.0  # ... and a relative rotation of at most this (the first paper: 10 deg)
@@ -184,24 +190,13 @@ def lr_at(step: int, total: int, cfg: TrainConfig) -> float:
 
 
 def ensure_default_data(root, sim_config: str = "", log=print) -> Path:
-    """Build the default simulated data set at ``root`` with ``data_tools.simulate`` if it is missing.
-
-    Runs the simulator as a subprocess (gridodom does not import data_tools).
-    """
+    """Build the default simulated data set at ``root`` with the simulator if it is missing."""
     root = Path(root)
     if (root / "manifest.json").is_file():
         return root
-    sim_cfg = Path(sim_config) if sim_config else REPO_ROOT / "configs" / "sim.yaml"
-    if not sim_cfg.is_absolute() and not sim_cfg.is_file() and (REPO_ROOT / sim_cfg).is_file():
-        sim_cfg = REPO_ROOT / sim_cfg  # configs/... relative to the repository
-    cmd = [sys.executable, "-m", "data_tools.simulate", "--config", str(sim_cfg), "--out", str(root.resolve())]
-    log(f"building the default data set: {' '.join(cmd)}")
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(REPO_ROOT), env.get("PYTHONPATH", "")) if p)
-    try:
-        subprocess.run(cmd, check=True, env=env)
-    except (OSError, subprocess.CalledProcessError) as e:
-        raise DataFormatError(f"could not build the default data set at {root}: {e}") from e
+    sim_cfg = find_config(sim_config or "configs/sim.yaml")
+    log(f"building the default data set {root} from {sim_cfg}")
+    simulate(root, sim_cfg)
     if not (root / "manifest.json").is_file():
         raise DataFormatError(f"the simulator ran but wrote no {root / 'manifest.json'}")
     return root

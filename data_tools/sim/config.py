@@ -20,7 +20,7 @@ from pathlib import Path
 
 import yaml
 
-from gridodom.config import from_dict
+from gridodom.config import PACKAGED_CONFIGS, from_dict
 from gridodom.errors import ConfigError
 
 __all__ = [
@@ -49,7 +49,7 @@ __all__ = [
 ]
 
 WORLD_KINDS = ("apartment", "office", "warehouse", "hall", "corridor")
-PROFILE_ROOT = Path(__file__).resolve().parents[2] / "configs"  # configs/sensors, configs/robots
+PROFILE_ROOT = PACKAGED_CONFIGS  # configs/sensors, configs/robots, shipped in the package
 
 
 def _range(where: str, lo_hi, lo_min: float = 0.0, strict: bool = True) -> None:
