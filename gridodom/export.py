@@ -1,18 +1,23 @@
-"""Export a trained network: ``python -m gridodom.export --checkpoint C --onnx F [--torchscript F2]``.
+"""Export a trained network: ``python -m gridodom.export --checkpoint C --onnx F [--pt2 F2]``.
 
-The exported graph is the inference model (BatchNorm folded, fp32): input
-``input`` (B, *encoder.input_shape) float32 (the encoded pair, e.g. two
-0 / 1 occupancy grids), output ``output`` (B, 3 + U) in the units of
-``gridodom.models`` (standardised pose, then uncertainty parameters). What
-is needed to use it, the encoder, target scaling, calibration and output
-layout, travels inside the file: ONNX ``metadata_props["gridodom"]`` and a
-TorchScript extra file ``gridodom.json`` (both the same JSON document), and
-next to it as ``<file>.json``.
+The exported graph is the inference model (BatchNorm folded, fp32), traced
+once with ``torch.export`` (dynamic batch): input ``input`` (B,
+*encoder.input_shape) float32 (the encoded pair, e.g. two 0 / 1 occupancy
+grids), output ``output`` (B, 3 + U) in the units of ``gridodom.models``
+(standardised pose, then uncertainty parameters). The ONNX file is made from
+that program (the dynamo exporter, ``onnxscript``); ``--pt2`` writes the
+program itself (``torch.export.save``). What is needed to use either, the
+encoder, target scaling, calibration and output layout, travels inside the
+file (ONNX ``metadata_props["gridodom"]``, the .pt2 extra file
+``gridodom.json``: the same JSON document) and next to it as ``<file>.json``.
+``torch.export.load`` unpickles parts of a .pt2: load only files you made.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import sys
 import warnings
@@ -28,7 +33,7 @@ from gridodom.io import atomic_write_bytes, atomic_write_json
 from gridodom.models import UNCERTAINTY_DIMS, prepare_for_inference
 from gridodom.odometer import model_from_checkpoint
 
-__all__ = ["export_metadata", "export_onnx", "export_torchscript", "main"]
+__all__ = ["export_metadata", "export_onnx", "export_program", "main"]
 
 
 def export_metadata(ckpt: dict, model) -> dict:
@@ -51,22 +56,28 @@ def _example(ckpt: dict, batch: int = 2) -> torch.Tensor:
     return (torch.rand((batch, *shape), generator=g) > 0.9).float()
 
 
-def export_onnx(ckpt_path, out, opset: int = 17) -> Path:
+def _program(ckpt: dict):
+    """(ExportedProgram with a dynamic batch, example input, the model) of a checkpoint."""
+    model, _ = model_from_checkpoint(ckpt)
+    net = prepare_for_inference(model).to(memory_format=torch.contiguous_format).eval()
+    x = _example(ckpt)
+    batch = torch.export.Dim("batch", min=1, max=65536)
+    with torch.no_grad():
+        return torch.export.export(net, (x,), dynamic_shapes=({0: batch},)), x, model
+
+
+def export_onnx(ckpt_path, out, opset: int = 18) -> Path:
     """Write the ONNX file (dynamic batch) with the metadata embedded; returns its path."""
     import onnx
 
     ckpt = load_checkpoint(ckpt_path)
-    model, _ = model_from_checkpoint(ckpt)
-    net = prepare_for_inference(model).to(memory_format=torch.contiguous_format)
+    program, x, model = _program(ckpt)
     meta = export_metadata(ckpt, model)
-    tmp = Path(out).with_suffix(".tmp.onnx")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the TorchScript-based exporter is deprecated but needs no onnxscript
-        torch.onnx.export(net, (_example(ckpt),), str(tmp), dynamo=False, opset_version=opset,
-                          input_names=["input"], output_names=["output"],
-                          dynamic_axes={"input": {0: "batch"}, "output": {0: "batch"}})
-    proto = onnx.load(str(tmp))
-    tmp.unlink()
+    with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+        warnings.simplefilter("ignore")
+        onnx_program = torch.onnx.export(program, (x,), dynamo=True, opset_version=opset,
+                                         input_names=["input"], output_names=["output"])
+    proto = onnx_program.model_proto
     entry = proto.metadata_props.add()
     entry.key, entry.value = "gridodom", json.dumps(meta)
     onnx.checker.check_model(proto)
@@ -75,19 +86,13 @@ def export_onnx(ckpt_path, out, opset: int = 17) -> Path:
     return path
 
 
-def export_torchscript(ckpt_path, out) -> Path:
-    """Write a traced TorchScript module with ``gridodom.json`` as an extra file."""
-    import io
-
+def export_program(ckpt_path, out) -> Path:
+    """Write the ``torch.export`` program (.pt2) with ``gridodom.json`` as an extra file."""
     ckpt = load_checkpoint(ckpt_path)
-    model, _ = model_from_checkpoint(ckpt)
-    net = prepare_for_inference(model).to(memory_format=torch.contiguous_format)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        traced = torch.jit.trace(net, _example(ckpt))
-        meta = export_metadata(ckpt, model)
-        buf = io.BytesIO()
-        torch.jit.save(traced, buf, _extra_files={"gridodom.json": json.dumps(meta)})
+    program, _, model = _program(ckpt)
+    meta = export_metadata(ckpt, model)
+    buf = io.BytesIO()
+    torch.export.save(program, buf, extra_files={"gridodom.json": json.dumps(meta)})
     path = atomic_write_bytes(out, buf.getvalue())
     atomic_write_json(Path(f"{out}.json"), meta)
     return path
@@ -97,23 +102,24 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m gridodom.export", description=__doc__.split("\n")[0])
     p.add_argument("--checkpoint", required=True, help="checkpoint file or run folder")
     p.add_argument("--onnx", type=Path, default=None, help="write an ONNX file here")
-    p.add_argument("--torchscript", type=Path, default=None, help="write a TorchScript file here")
-    p.add_argument("--opset", type=int, default=17, help="ONNX opset")
+    p.add_argument("--pt2", type=Path, default=None, help="write the torch.export program (.pt2) here")
+    p.add_argument("--opset", type=int, default=18, help="ONNX opset")
     p.add_argument("--check", action="store_true", help="run the ONNX file in onnxruntime against PyTorch")
     args = p.parse_args(argv)
-    if args.onnx is None and args.torchscript is None:
-        raise ConfigError("nothing to do: give --onnx FILE and/or --torchscript FILE")
+    if args.onnx is None and args.pt2 is None:
+        raise ConfigError("nothing to do: give --onnx FILE and/or --pt2 FILE")
     if args.onnx is not None:
         try:
             import onnx  # noqa: F401
+            import onnxscript  # noqa: F401
         except ImportError as e:
-            raise ConfigError("ONNX export needs the 'export' extra: pip install onnx onnxruntime") from e
+            raise ConfigError("ONNX export needs the 'export' extra: pip install onnx onnxscript onnxruntime") from e
         print(f"wrote {export_onnx(args.checkpoint, args.onnx, args.opset)}")
         if args.check:
             err = check_onnx(args.checkpoint, args.onnx)
             print(f"onnxruntime vs PyTorch: max abs difference {err:.2e}")
-    if args.torchscript is not None:
-        print(f"wrote {export_torchscript(args.checkpoint, args.torchscript)}")
+    if args.pt2 is not None:
+        print(f"wrote {export_program(args.checkpoint, args.pt2)}")
     return 0
 
 

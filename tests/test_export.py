@@ -1,4 +1,4 @@
-"""ONNX and TorchScript export match PyTorch."""
+"""ONNX and torch.export programs match PyTorch."""
 
 import json
 
@@ -8,12 +8,13 @@ import torch
 
 from gridodom.checkpoint import load_checkpoint
 from gridodom.cli import run_main
-from gridodom.export import export_onnx, export_torchscript, main
+from gridodom.export import export_onnx, export_program, main
 from gridodom.odometer import NetworkEstimator, model_from_checkpoint
 from tests.test_odometer import tiny_checkpoint
 
 onnx = pytest.importorskip("onnx")
 ort = pytest.importorskip("onnxruntime")
+pytest.importorskip("onnxscript")
 
 
 def _grids(n=3, size=64, seed=1):
@@ -44,22 +45,25 @@ def test_onnx_matches_pytorch(tmp_path):
                                poses, atol=1e-5)
 
 
-def test_torchscript_matches_pytorch(tmp_path):
+def test_torch_export_program_matches_pytorch_at_any_batch(tmp_path):
     ckpt = tiny_checkpoint(tmp_path / "tiny.pt")
-    path = export_torchscript(ckpt, tmp_path / "tiny.ts")
+    path = export_program(ckpt, tmp_path / "tiny.pt2")
     extra = {"gridodom.json": ""}
-    ts = torch.jit.load(str(path), _extra_files=extra)
+    program = torch.export.load(str(path), extra_files=extra)
     assert json.loads(extra["gridodom.json"])["output"]["columns"] == 9
     model, _ = model_from_checkpoint(load_checkpoint(ckpt))
-    x = torch.from_numpy(_grids(2))
-    with torch.no_grad():
-        torch.testing.assert_close(ts(x), model(x), atol=1e-5, rtol=1e-5)
+    for n in (1, 7):
+        x = torch.from_numpy(_grids(n))
+        with torch.no_grad():
+            torch.testing.assert_close(program.module()(x), model(x), atol=1e-5, rtol=1e-5)
 
 
 def test_command_line(tmp_path, capsys):
     ckpt = tiny_checkpoint(tmp_path / "tiny.pt")
-    assert run_main(main, ["--checkpoint", str(ckpt), "--onnx", str(tmp_path / "m.onnx"), "--check"]) == 0
+    assert run_main(main, ["--checkpoint", str(ckpt), "--onnx", str(tmp_path / "m.onnx"), "--check",
+                           "--pt2", str(tmp_path / "m.pt2")]) == 0
     assert "max abs difference" in capsys.readouterr().out
     assert (tmp_path / "m.onnx").is_file() and (tmp_path / "m.onnx.json").is_file()
+    assert (tmp_path / "m.pt2").is_file() and (tmp_path / "m.pt2.json").is_file()
     assert run_main(main, ["--checkpoint", str(ckpt)]) == 2  # nothing to do: a clear error
     assert run_main(main, ["--checkpoint", str(tmp_path / "none.pt"), "--onnx", str(tmp_path / "x.onnx")]) == 2
