@@ -12,16 +12,45 @@ import argparse
 import sys
 from pathlib import Path
 
+import numpy as np
 import torch
 
+from gridodom import se2
 from gridodom.checkpoint import load_checkpoint, resolve_checkpoint
 from gridodom.cli import add_eval_args, load_sequences, run_main
 from gridodom.errors import ConfigError
 from gridodom.interrupt import graceful_stop
+from gridodom.odometer import NetworkEstimator
+from gridodom.report import evaluate_and_write, markdown_table
+from gridodom.scan import Sequence
 from gridodom.threads import set_cpu_threads
-from gridodom.train import evaluate_checkpoint
 
-__all__ = ["main"]
+__all__ = ["evaluate_checkpoint", "main"]
+
+
+def evaluate_checkpoint(ckpt_path, sequences: list[Sequence], out: Path, precision: str = "auto",
+                        device: str = "cpu", skip: int = 1, max_steps: int | None = None, plots: bool = True,
+                        log=print, progress: bool = True, batch_size: int = 256) -> dict:
+    """Evaluate a checkpoint on sequences, write the evaluation files into ``out``, print the table."""
+    ckpt = load_checkpoint(ckpt_path)
+    est = NetworkEstimator.from_checkpoint(ckpt_path, device=device, precision=precision, batch_size=batch_size)
+    config = {"checkpoint": str(ckpt_path), "precision": est.precision, "train_config": ckpt.get("config", {}),
+              "model": ckpt["model"], "encoder": ckpt["encoder"], "parameters": ckpt.get("parameters"),
+              "calibration": ckpt["calibration"], "trained_steps": ckpt.get("step")}
+    ev = evaluate_and_write(est, sequences, out, config, skip, max_steps, device, plots, progress, log)
+    zm = _zero_motion(ev)
+    log(f"\n{ev.method} on {len(sequences)} sequences -> {out}\n{markdown_table([*ev.rows, ev.summary])}"
+        f"zero motion for comparison: RMS {zm['rms_trans_m']:.4f} m / {zm['rms_rot_deg']:.3f} deg")
+    return ev.summary
+
+
+def _zero_motion(ev) -> dict:
+    """Per-step RMS of the reference motion itself: what 'no motion' would score."""
+    refs = [se2.relative_steps(r.ref_poses) for r in ev.results if r.ref_poses is not None]
+    ref = np.concatenate(refs) if refs else np.zeros((0, 3))
+    t = np.hypot(ref[:, 0], ref[:, 1])
+    return {"rms_trans_m": float(np.sqrt(np.mean(t**2))) if len(t) else float("nan"),
+            "rms_rot_deg": float(np.sqrt(np.mean(np.degrees(ref[:, 2]) ** 2))) if len(t) else float("nan")}
 
 
 def main(argv=None) -> int:
