@@ -22,11 +22,13 @@ What the reader does, checked on intel, aces and freiburg-079 (corrected):
 
 - Reference pose: the pose right after the ranges (FLASER ``x y theta``, the
   laser pose of ROBOTLASER1). RAWLASER1 has none: ``poses`` is None.
-- Beam angles of FLASER: beam i at ``-pi/2 + i * pi / n``. Scans of
-  consecutive reference poses overlap best with that table (median
-  nearest-neighbour distance intel 3.12 cm, aces 4.43 cm; against 3.19 / 4.54
-  for ``-pi/2 + i * pi / (n - 1)``; a sweep of a constant offset has its
-  minimum at 0 within 0.25 deg). ROBOTLASER1 / RAWLASER1 carry
+- Beam angles of FLASER (180 deg): for an even beam count n, beam i at
+  ``-pi/2 + i * pi / n``. Scans of consecutive reference poses overlap best
+  with that table (median nearest-neighbour distance intel 3.12 cm, aces
+  4.43 cm; against 3.19 / 4.54 for ``-pi/2 + i * pi / (n - 1)``; a sweep of a
+  constant offset has its minimum at 0 within 0.25 deg). For an odd n (a SICK
+  at 1 or 0.5 deg: 181 or 361 beams) the sweep includes both ends:
+  ``-pi/2 + i * pi / (n - 1)``. ROBOTLASER1 / RAWLASER1 carry
   ``start_angle + i * angular_resolution`` themselves.
 - Odometry. In corrected logs the FLASER odometry pose is an exact copy of the
   corrected pose, so it would leak the reference: a candidate whose offset to
@@ -50,6 +52,13 @@ What the reader does, checked on intel, aces and freiburg-079 (corrected):
   times by up to 0.86 s while the poses run on in file order: backsteps up to
   ``max_backstep_s`` (2 s) are clamped to the previous stamp and counted; a
   larger backstep is an error.
+- What is odd about a log is warned about (file and what) and recorded in
+  ``seq.extra["log_checks"]``: every time stamp equal (e.g. all 0), stamps
+  that look like a wrapped 32-bit clock (a jump of ~2^32 us, ms or s) or a
+  duration over ``MAX_DURATION_S`` (30 days), and an odometry path far
+  shorter or longer than the reference path (ratio outside
+  ``ODOM_PATH_RATIO``) while the reference moves at least
+  ``MIN_REFERENCE_PATH_M``.
 """
 
 from __future__ import annotations
@@ -74,10 +83,18 @@ from gridodom.scan import SensorInfo, Sequence
 __all__ = [
     "LASER_TYPES",
     "MAX_RANGE_PARAMS",
+    "MAX_DURATION_S",
+    "WRAP_PERIODS_S",
+    "ODOM_PATH_RATIO",
+    "MIN_REFERENCE_PATH_M",
+    "MAX_POSITION_M",
     "CarmenLog",
     "LaserLine",
     "OdomLine",
     "flaser_angles",
+    "flaser_angle_rule",
+    "clock_wrap",
+    "log_checks",
     "saturation_value",
     "is_rigid_copy",
     "parse_carmen",
@@ -98,6 +115,13 @@ MAX_RANGE_PARAMS = (
 _SKIPPED_TYPES = ("NEFF",)  # known, carries nothing the reader needs
 _COPY_TOL = 1e-6  # ODOM "restart" lines repeat the corrected pose textually
 _CONTROL = re.compile(rb"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
+# what ``read_carmen`` calls odd (warned about, recorded in extra["log_checks"])
+MAX_DURATION_S = 30 * 86400.0  # a longer log is a clock fault, not a recording
+WRAP_PERIODS_S = {"2^32 us": 2.0**32 * 1e-6, "2^32 ms": 2.0**32 * 1e-3, "2^32 s": 2.0**32}
+_WRAP_TOL = 0.01  # relative; covers the scan interval of keyframe logs (intel: up to 14 s)
+ODOM_PATH_RATIO = (0.3, 3.0)  # odometry path length / reference path length outside this is odd
+MIN_REFERENCE_PATH_M = 1.0  # below this the reference hardly moves: no path ratio check
+MAX_POSITION_M = 1e9  # a pose coordinate beyond this is junk (and would overflow the pose algebra)
 
 
 class _LineError(Exception):
@@ -145,8 +169,29 @@ class CarmenLog:
 
 
 def flaser_angles(n: int) -> np.ndarray:
-    """Beam angles (n,) float64 of an ``n``-beam FLASER scan: ``-pi/2 + i * pi / n``."""
+    """Beam angles (n,) float64 of an ``n``-beam FLASER scan over 180 deg.
+
+    Even n: ``-pi/2 + i * pi / n``; odd n: ``-pi/2 + i * pi / (n - 1)`` (one
+    beam: straight ahead).
+    """
+    if n % 2:
+        # an odd count (181, 361) is a SICK sweep that includes both ends: its middle beam is at 0
+        return -np.pi / 2 + np.arange(n) * (np.pi / (n - 1)) if n > 1 else np.zeros(1)
     return -np.pi / 2 + np.arange(n) * (np.pi / n)
+
+
+def flaser_angle_rule(beam_counts) -> str:
+    """The angle table(s) ``flaser_angles`` uses for these beam counts, as text."""
+    rules = {"-pi/2 + i*pi/(n-1) (odd n: both ends)" if n % 2 else "-pi/2 + i*pi/n" for n in beam_counts}
+    return "; ".join(sorted(rules))
+
+
+def clock_wrap(jump_s: float) -> str | None:
+    """The 32-bit counter period (e.g. "2^32 us") that a time stamp jump of ``jump_s`` matches, or None."""
+    for name, period in WRAP_PERIODS_S.items():
+        if abs(abs(jump_s) - period) <= _WRAP_TOL * period:
+            return name
+    return None
 
 
 def saturation_value(ranges: np.ndarray, min_share: float = 5e-4, min_count: int = 3,
@@ -282,6 +327,8 @@ def _pose(toks: list[str], what: str) -> np.ndarray:
     p = np.array([_float(t, what) for t in toks])
     if not np.all(np.isfinite(p)):
         raise _LineError(f"{what} is not finite ({' '.join(toks)})")
+    if np.any(np.abs(p[:2]) > MAX_POSITION_M):
+        raise _LineError(f"{what}: position ({' '.join(toks[:2])}) beyond {MAX_POSITION_M:g} m")
     return p
 
 
@@ -326,6 +373,10 @@ def _laser_header(tok: list[str], kind: str):
         raise _LineError("angular_resolution is 0")
     if not 0 < fov <= 2 * np.pi + 1e-6:
         raise _LineError(f"field_of_view {fov} rad is not in (0, 2 pi]")
+    if abs(start) > 2 * np.pi + 1e-6:
+        raise _LineError(f"start_angle {start} rad is not in [-2 pi, 2 pi]")
+    if abs(res) * (n - 1) > 2 * np.pi + 1e-6:
+        raise _LineError(f"{n} beams {res} rad apart (angular_resolution) span more than a full turn")
     if max_range <= 0:
         raise _LineError(f"maximum_range {max_range} must be positive")
     if len(tok) < 10 + n:
@@ -465,6 +516,9 @@ def _timestamps(lasers: list[LaserLine], path: Path, max_backstep_s: float,
         if back > max_backstep_s:
             msg = (f"{path}:{las.line}: timestamp {las.timestamp} goes back from {out[-1]} "
                    f"by {back:.3f} s (more than max_backstep_s={max_backstep_s})")
+            wrap = clock_wrap(back)
+            if wrap:
+                msg += f"; a jump of about {wrap}: the clock looks like a wrapped 32-bit counter"
             if not lenient:
                 raise DataFormatError(msg)
             dropped.append(las.line)
@@ -578,6 +632,51 @@ def _odometry(log: CarmenLog, lasers: list[LaserLine], poses: np.ndarray | None,
     return odo, info
 
 
+def _path_length(poses: np.ndarray) -> float:
+    return float(np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1).sum())
+
+
+def log_checks(raw_stamps: np.ndarray, raw_lines: np.ndarray, stamps: np.ndarray,
+               poses: np.ndarray | None, odometry: np.ndarray | None) -> dict:
+    """What is odd about a log: flags and one message per oddity (see the module docstring).
+
+    raw_stamps, raw_lines: (K,) time stamps and line numbers of the laser
+    lines in file order; stamps: (N,) the sequence's (after clamping);
+    poses / odometry: (N, 3) or None.
+    """
+    odd = []
+    equal = len(stamps) > 1 and bool(np.all(stamps == stamps[0]))
+    if equal:
+        odd.append(f"all {len(stamps)} scan time stamps are equal ({stamps[0]:g}): the log carries no timing")
+    with np.errstate(over="ignore"):  # junk stamps of +-1e308: an infinite jump
+        jumps = np.diff(np.asarray(raw_stamps, np.float64))
+    wraps = [(k, w) for k, w in enumerate(map(clock_wrap, jumps)) if w]
+    if wraps:
+        k, period = wraps[0]
+        odd.append(f"the time stamps jump by about {period} ({jumps[k]:+.6g} s at line {raw_lines[k + 1]}; "
+                   f"{len(wraps)} such jump(s)): they look like a wrapped 32-bit clock")
+    with np.errstate(over="ignore"):
+        duration = float(stamps[-1] - stamps[0])
+    absurd = not duration <= MAX_DURATION_S
+    if absurd:
+        odd.append(f"the log spans {duration:.6g} s (over {MAX_DURATION_S / 86400:g} days): the time "
+                   "stamps are not seconds of one recording")
+    ratio = None
+    if poses is not None and odometry is not None and len(poses) > 1:
+        ref = _path_length(poses)
+        if ref >= MIN_REFERENCE_PATH_M:
+            ratio = _path_length(odometry) / ref
+            if not ODOM_PATH_RATIO[0] <= ratio <= ODOM_PATH_RATIO[1]:
+                odd.append(f"the odometry path is {ratio:.0%} of the reference path ({ratio * ref:.3g} m against "
+                           f"{ref:.3g} m): the odometry {'barely moves' if ratio < 1 else 'runs away'} while "
+                           "the scans move")
+    return {"timestamps_all_equal": equal, "timestamps_wrapped": bool(wraps),
+            "duration_s": duration if np.isfinite(duration) else None, "duration_absurd": absurd,
+            "odometry_path_ratio": None if ratio is None else round(ratio, 4),
+            "odometry_path_odd": ratio is not None and not ODOM_PATH_RATIO[0] <= ratio <= ODOM_PATH_RATIO[1],
+            "odd": odd}
+
+
 def read_carmen(path, lenient: bool = False, name: str | None = None, *,
                 laser_type: str | None = None, max_range_m: float | None = None,
                 max_backstep_s: float = 2.0) -> Sequence:
@@ -601,6 +700,8 @@ def read_carmen(path, lenient: bool = False, name: str | None = None, *,
         if not log.lasers[laser_type]:
             raise DataFormatError(f"{path}: no {laser_type} lines; laser types present: {present}")
     kind = laser_type or present[0]
+    raw_stamps = np.array([las.timestamp for las in log.lasers[kind]])
+    raw_lines = np.array([las.line for las in log.lasers[kind]])
     lasers, t, tinfo = _timestamps(log.lasers[kind], path, max_backstep_s, lenient)
     n = len(lasers)
     b = max(len(las.ranges) for las in lasers)
@@ -617,6 +718,9 @@ def read_carmen(path, lenient: bool = False, name: str | None = None, *,
     fields = None if lasers[0].odom is None else np.array([las.odom for las in lasers])
     max_r, rinfo = _max_range(log, lasers, ranges, max_range_m)
     odometry, oinfo = _odometry(log, lasers, poses, fields)
+    checks = log_checks(raw_stamps, raw_lines, t, poses, odometry)
+    for msg in checks["odd"]:
+        warnings.warn(f"{path}: {msg}", stacklevel=2)
     fov = float(np.median([las.fov_rad for las in lasers]))
     sensor_type = log.params.get("laser_front_laser_type")
     sensor = SensorInfo(
@@ -633,7 +737,8 @@ def read_carmen(path, lenient: bool = False, name: str | None = None, *,
         "source_file": str(path),
         "laser_message": kind,
         "laser_types_present": {k: len(log.lasers[k]) for k in present},
-        "beam_angles": "-pi/2 + i*pi/n" if kind == "FLASER" else "start_angle + i*angular_resolution",
+        "beam_angles": (flaser_angle_rule({len(las.ranges) for las in lasers}) if kind == "FLASER"
+                        else "start_angle + i*angular_resolution"),
         "pose": "none" if poses is None else ("corrected pose after the ranges" if kind == "FLASER"
                                               else "laser pose of the line"),
         "message_counts": dict(sorted(log.counts.items())),
@@ -643,9 +748,12 @@ def read_carmen(path, lenient: bool = False, name: str | None = None, *,
         "max_range": rinfo,
         "odometry": oinfo,
         "timestamps": tinfo,
+        "log_checks": checks,
         "source_lines": [int(lasers[0].line), int(lasers[-1].line)],
     }
-    return Sequence(name or _default_name(path), ranges.astype(np.float32), angles.astype(np.float32),
+    with np.errstate(over="ignore"):  # a range beyond float32 (junk) becomes inf: no return
+        ranges32 = ranges.astype(np.float32)
+    return Sequence(name or _default_name(path), ranges32, angles.astype(np.float32),
                     t, sensor, poses, odometry, extra)
 
 
@@ -729,7 +837,19 @@ def main(argv=None) -> int:
           f"odometry: {e['odometry'].get('source')}")
     if e["ignored_types"]:
         print(f"ignored message types: {e['ignored_types']}")
+    print(_checks_text(e["log_checks"]))
     return 0
+
+
+def _checks_text(checks: dict) -> str:
+    """The summary lines of ``log_checks``: the figures, then one ODD line per oddity."""
+    dur = checks["duration_s"]
+    ratio = checks["odometry_path_ratio"]
+    n_odd = len(checks["odd"])
+    head = (f"log checks: duration {'-' if dur is None else f'{dur:.1f} s'}, odometry path "
+            f"{'-' if ratio is None else f'{ratio:.0%} of the reference'}: "
+            f"{f'{n_odd} odd' if n_odd else 'nothing odd'}")
+    return "\n".join([head] + [f"ODD: {m}" for m in checks["odd"]])
 
 
 if __name__ == "__main__":

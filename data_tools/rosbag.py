@@ -18,6 +18,12 @@ Conventions:
 - the scan is taken to be in the pose frame (``base_link``); pass
   ``sensor_offset=(x, y, yaw)`` (pose of the laser in that frame) to move the
   poses to the laser. Static tf is not looked up.
+- errors: a LaserScan without ranges, with invalid range limits or with
+  angles that cannot be a sweep (angle_min outside [-2 pi, 2 pi], beams
+  spanning more than a full turn, a zero increment between several beams) is
+  a ``DataFormatError`` naming the bag, the message index and its stamp; so
+  is anything the library raises on a corrupt bag. ``intensities`` are not
+  read (their length need not match).
 
 ``rosbags`` is the optional ``ros`` extra (``pip install 'gridodom[ros]'``);
 it is imported only when a bag is read.
@@ -70,26 +76,41 @@ class MissingDependencyError(GridodomError, ImportError):
 def _rosbags():
     """The pieces of ``rosbags`` the reader uses, imported on first use."""
     try:
-        from rosbags.highlevel import AnyReader, AnyReaderError
-        from rosbags.rosbag1 import ReaderError as Ros1ReaderError
-        from rosbags.rosbag2 import ReaderError as Ros2ReaderError
+        from rosbags.highlevel import AnyReader
         from rosbags.typesys import Stores, get_typestore
     except ImportError as e:  # pragma: no cover - the test environment has rosbags
         raise MissingDependencyError(
             "reading ROS bags needs the optional 'rosbags' package: pip install 'gridodom[ros]' "
             "(or pip install rosbags)"
         ) from e
-    errors = (AnyReaderError, Ros1ReaderError, Ros2ReaderError, OSError, ValueError, KeyError)
-    return AnyReader, get_typestore(Stores.ROS2_HUMBLE), errors
+    return AnyReader, get_typestore(Stores.ROS2_HUMBLE)
+
+
+# Whatever the library raises while it opens, reads, decodes or closes a bag means that the bag is
+# unreadable: besides its ReaderErrors, tests/test_fuzz.py made corrupt bags raise OverflowError and
+# MemoryError (a garbled record length, allocated at once), AssertionError (its integrity checks),
+# apsw.CorruptError (its sqlite3 driver), struct.error and UnicodeDecodeError. Only library calls sit
+# inside ``except _BAG_ERRORS``; the reader's own checks stay outside.
+_BAG_ERRORS = Exception
 
 
 # ---------------------------------------------------------------------------- numeric helpers
 
 
 def quaternion_to_yaw(x, y, z, w) -> np.ndarray:
-    """Yaw (rad, rotation about z) of quaternions ``(x, y, z, w)``; broadcasts."""
-    x, y, z, w = (np.asarray(v, np.float64) for v in (x, y, z, w))
-    return se2.wrap_angle(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+    """Yaw (rad, rotation about z) of quaternions ``(x, y, z, w)``, unit or not; broadcasts.
+
+    NaN for a quaternion with a non-finite component (0 for the zero quaternion).
+    """
+    q = np.stack(np.broadcast_arrays(*(np.asarray(v, np.float64) for v in (x, y, z, w))))
+    finite = np.all(np.isfinite(q), axis=0)
+    # scaled by the largest component and written without the unit norm, so that neither an
+    # unnormalised nor a huge (corrupt) quaternion can overflow
+    q = np.where(finite, q, 0.0)
+    m = np.max(np.abs(q), axis=0)
+    x, y, z, w = q / np.where(m > 0, m, 1.0)
+    yaw = se2.wrap_angle(np.arctan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z))
+    return np.where(finite, yaw, np.nan)
 
 
 def interpolate_poses(t_query, t, poses) -> tuple[np.ndarray, np.ndarray]:
@@ -112,12 +133,12 @@ def interpolate_poses(t_query, t, poses) -> tuple[np.ndarray, np.ndarray]:
     if len(t) == 1:
         out[inside] = p[0]
         return out, inside
-    i = np.clip(np.searchsorted(t, tq, side="right") - 1, 0, len(t) - 2)
-    a = ((tq - t[i]) / (t[i + 1] - t[i]))[:, None]
-    xy = p[i, :2] + a * (p[i + 1, :2] - p[i, :2])
+    i = np.clip(np.searchsorted(t, tq[inside], side="right") - 1, 0, len(t) - 2)
+    a = ((tq[inside] - t[i]) / (t[i + 1] - t[i]))[:, None]  # in [0, 1]
+    xy = (1.0 - a) * p[i, :2] + a * p[i + 1, :2]  # a convex combination: cannot overflow
     dth = se2.wrap_angle(p[i + 1, 2] - p[i, 2])
     th = se2.wrap_angle(p[i, 2] + a[:, 0] * dth)
-    out[inside] = np.column_stack([xy, th])[inside]
+    out[inside] = np.column_stack([xy, th])
     return out, inside
 
 
@@ -168,14 +189,14 @@ def read_rosbag(path, scan_topic: str, pose_topic: str | None = None, *,
     (default odom -> base_link, else map -> base_link). sensor_offset:
     (x, y, yaw) of the laser in the pose frame; poses are moved to the laser.
     """
-    AnyReader, typestore, bag_errors = _rosbags()
+    AnyReader, typestore = _rosbags()
     path = Path(path)
     if not path.exists():
         raise DataFormatError(f"{path}: no such bag file or folder")
     try:
         reader = AnyReader([path], default_typestore=typestore)
         reader.open()
-    except bag_errors as e:
+    except _BAG_ERRORS as e:
         raise DataFormatError(f"{path}: not a readable ROS bag ({type(e).__name__}: {e})") from e
     try:
         topics = {c.topic: c.msgtype for c in reader.connections}
@@ -195,14 +216,9 @@ def read_rosbag(path, scan_topic: str, pose_topic: str | None = None, *,
         frames: set[str] = set()
         samples: dict[str, list] = {"pose": [], "odom": []}
         tf_edges: dict[tuple[str, str], list] = {}
-        for conn, _, raw in reader.messages(connections=conns):
-            try:
-                msg = reader.deserialize(raw, conn.msgtype)
-            except bag_errors as e:
-                raise DataFormatError(f"{path}: cannot decode a {conn.msgtype} message on {conn.topic} "
-                                      f"({type(e).__name__}: {e})") from e
+        for conn, msg in _messages(reader, conns, path):
             if conn.topic == scan_topic:
-                scans.append(_scan_of(msg, path))
+                scans.append(_scan_of(msg, path, len(scans)))
                 frames.add(msg.header.frame_id)
                 continue
             for role in ("pose", "odom"):
@@ -217,12 +233,11 @@ def read_rosbag(path, scan_topic: str, pose_topic: str | None = None, *,
                         tf_edges.setdefault((role,) + key, []).append((_stamp(tr.header), p))
                 else:
                     samples[role].append((_stamp(msg.header), _pose_of(msg, conn.msgtype)))
-    except bag_errors as e:
-        if isinstance(e, DataFormatError):
-            raise
-        raise DataFormatError(f"{path}: error while reading the bag ({type(e).__name__}: {e})") from e
     finally:
-        reader.close()
+        try:
+            reader.close()
+        except _BAG_ERRORS:  # a corrupt bag may fail to close too; the reading error (if any) says more
+            pass
     if not scans:
         raise DataFormatError(f"{path}: topic {scan_topic!r} holds no messages")
 
@@ -268,9 +283,8 @@ def read_rosbag(path, scan_topic: str, pose_topic: str | None = None, *,
         m = len(scans[i][1])
         ranges[k, :m] = scans[i][1]
         angles[k, :m] = scans[i][2]
-    # limits arrive as float32: round away the float32 -> float64 tails (0.1 -> 0.100000001)
-    rmin = round(min(scans[i][3] for i in idx), 6)
-    rmax = round(max(scans[i][4] for i in idx), 6)
+    rmin = min(scans[i][3] for i in idx)
+    rmax = max(scans[i][4] for i in idx)
     fov = float(np.median([min(2 * np.pi, len(scans[i][2]) * abs(scans[i][5])) for i in idx]))
     dt = np.diff(t_scan[idx])
     sensor = SensorInfo(
@@ -291,22 +305,55 @@ def read_rosbag(path, scan_topic: str, pose_topic: str | None = None, *,
     )
 
 
-def _scan_of(msg, path: Path):
-    """(stamp, ranges (n,) with no-returns as NaN, angles (n,), range_min, range_max, increment)."""
+def _messages(reader, conns, path: Path):
+    """(connection, message) of ``conns`` in the bag; a corrupt record or message is a DataFormatError."""
+    it = iter(reader.messages(connections=conns))
+    while True:
+        try:
+            conn, _, raw = next(it)
+        except StopIteration:
+            return
+        except _BAG_ERRORS as e:
+            raise DataFormatError(f"{path}: error while reading the bag ({type(e).__name__}: {e})") from e
+        try:
+            msg = reader.deserialize(raw, conn.msgtype)
+        except _BAG_ERRORS as e:
+            raise DataFormatError(f"{path}: cannot decode a {conn.msgtype} message on {conn.topic} "
+                                  f"({type(e).__name__}: {e})") from e
+        yield conn, msg
+
+
+def _limit(x: float) -> float:
+    """A float32 message field as the shortest decimal that is the same float32 (0.1, not 0.100000001)."""
+    return float(str(np.float32(x)))
+
+
+def _scan_of(msg, path: Path, k: int):
+    """(stamp, ranges (n,) with no-returns as NaN, angles (n,), range_min, range_max, increment).
+
+    ``k``: index of the message on its topic (for the error messages).
+    """
     t = _stamp(msg.header)
-    r = np.asarray(msg.ranges, np.float64).copy()
+    where = f"{path}: LaserScan {k} (stamp {t})"
+    with np.errstate(invalid="ignore"):  # a signalling NaN (seen in a corrupt bag) is no return too
+        r = np.asarray(msg.ranges, np.float64).copy()
     n = len(r)
     if n == 0:
-        raise DataFormatError(f"{path}: LaserScan at stamp {t} has no ranges")
-    rmin, rmax, inc = float(msg.range_min), float(msg.range_max), float(msg.angle_increment)
+        raise DataFormatError(f"{where} has no ranges")
+    rmin, rmax = _limit(msg.range_min), _limit(msg.range_max)
+    a0, inc = float(msg.angle_min), float(msg.angle_increment)
     if not (np.isfinite(rmax) and rmax > 0 and np.isfinite(rmin) and rmin < rmax):
-        raise DataFormatError(f"{path}: LaserScan at stamp {t}: invalid range_min/range_max {rmin}, {rmax}")
-    if not (np.isfinite(inc) and inc != 0 and np.isfinite(msg.angle_min)):
-        raise DataFormatError(f"{path}: LaserScan at stamp {t}: invalid angle_min/angle_increment "
-                              f"{msg.angle_min}, {inc}")
+        raise DataFormatError(f"{where}: invalid range_min/range_max {rmin}, {rmax}")
+    if not (np.isfinite(inc) and (inc != 0 or n == 1) and np.isfinite(a0)):
+        raise DataFormatError(f"{where}: invalid angle_min/angle_increment {a0}, {inc}")
+    # beyond these the angles are garbage (and may overflow the float32 angle table)
+    if abs(a0) > 2 * np.pi + 1e-3:
+        raise DataFormatError(f"{where}: angle_min {a0} rad is not in [-2 pi, 2 pi]")
+    if abs(inc) * (n - 1) > 2 * np.pi + 1e-3:
+        raise DataFormatError(f"{where}: {n} beams {inc} rad apart (angle_increment) span more than a full turn")
     with np.errstate(invalid="ignore"):
         r[~np.isfinite(r) | (r < rmin) | (r >= rmax)] = np.nan
-    angles = float(msg.angle_min) + np.arange(n) * inc
+    angles = a0 + np.arange(n) * inc
     return t, r, angles, rmin, rmax, inc
 
 

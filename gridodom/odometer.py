@@ -11,11 +11,14 @@ scale fitted on the validation split, ``D = diag(target std)`` and
 covariance of the validation errors.
 
 ``Odometer`` chains the estimates of a scan stream: ``step(scan) -> (pose,
-covariance)``, propagating the covariance to first order.
+covariance)``, propagating the covariance to first order, and counts the
+scans it could not use (``Odometer.stats``).
 """
 
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +33,7 @@ from gridodom.models import get_model, import_plugin, prepare_for_inference, spl
 from gridodom.scan import Scan, Sequence
 
 __all__ = ["model_from_checkpoint", "bf16_supported", "default_batch_size", "NetworkEstimator", "Odometer", "covariance_from_params",
-           "estimator_from_checkpoint"]
+           "estimator_from_checkpoint", "OdometerStats"]
 
 
 def bf16_supported(device: str = "cpu") -> bool:
@@ -205,6 +208,18 @@ def estimator_from_checkpoint(checkpoint, **kw) -> NetworkEstimator:
     return NetworkEstimator.from_checkpoint(checkpoint, **kw)
 
 
+@dataclass
+class OdometerStats:
+    """What an ``Odometer`` did with its stream since the last ``reset``."""
+
+    scans: int = 0  # scans fed to ``step``
+    unusable_scans: int = 0  # scans with fewer than ``min_returns`` returns: not matched
+    lost_steps: int = 0  # matches the estimator flagged as failed (or returned non-finite)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
 class Odometer:
     """Streaming odometry: feed scans one by one, get the chained pose and its covariance.
 
@@ -212,15 +227,29 @@ class Odometer:
     frame of the first scan (or ``start``), the covariance in world-aligned
     (x, y, theta) coordinates about it. Internally the uncertainty is a
     perturbation on the right, ``P_i = P^_i exp(xi)``, propagated as
-    ``Sigma_i = Ad(inv(T^_i)) Sigma_{i-1} Ad(inv(T^_i))^T + C_i``. A step the
-    estimator flags (too few returns) keeps the pose and adds the step
-    covariance of ``lost_step_cov``.
+    ``Sigma_i = Ad(inv(T^_i)) Sigma_{i-1} Ad(inv(T^_i))^T + C_i``.
+
+    Unusable scans: a scan with fewer than ``min_returns`` valid returns
+    (default: the estimator's ``min_returns``, else 1) is not matched. ``step``
+    returns the pose of the last usable scan unchanged, its covariance grown by
+    ``lost_step_cov`` per scan since, and counts the scan in
+    ``stats.unusable_scans``; the next usable scan is matched against the last
+    usable one. A robot streaming a lidar needs a pose at every scan and must
+    not stop on one blank sweep, but has to see that it went blind (the grown
+    covariance, ``last_step`` flagged not ok) and how often (the counter).
+    A match the estimator flags as failed, or returns non-finite, counts in
+    ``stats.lost_steps``: zero motion with ``lost_step_cov`` per scan since the
+    last usable scan, and the current scan becomes the one matched next.
+    ``stats`` (``OdometerStats``) is reset by ``reset``.
     """
 
     def __init__(self, estimator: NetworkEstimator, start=(0.0, 0.0, 0.0),
-                 lost_step_cov=LOST_STEP_COV):
+                 lost_step_cov=LOST_STEP_COV, min_returns: int | None = None):
         self.estimator = estimator
         self.lost_step_cov = np.diag(np.asarray(lost_step_cov, np.float64))
+        if not (np.all(np.isfinite(self.lost_step_cov)) and np.all(np.diag(self.lost_step_cov) >= 0)):
+            raise ValidationError(f"Odometer: lost_step_cov must be 3 finite variances >= 0, got {lost_step_cov}")
+        self.min_returns = max(1, int(getattr(estimator, "min_returns", 1) if min_returns is None else min_returns))
         self.reset(start)
 
     @classmethod
@@ -230,33 +259,66 @@ class Odometer:
     def reset(self, start=(0.0, 0.0, 0.0)) -> None:
         self.pose = se2.as_pose(start, "start").reshape(3).copy()
         self._sigma_body = np.zeros((3, 3))
+        self.stats = OdometerStats()
+        # the last usable scan (None: none yet), its covariance, and the scans since it
         self._prev: Scan | None = None
+        self._prev_sigma = np.zeros((3, 3))
+        self._since_prev = 0
         self.last_step: tuple[np.ndarray, np.ndarray, bool] | None = None  # (T, C, ok)
+
+    @property
+    def unusable_scans(self) -> int:
+        """Scans so far with too few returns to be matched (``stats.unusable_scans``)."""
+        return self.stats.unusable_scans
 
     @property
     def covariance(self) -> np.ndarray:
         c, s = np.cos(self.pose[2]), np.sin(self.pose[2])
         R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        return R @ self._sigma_body @ R.T
+        cov = R @ self._sigma_body @ R.T
+        return 0.5 * (cov + cov.T)  # exactly symmetric
 
     def step(self, scan: Scan) -> tuple[np.ndarray, np.ndarray]:
-        """Take the next scan; returns the current pose and its covariance."""
+        """Take the next scan; returns the current pose and its covariance (see the class docstring)."""
         if not isinstance(scan, Scan):
             raise ValidationError(f"Odometer.step: expected a Scan, got {type(scan).__name__}")
-        if self._prev is not None:
-            p = self._prev
-            b = max(len(p.ranges), len(scan.ranges))
-            r = np.full((2, b), np.nan, np.float32)
-            a = np.full((2, b), np.nan, np.float32)
-            r[0, : len(p.ranges)], a[0, : len(p.angles)] = p.ranges, p.angles
-            r[1, : len(scan.ranges)], a[1, : len(scan.angles)] = scan.ranges, scan.angles
-            est = self.estimator.estimate_pairs(r[:1], a[:1], r[1:], a[1:])
-            ok = bool(est.ok[0])
-            T = est.poses[0] if ok else np.zeros(3)
-            C = est.cov[0] if ok and np.all(np.isfinite(est.cov[0])) else self.lost_step_cov
+        first = self.stats.scans == 0
+        self.stats.scans += 1
+        if not first:
+            self._since_prev += 1
+        lost = self._since_prev * self.lost_step_cov  # no measurement over these scans
+        if scan.num_valid < self.min_returns:
+            self.stats.unusable_scans += 1
+            if not first:
+                self._sigma_body = self._prev_sigma + lost
+                self.last_step = (np.zeros(3), lost, False)
+            return self.pose.copy(), self.covariance
+        if self._prev is None:  # the first usable scan: nothing to match it with
+            T, C, ok = np.zeros(3), lost, first
+        else:
+            T, C, ok = self._match(self._prev, scan)
+            if not ok:
+                self.stats.lost_steps += 1
+                T, C = np.zeros(3), lost
+        if not first:
             ad = _adjoint(se2.inverse(T))
-            self._sigma_body = ad @ self._sigma_body @ ad.T + C
+            sigma = ad @ self._prev_sigma @ ad.T + C
+            self._sigma_body = 0.5 * (sigma + sigma.T)
             self.pose = se2.compose(self.pose, T)
             self.last_step = (T, C, ok)
-        self._prev = scan
+        self._prev, self._prev_sigma, self._since_prev = scan, self._sigma_body, 0
         return self.pose.copy(), self.covariance
+
+    def _match(self, p: Scan, scan: Scan) -> tuple[np.ndarray, np.ndarray, bool]:
+        """The estimator on (previous usable scan, scan): (T (3,), C (3, 3), ok)."""
+        b = max(len(p.ranges), len(scan.ranges))
+        r = np.full((2, b), np.nan, np.float32)
+        a = np.full((2, b), np.nan, np.float32)
+        r[0, : len(p.ranges)], a[0, : len(p.angles)] = p.ranges, p.angles
+        r[1, : len(scan.ranges)], a[1, : len(scan.angles)] = scan.ranges, scan.angles
+        est = self.estimator.estimate_pairs(r[:1], a[:1], r[1:], a[1:])
+        T, C = np.asarray(est.poses[0], np.float64), np.asarray(est.cov[0], np.float64)
+        ok = bool(est.ok[0]) and bool(np.all(np.isfinite(T)))
+        if not np.all(np.isfinite(C)):
+            C = self._since_prev * self.lost_step_cov  # a pose without a covariance: assume the worst
+        return T, C, ok

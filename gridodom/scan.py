@@ -61,16 +61,45 @@ class SensorInfo:
 
 def clean_ranges(ranges: np.ndarray, min_range_m: float, max_range_m: float) -> np.ndarray:
     """float32 copy of ``ranges`` with every kind of "no return" set to NaN."""
-    r = np.array(ranges, dtype=np.float32, copy=True)
+    # beyond float32 (a range of 1e300, a limit of 1e39): inf, i.e. no return / no limit; a
+    # signalling NaN: NaN
+    with np.errstate(over="ignore", invalid="ignore"):
+        r = np.array(ranges, dtype=np.float32, copy=True)
+        lo, hi = np.float32(min_range_m), np.float32(max_range_m)  # compared as float32, as the ranges
     with np.errstate(invalid="ignore"):
-        bad = ~np.isfinite(r) | (r <= 0) | (r < min_range_m) | (r >= max_range_m)
+        bad = ~np.isfinite(r) | (r <= 0) | (r < lo) | (r >= hi)
     r[bad] = np.nan
     return r
 
 
+def _numeric_array(values, what: str) -> np.ndarray:
+    """``values`` as an array of a real number type; ValidationError naming ``what`` otherwise."""
+    try:
+        arr = np.asarray(values)
+    except (TypeError, ValueError) as e:  # e.g. ragged nested lists
+        raise ValidationError(f"{what}: not an array of numbers ({e})") from None
+    if arr.dtype.kind not in "biuf":
+        raise ValidationError(f"{what}: expected real numbers, got dtype {arr.dtype}")
+    return arr
+
+
+def _number(value, what: str) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValidationError(f"{what}: expected a number, got {value!r}") from None
+
+
 @dataclass(frozen=True)
 class Scan:
-    """One lidar sweep. ``ranges`` and ``angles`` are (B,) float32; NaN range = no return."""
+    """One lidar sweep. ``ranges`` and ``angles`` are (B,) float32; NaN range = no return.
+
+    Beams whose range is NaN, inf, <= 0, below ``min_range_m`` or at/above
+    ``max_range_m``, or whose angle is not finite, become no-returns. Wrong
+    shapes, non-numeric arrays, inconsistent range limits and a non-finite
+    time stamp raise ``ValidationError``. An empty scan (B = 0) is valid: it
+    has no returns.
+    """
 
     ranges: np.ndarray
     angles: np.ndarray
@@ -79,23 +108,34 @@ class Scan:
     timestamp: float = 0.0
 
     def __post_init__(self):
-        r = np.asarray(self.ranges)
-        a = np.asarray(self.angles)
+        r = _numeric_array(self.ranges, "Scan.ranges")
+        a = _numeric_array(self.angles, "Scan.angles")
         if r.ndim != 1:
             raise ValidationError(f"Scan.ranges: expected shape (B,), got {r.shape}")
         if a.shape != r.shape:
             raise ValidationError(
                 f"Scan.angles: shape {a.shape} does not match Scan.ranges {r.shape}"
             )
-        if not (np.isfinite(self.max_range_m) and self.max_range_m > self.min_range_m >= 0):
+        lo = _number(self.min_range_m, "Scan.min_range_m")
+        hi = _number(self.max_range_m, "Scan.max_range_m")
+        if not (np.isfinite(hi) and hi > lo >= 0):
             raise ValidationError(
-                f"Scan: need 0 <= min_range_m < max_range_m, got {self.min_range_m}, {self.max_range_m}"
+                f"Scan: need 0 <= min_range_m < max_range_m (finite), got {self.min_range_m}, {self.max_range_m}"
             )
-        r = clean_ranges(r, self.min_range_m, self.max_range_m)
-        a = np.asarray(a, dtype=np.float32)
-        r[~np.isfinite(a)] = np.nan
+        t = _number(self.timestamp, "Scan.timestamp")
+        if not np.isfinite(t):
+            raise ValidationError(f"Scan.timestamp: must be finite, got {t}")
+        r = clean_ranges(r, lo, hi)
+        with np.errstate(over="ignore", invalid="ignore"):  # beyond float32: inf; its beam is dropped
+            a = np.array(a, dtype=np.float32)
+        bad = ~np.isfinite(a)
+        r[bad] = np.nan
+        a[bad] = np.nan  # one kind of non-finite angle (also no signalling NaN for later casts)
         object.__setattr__(self, "ranges", r)
         object.__setattr__(self, "angles", a)
+        object.__setattr__(self, "min_range_m", lo)
+        object.__setattr__(self, "max_range_m", hi)
+        object.__setattr__(self, "timestamp", t)
 
     @property
     def valid(self) -> np.ndarray:
@@ -165,8 +205,8 @@ class Sequence:
             raise ValidationError(
                 f"Sequence.timestamps: non-finite value at scan {int(np.flatnonzero(~np.isfinite(t))[0])}"
             )
-        if n > 1 and np.any(np.diff(t) < 0):
-            i = int(np.flatnonzero(np.diff(t) < 0)[0]) + 1
+        if n > 1 and np.any(t[1:] < t[:-1]):  # compared, not subtracted: +-1e308 must not overflow
+            i = int(np.flatnonzero(t[1:] < t[:-1])[0]) + 1
             raise ValidationError(f"Sequence.timestamps: decreases at scan {i} ({t[i-1]} -> {t[i]})")
         for name in ("poses", "odometry"):
             p = getattr(self, name)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gzip
 import json
+import re
 import warnings
 from pathlib import Path
 
@@ -73,6 +74,22 @@ def corrected_log():
 
 def test_flaser_angles_by_hand():
     np.testing.assert_allclose(flaser_angles(4), [-np.pi / 2, -np.pi / 4, 0.0, np.pi / 4])
+    # an odd count includes both ends of the 180 deg sweep
+    np.testing.assert_allclose(flaser_angles(5), [-np.pi / 2, -np.pi / 4, 0.0, np.pi / 4, np.pi / 2])
+    np.testing.assert_allclose(flaser_angles(1), [0.0])
+    for n, step_deg in ((181, 1.0), (361, 0.5)):  # the SICK's 1 and 0.5 deg modes
+        a = np.degrees(flaser_angles(n))
+        np.testing.assert_allclose([a[0], a[n // 2], a[-1]], [-90.0, 0.0, 90.0], atol=1e-9)
+        np.testing.assert_allclose(np.diff(a), step_deg)
+    np.testing.assert_allclose(np.degrees(flaser_angles(180))[[0, -1]], [-90.0, 89.0])  # even: unchanged
+
+
+def test_odd_beam_count_log_uses_the_end_inclusive_table(tmp_path):
+    lines = [flaser(np.full(181, 2.0), P[i], t=float(i)) for i in range(3)]
+    seq = read_carmen(write(tmp_path, lines))
+    np.testing.assert_allclose(seq.angles[0, [0, 90, 180]], [-np.pi / 2, 0.0, np.pi / 2], atol=1e-6)
+    assert seq.extra["beam_angles"] == "-pi/2 + i*pi/(n-1) (odd n: both ends)"
+    assert read_carmen(write(tmp_path, corrected_log())).extra["beam_angles"] == "-pi/2 + i*pi/n"
 
 
 def test_corrected_log_read_by_hand(tmp_path):
@@ -201,6 +218,83 @@ def test_large_time_backstep_lenient_drops_the_scan(tmp_path):
     np.testing.assert_allclose(seq.timestamps, [100.0, 101.0])
     np.testing.assert_allclose(seq.poses, [P[0], P[2]], atol=1e-12)
     assert seq.extra["timestamps"]["scans_dropped_backstep"] == 1
+
+
+# ---------------------------------------------------------------------------- odd logs: warned about
+
+
+def read_warned(path, **kw):
+    """``read_carmen`` and the messages of the warnings it gave, without the file name."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        seq = read_carmen(path, **kw)
+    return seq, [str(w.message).split(": ", 1)[1] for w in caught]
+
+
+def moving_log(stamps, odom_step=None, ref_step=1.0):
+    """FLASER lines whose reference moves ``ref_step`` m per scan; odometry fields ``odom_step`` m."""
+    odom_step = ref_step if odom_step is None else odom_step
+    return [flaser([1.0, 2.0, 3.0], (ref_step * k, 0.0, 0.0), (odom_step * k, 0.0, 0.1 * k), t=t)
+            for k, t in enumerate(stamps)]
+
+
+def test_clean_log_is_not_flagged(tmp_path):
+    seq, msgs = read_warned(write(tmp_path, moving_log([10.0, 10.5, 11.0, 11.5], odom_step=0.9)))
+    assert msgs == []
+    c = seq.extra["log_checks"]
+    assert c["odd"] == [] and c["duration_s"] == 1.5 and c["odometry_path_ratio"] == pytest.approx(0.9)
+    assert not (c["timestamps_all_equal"] or c["timestamps_wrapped"] or c["duration_absurd"]
+                or c["odometry_path_odd"])
+
+
+def test_all_time_stamps_equal_is_flagged(tmp_path, capsys):
+    path = write(tmp_path, moving_log([0.0, 0.0, 0.0]), "zero.log")
+    seq, msgs = read_warned(path)
+    assert msgs == ["all 3 scan time stamps are equal (0): the log carries no timing"]
+    assert seq.extra["log_checks"]["timestamps_all_equal"] is True
+    with pytest.warns(UserWarning, match="equal"):
+        assert carmen.main([str(path), "--out", str(tmp_path / "ds")]) == 0
+    out = capsys.readouterr().out
+    assert "log checks: duration 0.0 s, odometry path 100% of the reference: 1 odd" in out
+    assert "ODD: all 3 scan time stamps are equal (0)" in out
+
+
+@pytest.mark.parametrize("stamps, period", [
+    ([4294.0, 4294.5, 0.2, 0.7], "2^32 us"),  # a microsecond counter wrapped: back by ~4295 s
+    ([1.0, 1.5, 1.0 + 2.0**32 * 1e-6, 4296.5], "2^32 us"),  # or forward by as much
+    ([100.0, 100.5, 100.5 + 2.0**32], "2^32 s"),  # a second counter: also over 30 days
+])
+def test_wrapped_time_stamps_are_flagged(tmp_path, stamps, period):
+    path = write(tmp_path, moving_log(stamps))
+    back = any(b < a for a, b in zip(stamps, stamps[1:]))
+    if back:  # strict: the backstep is an error that says what it looks like
+        with pytest.raises(DataFormatError, match=rf":3: timestamp .* about {re.escape(period)}: the clock "
+                                                  "looks like a wrapped 32-bit counter"):
+            read_carmen(path)
+    seq, msgs = read_warned(path, lenient=back)
+    assert any(f"jump by about {period}" in m and "wrapped 32-bit clock" in m and "at line 3" in m for m in msgs)
+    c = seq.extra["log_checks"]
+    assert c["timestamps_wrapped"] is True and c["duration_absurd"] == (period == "2^32 s")
+
+
+def test_absurd_duration_is_flagged(tmp_path):
+    seq, msgs = read_warned(write(tmp_path, moving_log([0.0, 1.0, 1e7])))  # 116 days
+    assert msgs == ["the log spans 1e+07 s (over 30 days): the time stamps are not seconds of one recording"]
+    assert seq.extra["log_checks"]["duration_absurd"] is True
+
+
+@pytest.mark.parametrize("odom_step, ratio, what", [(0.01, 0.01, "barely moves"), (5.0, 5.0, "runs away")])
+def test_odometry_path_far_from_the_reference_is_flagged(tmp_path, odom_step, ratio, what):
+    seq, msgs = read_warned(write(tmp_path, moving_log([0.0, 1.0, 2.0, 3.0], odom_step=odom_step)))
+    assert msgs == [f"the odometry path is {ratio:.0%} of the reference path ({3 * odom_step:.3g} m against 3 m): "
+                    f"the odometry {what} while the scans move"]
+    c = seq.extra["log_checks"]
+    assert c["odometry_path_odd"] is True and c["odometry_path_ratio"] == pytest.approx(ratio)
+
+
+def test_odometry_is_not_judged_while_the_reference_stands(tmp_path):
+    seq, msgs = read_warned(write(tmp_path, moving_log([0.0, 1.0, 2.0], odom_step=0.5, ref_step=0.1)))
+    assert msgs == [] and seq.extra["log_checks"]["odometry_path_ratio"] is None  # 0.2 m of reference
 
 
 # ---------------------------------------------------------------------------- malformed input
@@ -350,6 +444,7 @@ def test_real_logs(name, scans, beams, max_range):
         ["4 scan time stamp(s) went back (by up to 0.860 s); clamped to the previous stamp"]
         if name == "intel" else [])
     assert (len(seq), seq.num_beams) == (scans, beams)
+    assert seq.extra["log_checks"]["odd"] == [] and seq.extra["beam_angles"] == "-pi/2 + i*pi/n"
     assert seq.sensor.max_range_m == pytest.approx(max_range)
     assert np.isfinite(seq.ranges).mean() > 0.95
     # the FLASER odometry field is a copy of the reference: never used; the

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -216,3 +218,59 @@ def test_cli(tmp_path, capsys):
                           "--out", str(tmp_path / "ds"), "--name", "toy"])
     assert rc == 0 and "| toy | test | 4 | 7 |" in capsys.readouterr().out
     assert_expected(load_dataset(tmp_path / "ds").load("toy"))
+
+
+def test_quaternion_to_yaw_unnormalised_huge_and_non_finite():
+    assert quaternion_to_yaw(0, 0, 2, 2) == pytest.approx(np.pi / 2)  # not unit: the same rotation
+    assert quaternion_to_yaw(0, 0, 1e300, 1e300) == pytest.approx(np.pi / 2)  # no overflow
+    assert quaternion_to_yaw(0, 0, 0, 0) == 0.0
+    assert np.isnan(quaternion_to_yaw(0, 0, np.inf, 1))  # a corrupt pose: rejected by the reader
+
+
+def hostile_scan_bag(tmp_path, ranges=RANGES, **fields):
+    """An mcap bag of two scans (1 s, 2 s) with ``fields`` of the LaserScan replaced."""
+    path = tmp_path / "hostile"
+    with Bag(path, "mcap") as b:
+        for t in (1.0, 2.0):
+            msg = b.scan(t, ranges)
+            for k, v in fields.items():
+                setattr(msg, k, v)
+            b.write("/scan", msg, t)
+    return path
+
+
+@pytest.mark.parametrize("fields, match", [
+    (dict(angle_increment=0.0), r"LaserScan 0 \(stamp 1\.0\): invalid angle_min/angle_increment -1\.2.*, 0\.0"),
+    (dict(angle_min=100.0), r"LaserScan 0 \(stamp 1\.0\): angle_min 100\.0 rad is not in \[-2 pi, 2 pi\]"),
+    (dict(angle_increment=1.5), r"7 beams 1\.5 rad apart \(angle_increment\) span more than a full turn"),
+    (dict(range_min=5.0, range_max=5.0), r"LaserScan 0 \(stamp 1\.0\): invalid range_min/range_max 5\.0, 5\.0"),
+])
+def test_hostile_scan_fields_are_named(tmp_path, fields, match):
+    with pytest.raises(DataFormatError, match=match):
+        read_rosbag(hostile_scan_bag(tmp_path, **fields), "/scan")
+
+
+def test_odd_but_valid_scan_fields(tmp_path):
+    # one beam needs no increment; tiny range limits stay apart (they were rounded to 6 decimals)
+    seq = read_rosbag(hostile_scan_bag(tmp_path, ranges=[1.5e-7], angle_increment=0.0, range_min=1e-7,
+                                       range_max=2e-7), "/scan")
+    assert seq.num_beams == 1 and seq.angles[0, 0] == pytest.approx(ANGLE_MIN)
+    assert (seq.sensor.min_range_m, seq.sensor.max_range_m) == (1e-7, 2e-7)
+    assert np.isfinite(seq.ranges).all()
+
+
+def test_signalling_nan_range_is_a_quiet_no_return(tmp_path):
+    r = np.array(RANGES, np.float32)
+    r[1] = np.frombuffer(b"\x01\x00\x80\x7f", np.float32)[0]  # a signalling NaN
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "invalid value encountered in cast"
+        seq = read_rosbag(hostile_scan_bag(tmp_path / "s", ranges=r), "/scan")
+    assert not np.isfinite(seq.ranges[:, 1]).any() and np.isfinite(seq.ranges[:, 5]).all()
+
+
+def test_corrupt_bag_is_a_data_format_error(tmp_path):
+    path = make_bag(tmp_path, "ros1")
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(DataFormatError, match=r"bag\.bag: "):
+        read_rosbag(path, "/scan", "/odom")
