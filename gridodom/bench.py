@@ -7,7 +7,10 @@ Measures, on this machine with the stated thread count:
 2. batched inference including rasterization: pairs/s of
    ``NetworkEstimator.estimate_pairs`` in fp32 and bf16;
 3. training: pairs/s of forward + backward + AdamW steps including
-   rasterization and augmentation, fp32 and bf16 autocast.
+   rasterization and augmentation, fp32 and bf16 autocast;
+4. with ``--busy-neighbour``: the real training loop (default config and
+   data) with one busy single-threaded process started part-way through,
+   against the idle 1-thread step (``gridodom.threads``).
 
 A fresh model with random weights times the same as a trained one, so no
 checkpoint is needed. Not a test: timings depend on the load of the machine.
@@ -16,7 +19,9 @@ checkpoint is needed. Not a test: timings depend on the load of the machine.
 from __future__ import annotations
 
 import argparse
+import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -30,8 +35,9 @@ from gridodom.odometer import NetworkEstimator, bf16_supported
 from gridodom.raster import rasterize
 from gridodom.report import machine_info
 from gridodom.threads import set_cpu_threads
+from gridodom.train import ensure_default_data, resolve_config, train
 
-__all__ = ["room_scans", "bench_raster", "bench_inference", "bench_training", "main"]
+__all__ = ["room_scans", "bench_raster", "bench_inference", "bench_training", "bench_busy_neighbour", "main"]
 
 
 def room_scans(n: int, beams: int = 360, seed: int = 0, width_m: float = 10.0, height_m: float = 8.0):
@@ -105,6 +111,39 @@ def bench_training(model, encoder: Encoder, steps: int = 6, batch_size: int = 64
     return steps * batch_size / (time.perf_counter() - t)
 
 
+def bench_busy_neighbour(idle_steps: int = 40, busy_steps: int = 120, reference_steps: int = 60,
+                         data_root: str = "data/sim-default", log=print) -> dict:
+    """Training step times (s) of the default config: idle at 1 thread, then with auto threads while one
+    busy single-threaded process runs from step ``idle_steps`` on."""
+    ensure_default_data(data_root, log=log)
+    out = tempfile.mkdtemp(prefix="gridodom-bench-")
+    base = ["train.progress=false", "train.eval_test=false", f"train.out_dir={out}", f"data.root={data_root}"]
+
+    def steps(overrides, n, at=None):
+        times, hog = [], {}
+
+        def on_step(step, seconds):
+            times.append(seconds)
+            if at is not None and step == at and "p" not in hog:
+                hog["p"] = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+
+        try:
+            train(resolve_config(None, [*base, *overrides]), log=lambda *a: None, stop_after_step=n, on_step=on_step)
+        finally:
+            if "p" in hog:
+                hog["p"].kill()
+        return np.array(times)
+
+    log(f"idle, 1 thread: {reference_steps} steps")
+    ref = steps(["train.threads=1"], reference_steps)
+    log(f"auto threads: {idle_steps} idle steps, then {busy_steps} with a busy neighbour")
+    run = steps(["train.threads=0"], idle_steps + busy_steps, at=idle_steps)
+    busy = run[idle_steps:]
+    return {"idle_1thread_step_s": float(np.median(ref[5:])), "idle_auto_step_s": float(np.median(run[5:idle_steps])),
+            "busy_auto_step_mean_s": float(busy.mean()), "busy_auto_step_median_s": float(np.median(busy)),
+            "busy_over_idle_1thread": float(busy.mean() / np.median(ref[5:]))}
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m gridodom.bench", description=__doc__.split("\n")[0])
     p.add_argument("--checkpoint", default=None, help="time this checkpoint's model (default: a fresh --model)")
@@ -113,7 +152,19 @@ def main(argv=None) -> int:
     p.add_argument("--train-steps", type=int, default=6, help="training steps to time (0 = skip)")
     p.add_argument("--threads", type=int, default=0, help="torch threads (0 = all cores)")
     p.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    p.add_argument("--busy-neighbour", action="store_true",
+                   help="only time training steps with a busy process on another core (default config and data)")
     args = p.parse_args(argv)
+    if args.busy_neighbour:
+        res = {"machine": machine_info("cpu"), **bench_busy_neighbour()}
+        for k, v in res.items():
+            if k != "machine":
+                print(f"  {k:28s} {v:8.3f}")
+        if args.json:
+            from gridodom.io import atomic_write_json
+
+            atomic_write_json(args.json, res)
+        return 0
     if args.threads:
         set_cpu_threads(args.threads)
     if args.checkpoint:

@@ -370,8 +370,12 @@ def plot_curves(path: Path, log_rows: list[dict], history: list[dict]) -> None:
 # ---------------------------------------------------------------------------- training
 
 
-def train(cfg: TrainRoot, resume=None, log=print, stop_after_step: int | None = None) -> TrainResult:
-    """Train per ``cfg`` (or continue the run whose checkpoint/folder is ``resume``)."""
+def train(cfg: TrainRoot, resume=None, log=print, stop_after_step: int | None = None,
+          on_step=None) -> TrainResult:
+    """Train per ``cfg`` (or continue the run whose checkpoint/folder is ``resume``).
+
+    ``on_step(step, seconds)``, if given, is called after every optimiser step with its wall time.
+    """
     # -- distributed setup (torchrun sets these) ----------------------------------------------
     world = int(os.environ.get("WORLD_SIZE", "1"))
     rank = int(os.environ.get("RANK", "0"))
@@ -565,8 +569,11 @@ def train(cfg: TrainRoot, resume=None, log=print, stop_after_step: int | None = 
                     for group in groups:
                         torch.nn.utils.clip_grad_norm_(group, cfg.train.grad_clip)
                 opt.step()
+                step_s = time.perf_counter() - t_step
                 if tuner is not None:
-                    tuner.end(time.perf_counter() - t_step)
+                    tuner.end(step_s)
+                if on_step is not None:
+                    on_step(step, step_s)
                 step += 1
                 pairs_seen += len(yb) * world
                 acc_loss, acc_l1, acc_n = acc_loss + loss.item(), acc_l1 + l1.item(), acc_n + 1
