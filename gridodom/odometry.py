@@ -1,0 +1,173 @@
+"""Odometry on your own data: ``python -m gridodom.odometry INPUT --out DIR [--method auto|...]``.
+
+INPUT is a CARMEN log (plain or gzip), a ROS 1 / ROS 2 bag (``--scan-topic``,
+optional ``--odom-topic`` for wheel odometry and ``--pose-topic`` for a
+reference), a data set folder (``manifest.json``) or a sequence ``.npz``. No
+reference is needed; where the data carry one, the usual metrics are written
+and printed too.
+
+Steps: read the input into sequences; choose the method (``auto``: the hybrid
+with ``--checkpoint``; else the matcher with its window on the wheel odometry
+where every sequence has odometry; else the wide-window matcher for sparse
+logs, scans more than ``SPARSE_INTERVAL_S`` apart, and the 10 Hz matcher
+otherwise); run it through the evaluation pipeline (``report.evaluate_and_write``:
+TUM trajectories, PNGs, ``estimates/``, ``metrics.json``); write the per-step
+estimates with their covariances as CSV; print time per scan and the
+real-time factor at the log's own rate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from baselines.fusion import FusedOdometry
+from baselines.hybrid import hybrid_from_checkpoint
+from baselines.methods import csm
+from data_tools.carmen import read_carmen
+from data_tools.rosbag import read_rosbag
+from gridodom.cli import load_sequences, run_main
+from gridodom.errors import ConfigError
+from gridodom.interrupt import graceful_stop
+from gridodom.io import atomic_write_text, load_sequence
+from gridodom.odometer import estimator_from_checkpoint
+from gridodom.report import evaluate_and_write, format_value
+from gridodom.scan import Sequence
+
+__all__ = ["METHODS", "read_input", "choose_method", "build_method", "estimates_csv", "odometry", "main"]
+
+CSM_CONFIG = "configs/csm.yaml"
+SPARSE_INTERVAL_S = 0.5  # median scan interval above which a log is taken for a keyframe log
+# the matcher's settings per regime (the comparison's csm-bnb, csm-bnb-wide and csm-bnb-odom rows)
+CSM_OVERRIDES = {
+    "csm": [],
+    "csm-wide": ["matcher.linear_window_m=2.0", "matcher.angular_window_deg=45.0", "matcher.resolution_m=0.03"],
+    "csm-odom": ["matcher.use_odometry_prior=true", "matcher.linear_window_m=0.5", "matcher.angular_window_deg=20.0"],
+}
+# fusion weighs the matcher's covariance: beta 0.3 keeps it informative on keyframe logs (at 0.1 it fills the window)
+FUSED_OVERRIDES = [*CSM_OVERRIDES["csm-odom"], "matcher.covariance_beta=0.3"]
+METHODS = ("auto", *CSM_OVERRIDES, "fused", "network", "hybrid")
+ROS_SUFFIXES = (".bag", ".db3", ".mcap")
+
+
+def read_input(path, scan_topic: str | None = None, odom_topic: str | None = None,
+               pose_topic: str | None = None, split: str = "all") -> list[Sequence]:
+    """The sequences of a CARMEN log, a ROS bag, a data set folder or a sequence file."""
+    p = Path(path)
+    if not p.exists():
+        raise ConfigError(f"{p}: no such file or folder")
+    if p.is_dir() and (p / "manifest.json").is_file():
+        return load_sequences([p], split)
+    if p.suffix == ".npz":
+        return [load_sequence(p)]
+    if p.suffix in ROS_SUFFIXES or (p.is_dir() and (p / "metadata.yaml").is_file()):
+        if not scan_topic:
+            raise ConfigError(f"{p}: a ROS bag needs --scan-topic (e.g. /scan)")
+        return [read_rosbag(p, scan_topic, pose_topic, odom_topic=odom_topic)]
+    if p.is_dir():
+        raise ConfigError(f"{p}: a folder that is neither a data set (manifest.json) nor a ROS 2 bag (metadata.yaml)")
+    return [read_carmen(p)]
+
+
+def choose_method(sequences: list[Sequence], checkpoint: str | None) -> str:
+    """What ``--method auto`` runs on these sequences (see the module docstring)."""
+    if checkpoint:
+        return "hybrid"
+    if all(s.odometry is not None for s in sequences):
+        return "csm-odom"
+    dts = np.concatenate([np.diff(s.timestamps) for s in sequences])
+    interval = float(np.median(dts)) if len(dts) else 0.0
+    return "csm-wide" if interval > SPARSE_INTERVAL_S or interval <= 0 else "csm"
+
+
+def build_method(name: str, checkpoint: str | None = None, csm_config: str = CSM_CONFIG, overrides=()):
+    """The ``PairEstimator`` of ``name`` (one of ``METHODS`` but auto)."""
+    if name in CSM_OVERRIDES:
+        return csm(csm_config, [*CSM_OVERRIDES[name], *overrides], name=name)
+    if name == "fused":
+        return FusedOdometry(csm(csm_config, [*FUSED_OVERRIDES, *overrides], name="csm-odom"), name="fused")
+    if name in ("network", "hybrid") and not checkpoint:
+        raise ConfigError(f"--method {name} needs --checkpoint (a trained network)")
+    if name == "network":
+        return estimator_from_checkpoint(checkpoint, precision="auto")
+    if name == "hybrid":
+        return hybrid_from_checkpoint(checkpoint, csm_config, list(overrides))
+    raise ConfigError(f"unknown method {name!r}; one of {', '.join(METHODS)}")
+
+
+def estimates_csv(res) -> str:
+    """Per step: the two scans' stamps, the relative pose, its covariance (upper triangle) and ok."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["t_prev", "t_cur", "dx_m", "dy_m", "dtheta_rad", "cov_xx", "cov_xy", "cov_xt", "cov_yy", "cov_yt",
+                "cov_tt", "ok"])
+    cov = res.cov if res.cov is not None else np.full((res.steps, 3, 3), np.nan)
+    iu = np.triu_indices(3)
+    for k in range(res.steps):
+        w.writerow([f"{res.timestamps[k]:.6f}", f"{res.timestamps[k + 1]:.6f}",
+                    *(f"{v:.6g}" for v in res.est_rel[k]), *(f"{v:.6g}" for v in cov[k][iu]),
+                    int(not res.flagged[k])])
+    return buf.getvalue()
+
+
+def odometry(sequences: list[Sequence], method: str, out, checkpoint: str | None = None,
+             csm_config: str = CSM_CONFIG, overrides=(), skip: int = 1, max_steps: int | None = None,
+             plots: bool = True, progress: bool = True, log=print):
+    """Run ``method`` over ``sequences`` and write the trajectory files into ``out``; the Evaluation."""
+    name = choose_method(sequences, checkpoint) if method == "auto" else method
+    est = build_method(name, checkpoint, csm_config, overrides)
+    config = {"method": name, "requested": method, "checkpoint": checkpoint, "csm_config": csm_config,
+              "overrides": list(overrides)}
+    ev = evaluate_and_write(est, sequences, out, config, skip, max_steps, plots=plots, progress=progress, log=log)
+    for res in ev.results:
+        atomic_write_text(Path(out) / "estimates" / f"{res.name}.csv", estimates_csv(res))
+    return ev
+
+
+def _report(ev, out: Path) -> str:
+    lines = [f"method {ev.method}: {out}"]
+    for res, row in zip(ev.results, ev.rows):
+        duration = float(res.timestamps[-1] - res.timestamps[0])
+        rate = f", real-time factor {duration / res.seconds:.1f}x the log's rate" if duration > 0 and res.seconds > 0 else ""
+        lines.append(f"  {res.name}: {res.steps} steps, {1000 * res.seconds / max(res.steps, 1):.2f} ms per scan"
+                     f"{rate}, {int(res.flagged.sum())} failed; trajectory {out / 'trajectories' / (res.name + '.tum')}")
+        if res.ref_poses is not None:
+            lines.append(f"    against the reference: RMS {format_value(row['rms_trans_m'], 'rms_trans_m')} m / "
+                         f"{format_value(row['rms_rot_deg'])} deg per step, 10 m segments "
+                         f"{format_value(row['seg10_trans_pct'])} % / {format_value(row['seg10_rot_deg_per_m'])} deg/m, "
+                         f"end {format_value(row['end_trans_m'], 'end_trans_m')} m")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m gridodom.odometry", description=__doc__.split("\n")[0])
+    p.add_argument("input", help="CARMEN log, ROS bag, data set folder or sequence .npz")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--method", default="auto", choices=METHODS)
+    p.add_argument("--checkpoint", default=None, help="network checkpoint (methods network and hybrid)")
+    p.add_argument("--csm-config", default=CSM_CONFIG, help="the matcher's config")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a matcher config key")
+    p.add_argument("--scan-topic", default=None, help="ROS bags: the LaserScan topic")
+    p.add_argument("--odom-topic", default=None, help="ROS bags: wheel odometry (Odometry / PoseStamped / tf)")
+    p.add_argument("--pose-topic", default=None, help="ROS bags: reference poses, if any")
+    p.add_argument("--split", default="all", help="data set folders: which split")
+    p.add_argument("--max-steps", type=int, default=None)
+    p.add_argument("--skip", type=int, default=1)
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--no-progress", action="store_true")
+    a = p.parse_args(argv)
+    seqs = read_input(a.input, a.scan_topic, a.odom_topic, a.pose_topic, a.split)
+    with graceful_stop("raise"):
+        ev = odometry(seqs, a.method, a.out, a.checkpoint, a.csm_config, a.set, a.skip, a.max_steps,
+                      plots=not a.no_plots, progress=not a.no_progress)
+    print(_report(ev, a.out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_main(main))

@@ -1,0 +1,77 @@
+"""python -m gridodom.odometry: a log, bag or data set in, a trajectory out, with or without a reference."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from gridodom.io import save_sequence, write_dataset
+from gridodom.odometry import choose_method, main, read_input
+from tests.synthetic import make_sequence
+
+FAST = ["--set", "matcher.linear_window_m=0.25", "--set", "matcher.angular_window_deg=8", "--set",
+        "matcher.resolution_m=0.04"]
+
+
+def test_a_sequence_without_reference_gives_a_trajectory_and_estimates(tmp_path, capsys):
+    seq = make_sequence(n=12, beams=180, seed=4, name="walk")
+    bare = type(seq)(seq.name, seq.ranges, seq.angles, seq.timestamps, seq.sensor)  # no reference, no odometry
+    save_sequence(tmp_path / "walk.npz", bare)
+    assert main([str(tmp_path / "walk.npz"), "--out", str(tmp_path / "out"), "--no-progress", *FAST]) == 0
+    printed = capsys.readouterr().out
+    assert "method csm:" in printed and "real-time factor" in printed and "against the reference" not in printed
+    tum = np.loadtxt(tmp_path / "out" / "trajectories" / "walk.tum")
+    assert tum.shape == (12, 8) and not (tmp_path / "out" / "trajectories" / "walk.ref.tum").exists()
+    with open(tmp_path / "out" / "estimates" / "walk.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 11 and all(r["ok"] == "1" for r in rows)
+    # the scans really were matched: the chained path ends where the true motion does
+    ref_end = np.linalg.norm(seq.poses[-1, :2] - seq.poses[0, :2])
+    assert np.linalg.norm(tum[-1, 1:3]) == pytest.approx(ref_end, abs=0.05)
+    doc = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert doc["summary"]["steps"] == 11 and doc["summary"]["rms_trans_m"] is None
+
+
+def test_with_a_reference_the_figures_are_printed(tmp_path, capsys):
+    write_dataset(tmp_path / "ds", [(make_sequence(n=10, beams=180, seed=5, name="r"), "test")])
+    assert main([str(tmp_path / "ds"), "--out", str(tmp_path / "out"), "--no-progress", "--no-plots", *FAST]) == 0
+    assert "against the reference: RMS" in capsys.readouterr().out
+
+
+def test_auto_picks_by_odometry_and_scan_interval():
+    seq = make_sequence(n=5, beams=30)
+    assert choose_method([seq], "ckpt.pt") == "hybrid"
+    assert choose_method([seq], None) == ("csm" if np.median(np.diff(seq.timestamps)) <= 0.5 else "csm-wide")
+    sparse = type(seq)(seq.name, seq.ranges, seq.angles, seq.timestamps * 20, seq.sensor)
+    assert choose_method([sparse], None) == "csm-wide"
+    with_odo = type(seq)(seq.name, seq.ranges, seq.angles, seq.timestamps, seq.sensor, seq.poses, seq.poses)
+    assert choose_method([with_odo], None) == "csm-odom"
+
+
+def test_bad_input_is_named(tmp_path):
+    from gridodom.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="no such file"):
+        read_input(tmp_path / "missing.log")
+    (tmp_path / "b.bag").write_bytes(b"")
+    with pytest.raises(ConfigError, match="--scan-topic"):
+        read_input(tmp_path / "b.bag")
+    from gridodom.cli import run_main
+
+    assert run_main(main, [str(tmp_path / "x.npz"), "--out", str(tmp_path / "o")]) == 2
+
+
+@pytest.mark.filterwarnings("ignore:.*scans outside the time range")
+def test_a_ros2_bag_gives_the_same_trajectory_as_its_scans_in_a_data_set(tmp_path):
+    pytest.importorskip("rosbags", reason="the ROS-bag reader is the 'ros' extra")
+    from data_tools.rosbag import read_rosbag
+    from tests.test_rosbag import make_bag
+
+    bag = make_bag(tmp_path, "sqlite3")  # 6 scans, 4 of them inside the poses' time range
+    write_dataset(tmp_path / "ds", [(read_rosbag(bag, "/scan", "/odom"), "test")])
+    args = ["--no-progress", "--no-plots", "--method", "csm", *FAST]
+    assert main([str(bag), "--scan-topic", "/scan", "--pose-topic", "/odom", "--out", str(tmp_path / "a"), *args]) == 0
+    assert main([str(tmp_path / "ds"), "--out", str(tmp_path / "b"), *args]) == 0
+    (a,), (b,) = (list((tmp_path / k / "trajectories").glob("*[!f].tum")) for k in "ab")
+    assert a.read_text() == b.read_text() and len(a.read_text().splitlines()) == 4
