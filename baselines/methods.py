@@ -10,7 +10,7 @@ from __future__ import annotations
 from baselines.csm.config import CSMConfig
 from gridodom.config import load_config
 
-__all__ = ["csm", "karto"]
+__all__ = ["csm", "karto", "csm_fused", "small_gicp", "kiss_icp"]
 
 
 def _config(config: str, overrides) -> CSMConfig:
@@ -37,3 +37,25 @@ def karto(config: str = "configs/csm.yaml", overrides=(), name: str = ""):
     if name:
         est.name = name
     return est
+
+
+def csm_fused(config: str = "configs/csm.yaml", overrides=(), name: str = "", noise: dict | None = None):
+    """The CSM fused with the wheel odometry by their covariances (``baselines.fusion``)."""
+    from baselines.fusion import FusedOdometry, OdometryNoise
+
+    inner = csm(config, overrides, name=f"{name or 'csm'}-inner")
+    return FusedOdometry(inner, OdometryNoise(**(noise or {})), name=name)
+
+
+def small_gicp(name: str = "", **options):
+    """The small_gicp peer (extra ``peers``) with ``SmallGICPConfig`` options."""
+    from baselines.peers.icp import SmallGICPConfig, SmallGICPOdometry
+
+    return SmallGICPOdometry(SmallGICPConfig(**options), name=name)
+
+
+def kiss_icp(name: str = "", **options):
+    """The KISS-ICP peer (extra ``peers``) with ``KissICPConfig`` options."""
+    from baselines.peers.icp import KissICPConfig, KissICPOdometry
+
+    return KissICPOdometry(KissICPConfig(**options), name=name)

@@ -135,6 +135,36 @@ methods:
     factory: baselines.methods:karto
     args: {config: configs/csm.yaml, overrides: [karto.use_odometry_prior=true, karto.search_size_m=1.0, karto.coarse_angle_offset_deg=20.0], name: karto-odom}
     benchmarks: [intel, aces]
+  - name: csm-bnb-odom-fused
+    description: "csm-bnb-odom (covariance_beta 0.3, whose covariance stays informative on keyframe logs) fused with the wheel-odometry increment by their covariances (baselines.fusion, default OdometryNoise)"
+    factory: baselines.methods:csm_fused
+    args: {config: configs/csm.yaml, overrides: [matcher.use_odometry_prior=true, matcher.linear_window_m=0.5, matcher.angular_window_deg=20.0, matcher.covariance_beta=0.3], name: csm-bnb-odom-fused}
+    benchmarks: [freiburg-079, intel, aces]
+  - name: small-gicp-icp-odom
+    description: "small_gicp 1.0 point-to-point ICP from the odometry increment, 0.1 m downsampling, 0.25 m correspondences, 1 thread (the best of 22 settings on intel; GICP on points stacked at z = -0.5/0/0.5 m did worse there)"
+    factory: baselines.methods:small_gicp
+    args: {name: small-gicp-icp-odom, registration_type: ICP, downsampling_resolution_m: 0.1, max_correspondence_distance_m: 0.25, use_odometry_prior: true}
+    benchmarks: [freiburg-079, intel, aces]
+  - name: small-gicp-gicp-odom
+    description: "small_gicp 1.0 GICP on the scan stacked at z = -0.5/0/0.5 m, from the odometry increment, 0.05 m downsampling, 0.5 m correspondences, 1 thread (the best GICP setting on intel)"
+    factory: baselines.methods:small_gicp
+    args: {name: small-gicp-gicp-odom, registration_type: GICP, downsampling_resolution_m: 0.05, max_correspondence_distance_m: 0.5, use_odometry_prior: true}
+    benchmarks: [freiburg-079, intel, aces]
+  - name: small-gicp-icp
+    description: "small_gicp point-to-point ICP as small-gicp-icp-odom but started from zero motion (no wheel odometry)"
+    factory: baselines.methods:small_gicp
+    args: {name: small-gicp-icp, registration_type: ICP, downsampling_resolution_m: 0.1, max_correspondence_distance_m: 0.25}
+    benchmarks: [freiburg-079, intel, aces]
+  - name: kiss-icp
+    description: "KISS-ICP 1.3 (scan to local map, points at z = 0) with its own constant-velocity prediction, 0.25 m voxels, 1 thread"
+    factory: baselines.methods:kiss_icp
+    args: {name: kiss-icp, voxel_size_m: 0.25}
+    benchmarks: [freiburg-079, intel, aces]
+  - name: kiss-icp-odom
+    description: "KISS-ICP 1.3 as kiss-icp with the odometry increment as its prediction (0.25 m voxels: the best of 0.1-1.0 m on intel)"
+    factory: baselines.methods:kiss_icp
+    args: {name: kiss-icp-odom, voxel_size_m: 0.25, use_odometry_prior: true}
+    benchmarks: [freiburg-079, intel, aces]
   - name: zero-motion
     factory: baselines.simple:ZeroMotion
   - name: raw-odometry
