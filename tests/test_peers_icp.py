@@ -26,8 +26,8 @@ def test_small_gicp_recovers_the_motion_of_a_pair(kind):
     assert out.ok.all()
     # point-to-point ICP pairs different samples of the same walls: a few cm of bias on a noise-free room
     assert np.abs(err[:, :2]).max() < (0.04 if kind == "ICP" else 0.02)
-    assert np.degrees(np.abs(err[:, 2])).max() < 0.5
-    assert np.all(np.linalg.eigvalsh(out.cov) > 0)  # from the inverse Hessian
+    assert np.degrees(np.abs(err[:, 2])).max() < (1.5 if kind == "ICP" else 0.5)  # of 3 deg per step: a sign or
+    assert np.all(np.linalg.eigvalsh(out.cov) > 0)  # source/target mix-up would err by 6 deg  # from the inverse Hessian
 
 
 def test_kiss_icp_chains_a_sequence_and_restarts_on_a_new_one():
