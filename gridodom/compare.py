@@ -107,6 +107,7 @@ class CompareConfig:
     quick_benchmarks: list[str] = field(default_factory=list)  # --quick: only these (empty: all)
     plots: bool = True
     overlay_methods: list[str] = field(default_factory=list)  # methods drawn in the trajectory overlays (empty: all)
+    readme_benchmarks: list[str] = field(default_factory=lambda: ["sim", "freiburg-079"])  # in README's headline
 
 
 TABLE_COLUMNS = (
@@ -437,6 +438,29 @@ def headline_markdown(results: dict[str, list[dict]], benches: list[BenchmarkSpe
     return "".join(parts)
 
 
+README_START, README_END = "<!-- headline:start -->", "<!-- headline:end -->"
+
+
+def update_readme(path, results: dict[str, list[dict]], benches: list[BenchmarkSpec], provenance: str,
+                  methods: list[MethodSpec], names: list[str]) -> bool:
+    """Replace the block between the headline markers of the README at ``path`` with the headline tables of
+    the benchmarks ``names``; False (nothing written) when the file has no such block."""
+    path = Path(path)
+    text = path.read_text() if path.is_file() else ""
+    if README_START not in text or README_END not in text:
+        return False
+    parts = [provenance, "\n"]
+    for b in benches:
+        if b.name in names and b.name in results:
+            parts.append(f"\n### {b.name}\n\n{b.description}\n\n")
+            parts.append(table_markdown(results[b.name], HEADLINE_COLUMNS))
+            parts.append(method_notes(results[b.name], {m.name: m for m in methods}))
+    head, rest = text.split(README_START, 1)
+    tail = rest.split(README_END, 1)[1]
+    atomic_write_text(path, head + README_START + "\n" + "".join(parts) + README_END + tail)
+    return True
+
+
 def _mean_step_m(sequences, skip: int, max_steps) -> float:
     lens = []
     for s in sequences:
@@ -448,7 +472,7 @@ def _mean_step_m(sequences, skip: int, max_steps) -> float:
 
 
 def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, command: str = "",
-            config_path: str = "", log=print) -> dict:
+            config_path: str = "", log=print, readme=None) -> dict:
     """Run the comparison; returns {benchmark: rows}. Writes tables and plots into ``cfg.out``."""
     out = Path(cfg.out)
     runs = Path(cfg.runs)
@@ -604,6 +628,11 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
         atomic_write_text(out / "headline.md", headline_markdown(results, benches, provenance, cfg.methods))
         index.insert(2, "- [headline](headline.md): per-step error, 10 m segment drift, end error and speed of "
                         "every method on every benchmark\n")
+        if readme is not None and not quick:
+            if update_readme(readme, results, benches, provenance, cfg.methods, cfg.readme_benchmarks):
+                log(f"wrote the headline tables into {readme}")
+            else:
+                log(f"{readme}: no {README_START} ... {README_END} block, not updated")
     if reused:
         index.append(f"\n{len(reused)} evaluation(s) reused from the saved estimates of an earlier run with the "
                      f"same configs, data and code: {', '.join(reused)}.\n")
@@ -661,6 +690,8 @@ def main(argv=None) -> int:
     p.add_argument("--out", default=None, help="tables and plots folder (default: config's out)")
     p.add_argument("--quick", action="store_true", help="few steps per sequence: a smoke run in minutes")
     p.add_argument("--no-train", action="store_true", help="do not train missing checkpoints; mark them absent")
+    p.add_argument("--readme", default=None, metavar="README.md",
+                   help="also write the headline tables between the headline markers of this file")
     p.add_argument("--redraw", action="store_true",
                    help="only redraw the trajectory overlays from the saved runs (e.g. after changing overlay_methods)")
     a = p.parse_args(argv)
@@ -676,7 +707,7 @@ def main(argv=None) -> int:
     with graceful_stop("raise"):
         try:
             res = compare(cfg, quick=a.quick, allow_train=not a.no_train, command=command.strip(),
-                          config_path=a.config)
+                          config_path=a.config, readme=a.readme)
         except Interrupted as e:
             e.message = (f"the evaluations finished so far are saved under {cfg.runs}; run the same command "
                          "again and it reuses them")

@@ -190,3 +190,17 @@ def test_a_second_run_reuses_saved_evaluations_only_under_the_same_key(tmp_path)
     changed, reused = run(cfg(2))
     assert reused == []  # a: its estimates are unreadable; b: another seed
     assert changed["a"] == first["a"] and changed["b"] != first["b"]
+
+
+def test_the_readme_headline_block_is_written_by_the_comparison(tmp_path):
+    write_dataset(tmp_path / "ds", [(make_sequence(10, beams=90, seed=1, name="r"), "test")])
+    readme = tmp_path / "README.md"
+    readme.write_text("# x\n\nbefore\n<!-- headline:start -->\nold figures\n<!-- headline:end -->\nafter\n")
+    cfg = from_dict(CompareConfig, {
+        "out": str(tmp_path / "results"), "runs": str(tmp_path / "runs"), "plots": False,
+        "readme_benchmarks": ["b"], "benchmarks": [{"name": "b", "data": str(tmp_path / "ds"), "description": "d"}],
+        "methods": [{"name": "zero-motion", "factory": "baselines.simple:ZeroMotion"}]})
+    compare(cfg, allow_train=False, log=lambda *a: None, readme=readme)
+    text = readme.read_text()
+    assert "old figures" not in text and "### b" in text and "| zero-motion |" in text
+    assert text.startswith("# x\n\nbefore\n<!-- headline:start -->") and text.endswith("<!-- headline:end -->\nafter\n")
