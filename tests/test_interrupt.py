@@ -25,15 +25,6 @@ TINY = REPO / "configs" / "tiny.yaml"
 EPOCHS = 30  # ~0.15 s each here: long enough for a signal to land mid-run
 
 
-@pytest.fixture(scope="module")
-def tiny_data(tmp_path_factory):
-    root = tmp_path_factory.mktemp("data") / "tiny"
-    splits = ["train"] * 4 + ["val", "test"]
-    write_dataset(root, [(make_sequence(n=30, beams=180, seed=k, name=f"room{k}", noise_m=0.005), s)
-                         for k, s in enumerate(splits)])
-    return root
-
-
 def _overrides(data, out):
     return [f"data.root={data}", f"train.out_dir={out}", "train.eval_test=false", f"train.epochs={EPOCHS}"]
 

@@ -15,21 +15,10 @@ import yaml
 from gridodom.checkpoint import load_checkpoint, save_checkpoint
 from gridodom.config import load_config
 from gridodom.errors import CheckpointError, ConfigError, DataFormatError
-from gridodom.io import write_dataset
 from gridodom.train import TrainConfig, TrainRoot, lr_at, resolve_config, train
-from tests.synthetic import make_sequence
 
 REPO = Path(__file__).resolve().parents[1]
 TINY = REPO / "configs" / "tiny.yaml"
-
-
-@pytest.fixture(scope="module")
-def tiny_data(tmp_path_factory):
-    root = tmp_path_factory.mktemp("data") / "tiny"
-    splits = ["train"] * 4 + ["val", "test"]
-    write_dataset(root, [(make_sequence(n=30, beams=180, seed=k, name=f"room{k}", noise_m=0.005), s)
-                         for k, s in enumerate(splits)])
-    return root
 
 
 def tiny_cfg(data, out, *extra) -> TrainRoot:
