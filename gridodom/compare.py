@@ -311,6 +311,52 @@ def plot_bars(path: Path, rows: list[dict], title: str) -> None:
     atomic_write_bytes(path, _png(fig))
 
 
+def pareto_front(points: list[tuple[float, float]]) -> list[int]:
+    """Indices of the points (cost, error) that no other point beats on both, by increasing cost."""
+    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
+    front, best = [], float("inf")
+    for i in order:
+        if points[i][1] < best:
+            front.append(i)
+            best = points[i][1]
+    return front
+
+
+def plot_drift_vs_time(path: Path, rows: list[dict], title: str) -> bool:
+    """10 m segment drift (% of distance) against wall time per pair (log), one point per method, with the
+    Pareto front; False when fewer than two methods have both figures."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pts = [(r["method"], r.get("ms_per_pair"), r.get("seg10_trans_pct")) for r in rows if not r.get("absent")]
+    pts = [(n, t, d) for n, t, d in pts if t is not None and d is not None and math.isfinite(t) and math.isfinite(d)
+           and t > 0]
+    if len(pts) < 2:
+        return False
+    front = pareto_front([(t, d) for _, t, d in pts])
+    fig, ax = plt.subplots(figsize=(8, 5.5), dpi=110)
+    for k, (n, t, d) in enumerate(pts):
+        on = k in front
+        ax.plot(t, d, "o", ms=7 if on else 5, color=f"C{k % 10}", mec="k" if on else "none")
+        ax.annotate(n, (t, d), textcoords="offset points", xytext=(5, 4), fontsize=7,
+                    fontweight="bold" if on else "normal")
+    fx = [pts[i][1] for i in front]
+    fy = [pts[i][2] for i in front]
+    ax.step(fx, fy, where="post", color="0.3", lw=1.0, ls="--", label="Pareto front (nothing is faster and drifts less)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("wall time per pair [ms] (log)")
+    ax.set_ylabel("10 m segment drift [% of distance] (log)")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, which="both", lw=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    fig.tight_layout()
+    atomic_write_bytes(path, _png(fig))
+    return True
+
+
 def plot_skip_study(path: Path, study: dict[str, dict[str, list[tuple[float, dict]]]]) -> None:
     """Per benchmark: per-step RMS (m, deg) against mean step length, one line per method."""
     import matplotlib
@@ -575,6 +621,9 @@ def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, c
                               + table2_markdown(per_seq, shown))
         if cfg.plots:
             plot_bars(out / f"{b.name}-bars.png", rows, f"{b.name}: per-step error and speed")
+            if plot_drift_vs_time(out / f"{b.name}-drift-vs-time.png", rows,
+                                  f"{b.name}: drift against time per pair, one point per method"):
+                index.append(f"  - [{b.name}: drift against time per pair]({b.name}-drift-vs-time.png)\n")
             for s in seqs:
                 if s.name in trajs:
                     idx = select_indices(len(s), b.skip, max_steps)

@@ -204,3 +204,11 @@ def test_the_readme_headline_block_is_written_by_the_comparison(tmp_path):
     text = readme.read_text()
     assert "old figures" not in text and "### b" in text and "| zero-motion |" in text
     assert text.startswith("# x\n\nbefore\n<!-- headline:start -->") and text.endswith("<!-- headline:end -->\nafter\n")
+
+
+def test_pareto_front_by_hand():
+    from gridodom.compare import pareto_front
+
+    # (ms, drift): b is beaten by a on both; d is the fastest; c drifts least
+    pts = [(10.0, 2.0), (20.0, 3.0), (100.0, 1.0), (1.0, 9.0)]
+    assert pareto_front(pts) == [3, 0, 2]
