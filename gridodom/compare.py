@@ -143,9 +143,18 @@ def resolve_factory(spec: str):
 def _python_m(args: list[str], log) -> None:
     cmd = [sys.executable, "-m", *args]
     log("running: " + " ".join(cmd))
-    res = subprocess.run(cmd)
-    if res.returncode != 0:
-        raise GridodomError(f"command failed with exit code {res.returncode}: {' '.join(cmd)}")
+    child = subprocess.Popen(cmd)
+    try:
+        code = child.wait()
+    except Interrupted as e:  # pass the stop on, so that a training run writes its checkpoint before it ends
+        child.send_signal(e.signum)
+        try:
+            child.wait(timeout=300)
+        except subprocess.TimeoutExpired:
+            child.kill()
+        raise
+    if code != 0:
+        raise GridodomError(f"command failed with exit code {code}: {' '.join(cmd)}")
 
 
 def ensure_data(b: BenchmarkSpec, log=print) -> Path:
