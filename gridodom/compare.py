@@ -30,6 +30,7 @@ import functools
 import importlib
 import io
 import math
+import signal
 import subprocess
 import sys
 import time
@@ -147,7 +148,8 @@ def _python_m(args: list[str], log) -> None:
     try:
         code = child.wait()
     except Interrupted as e:  # pass the stop on, so that a training run writes its checkpoint before it ends
-        child.send_signal(e.signum)
+        if e.signum == signal.SIGTERM:  # Ctrl-C's SIGINT reaches the child itself (same process group)
+            child.send_signal(signal.SIGTERM)
         try:
             child.wait(timeout=300)
         except subprocess.TimeoutExpired:
