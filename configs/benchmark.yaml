@@ -7,7 +7,7 @@ quick_benchmarks: [sim, freiburg-079]
 # the methods drawn in the trajectory overlays (all of them is unreadable); redraw after a change with
 # python -m gridodom.compare --redraw
 readme_benchmarks: [sim, freiburg-079, intel, aces]  # the README's headline tables
-overlay_methods: [gridnet, gridnet-ft, hybrid, hybrid-ft, csm-bnb, csm-bnb-wide, csm-bnb-odom, karto, karto-wide, karto-odom]
+overlay_methods: [gridnet, gridnet-ft, hybrid, hybrid-ft, csm-bnb, csm-bnb-wide, csm-bnb-odom, csm-bnb-odom-fused, karto, karto-odom, small-gicp-icp-odom, kiss-icp-odom]
 benchmarks:
   - name: sim
     description: "default simulated test split (worlds never seen in training), RPLidar-A2-like, 10 Hz"

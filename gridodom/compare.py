@@ -362,7 +362,7 @@ def plot_drift_vs_time(path: Path, rows: list[dict], title: str) -> bool:
     ax.set_ylabel("10 m segment drift [% of distance] (log)")
     ax.set_title(title, fontsize=10)
     ax.grid(True, which="both", lw=0.3)
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="lower left")
     fig.tight_layout()
     atomic_write_bytes(path, _png(fig))
     return True
@@ -740,6 +740,12 @@ def redraw_overlays(cfg: CompareConfig, log=print) -> int:
                              f"{b.name} / {s.name}: all methods")
                 n += 1
     log(f"redrew {n} trajectory overlays into {out / 'trajectories'}")
+    summary = out / "summary.json"
+    if summary.is_file():  # drift against time, from the rows the last full run wrote
+        for name, rows in json.loads(summary.read_text())["benchmarks"].items():
+            plot_drift_vs_time(out / f"{name}-drift-vs-time.png", rows,
+                               f"{name}: drift against time per pair, one point per method")
+        log(f"redrew the drift-against-time plots from {summary}")
     return n
 
 
@@ -753,7 +759,7 @@ def main(argv=None) -> int:
     p.add_argument("--readme", default=None, metavar="README.md",
                    help="also write the headline tables between the headline markers of this file")
     p.add_argument("--redraw", action="store_true",
-                   help="only redraw the trajectory overlays from the saved runs (e.g. after changing overlay_methods)")
+                   help="only redraw the trajectory overlays and drift plots from the saved runs and summary.json")
     a = p.parse_args(argv)
     cfg = load_config(CompareConfig, a.config, a.set)
     if a.out:
