@@ -402,6 +402,107 @@ methods:
   description: the Karto peer with its +-0.5 m / +-20 deg search centred on the odometry
     increment
   max_steps: null
+- name: csm-bnb-odom-fused
+  factory: baselines.methods:csm_fused
+  args:
+    config: configs/csm.yaml
+    overrides:
+    - matcher.use_odometry_prior=true
+    - matcher.linear_window_m=0.5
+    - matcher.angular_window_deg=20.0
+    - matcher.covariance_beta=0.3
+    name: csm-bnb-odom-fused
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - freiburg-079
+  - intel
+  - aces
+  description: csm-bnb-odom (covariance_beta 0.3, whose covariance stays informative
+    on keyframe logs) fused with the wheel-odometry increment by their covariances
+    (baselines.fusion, default OdometryNoise)
+  max_steps: null
+- name: small-gicp-icp-odom
+  factory: baselines.methods:small_gicp
+  args:
+    name: small-gicp-icp-odom
+    registration_type: ICP
+    downsampling_resolution_m: 0.1
+    max_correspondence_distance_m: 0.25
+    use_odometry_prior: true
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - freiburg-079
+  - intel
+  - aces
+  description: small_gicp 1.0 point-to-point ICP from the odometry increment, 0.1
+    m downsampling, 0.25 m correspondences, 1 thread (the best of 22 settings on intel;
+    GICP on points stacked at z = -0.5/0/0.5 m did worse there)
+  max_steps: null
+- name: small-gicp-gicp-odom
+  factory: baselines.methods:small_gicp
+  args:
+    name: small-gicp-gicp-odom
+    registration_type: GICP
+    downsampling_resolution_m: 0.05
+    max_correspondence_distance_m: 0.5
+    use_odometry_prior: true
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - freiburg-079
+  - intel
+  - aces
+  description: small_gicp 1.0 GICP on the scan stacked at z = -0.5/0/0.5 m, from the
+    odometry increment, 0.05 m downsampling, 0.5 m correspondences, 1 thread (the
+    best GICP setting on intel)
+  max_steps: null
+- name: small-gicp-icp
+  factory: baselines.methods:small_gicp
+  args:
+    name: small-gicp-icp
+    registration_type: ICP
+    downsampling_resolution_m: 0.1
+    max_correspondence_distance_m: 0.25
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - freiburg-079
+  - intel
+  - aces
+  description: small_gicp point-to-point ICP as small-gicp-icp-odom but started from
+    zero motion (no wheel odometry)
+  max_steps: null
+- name: kiss-icp
+  factory: baselines.methods:kiss_icp
+  args:
+    name: kiss-icp
+    voxel_size_m: 0.25
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - freiburg-079
+  - intel
+  - aces
+  description: KISS-ICP 1.3 (scan to local map, points at z = 0) with its own constant-velocity
+    prediction, 0.25 m voxels, 1 thread
+  max_steps: null
+- name: kiss-icp-odom
+  factory: baselines.methods:kiss_icp
+  args:
+    name: kiss-icp-odom
+    voxel_size_m: 0.25
+    use_odometry_prior: true
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - freiburg-079
+  - intel
+  - aces
+  description: 'KISS-ICP 1.3 as kiss-icp with the odometry increment as its prediction
+    (0.25 m voxels: the best of 0.1-1.0 m on intel)'
+  max_steps: null
 - name: zero-motion
   factory: baselines.simple:ZeroMotion
   args: {}
@@ -450,3 +551,8 @@ overlay_methods:
 - karto
 - karto-wide
 - karto-odom
+readme_benchmarks:
+- sim
+- freiburg-079
+- intel
+- aces
