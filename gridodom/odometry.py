@@ -135,9 +135,11 @@ def _report(ev, out: Path) -> str:
         duration = float(res.timestamps[-1] - res.timestamps[0])
         rate = f", real-time factor {duration / res.seconds:.1f}x the log's rate" if duration > 0 and res.seconds > 0 else ""
         lines.append(f"  {res.name}: {res.steps} steps, {1000 * res.seconds / max(res.steps, 1):.2f} ms per scan"
-                     f"{rate}, {int(res.flagged.sum())} failed; trajectory {out / 'trajectories' / (res.name + '.tum')}")
+                     f"{rate}, {int(res.flagged.sum())} flagged as failed by the method; trajectory "
+                     f"{out / 'trajectories' / (res.name + '.tum')}")
         if res.ref_poses is not None:
-            lines.append(f"    against the reference: RMS {format_value(row['rms_trans_m'], 'rms_trans_m')} m / "
+            lines.append(f"    against the reference: {format_value(row['fail_rate'], 'fail_rate')} of the steps "
+                         f"off by > 0.2 m or 5 deg, RMS {format_value(row['rms_trans_m'], 'rms_trans_m')} m / "
                          f"{format_value(row['rms_rot_deg'])} deg per step, 10 m segments "
                          f"{format_value(row['seg10_trans_pct'])} % / {format_value(row['seg10_rot_deg_per_m'])} deg/m, "
                          f"end {format_value(row['end_trans_m'], 'end_trans_m')} m")

@@ -36,7 +36,8 @@ def test_a_sequence_without_reference_gives_a_trajectory_and_estimates(tmp_path,
 def test_with_a_reference_the_figures_are_printed(tmp_path, capsys):
     write_dataset(tmp_path / "ds", [(make_sequence(n=10, beams=180, seed=5, name="r"), "test")])
     assert main([str(tmp_path / "ds"), "--out", str(tmp_path / "out"), "--no-progress", "--no-plots", *FAST]) == 0
-    assert "against the reference: RMS" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "against the reference: 0.0 % of the steps off" in out and "RMS 0.0" in out
 
 
 def test_auto_picks_by_odometry_and_scan_interval():
