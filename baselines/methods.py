@@ -10,7 +10,7 @@ from __future__ import annotations
 from baselines.csm.config import CSMConfig
 from gridodom.config import load_config
 
-__all__ = ["csm", "karto", "csm_fused", "small_gicp", "kiss_icp"]
+__all__ = ["csm", "karto", "csm_fused", "csm_coarse_to_fine", "small_gicp", "kiss_icp"]
 
 
 def _config(config: str, overrides) -> CSMConfig:
@@ -59,3 +59,12 @@ def kiss_icp(name: str = "", **options):
     from baselines.peers.icp import KissICPConfig, KissICPOdometry
 
     return KissICPOdometry(KissICPConfig(**options), name=name)
+
+
+def csm_coarse_to_fine(config: str = "configs/csm.yaml", coarse_overrides=(), fine_overrides=(), name: str = ""):
+    """``CoarseToFineCSM``: the matcher of ``config`` with ``coarse_overrides`` (e.g. a wide window and a larger
+    ``sigma_m``) centring it with ``fine_overrides`` (e.g. a small window)."""
+    from baselines.csm.odometry import CoarseToFineCSM
+
+    return CoarseToFineCSM(_config(config, coarse_overrides).matcher, _config(config, fine_overrides).matcher,
+                           name=name or "csm-coarse-to-fine")

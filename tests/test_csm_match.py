@@ -190,3 +190,20 @@ def test_odometry_prior_is_used_only_when_asked(seq):
     assert CSMOdometry(FAST).initial_guess(s2, 0, 1) is None
     g = CSMOdometry(dataclasses.replace(FAST, use_odometry_prior=True)).initial_guess(s2, 0, 1)
     np.testing.assert_allclose(g, se2.relative(odo[0], odo[1]))
+
+
+def test_coarse_to_fine_finds_a_large_motion_and_refines_it_with_the_fine_match():
+    from baselines.csm import CoarseToFineCSM
+
+    seq = make_sequence(n=3, beams=360, seed=5, step_m=0.6, turn_deg=15.0)  # a keyframe-like step
+    coarse = MatcherConfig(resolution_m=0.03, sigma_m=0.08, linear_window_m=1.0, angular_window_deg=30.0)
+    fine = MatcherConfig(linear_window_m=0.15, angular_window_deg=5.0)
+    est = CoarseToFineCSM(coarse, fine)
+    out = est.estimate(seq, np.array([0, 1]), np.array([1, 2]))
+    truth = se2.relative(seq.poses[:2], seq.poses[1:])
+    err = se2.relative(truth, out.poses)
+    assert out.ok.all() and np.abs(err[:, :2]).max() < 0.02 and np.degrees(np.abs(err[:, 2])).max() < 0.5
+    rough = CSMOdometry(coarse).estimate(seq, np.array([0]), np.array([1]))
+    again = match(seq.scan(0), seq.scan(1), rough.poses[0], fine)  # the fine match at the coarse pose
+    np.testing.assert_allclose(out.poses[0], again.pose)
+    np.testing.assert_allclose(out.cov[0], again.covariance)

@@ -8,6 +8,6 @@ and benchmarks it.
 
 from baselines.csm.config import CSMConfig, MatcherConfig
 from baselines.csm.matcher import Match, match
-from baselines.csm.odometry import CSMOdometry
+from baselines.csm.odometry import CoarseToFineCSM, CSMOdometry
 
-__all__ = ["CSMConfig", "MatcherConfig", "Match", "match", "CSMOdometry"]
+__all__ = ["CSMConfig", "MatcherConfig", "Match", "match", "CSMOdometry", "CoarseToFineCSM"]

@@ -17,7 +17,7 @@ from gridodom import se2
 from gridodom.evaluation import Estimates
 from gridodom.scan import Sequence
 
-__all__ = ["CSMOdometry"]
+__all__ = ["CSMOdometry", "CoarseToFineCSM"]
 
 
 class CSMOdometry:
@@ -44,4 +44,28 @@ class CSMOdometry:
             m = match(seq.scan(int(i)), seq.scan(int(j)), self.initial_guess(seq, int(i), int(j)), self.config)
             poses[n], cov[n], ok[n] = m.pose, m.covariance, m.ok
             self.last_matches.append(m)
+        return Estimates(poses, cov, ok)
+
+
+class CoarseToFineCSM:
+    """Two matches per pair: ``coarse`` (a wide window on a blurred likelihood field: it finds the basin of a
+    large motion) centres ``fine`` (a small window on the sharp field: it gives the pose and covariance).
+
+    A pair whose fine match fails keeps the coarse one; a failed coarse match is a failed pair.
+    """
+
+    def __init__(self, coarse: MatcherConfig, fine: MatcherConfig, name: str = "csm-coarse-to-fine"):
+        self.coarse = CSMOdometry(coarse)
+        self.fine = fine
+        self.name = name
+
+    def estimate(self, seq: Sequence, prev, cur) -> Estimates:
+        first = self.coarse.estimate(seq, prev, cur)
+        poses, cov, ok = first.poses.copy(), first.cov.copy(), first.ok.copy()
+        for n, (i, j) in enumerate(zip(np.asarray(prev), np.asarray(cur))):
+            if not ok[n]:
+                continue
+            m = match(seq.scan(int(i)), seq.scan(int(j)), first.poses[n], self.fine)
+            if m.ok:
+                poses[n], cov[n] = m.pose, m.covariance
         return Estimates(poses, cov, ok)
