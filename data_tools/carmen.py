@@ -23,10 +23,9 @@ What the reader does, checked on intel, aces and freiburg-079 (corrected):
 - Reference pose: the pose right after the ranges (FLASER ``x y theta``, the
   laser pose of ROBOTLASER1). RAWLASER1 has none: ``poses`` is None.
 - Beam angles of FLASER (180 deg): for an even beam count n, beam i at
-  ``-pi/2 + i * pi / n``. Scans of consecutive reference poses overlap best
-  with that table (median nearest-neighbour distance intel 3.12 cm, aces
-  4.43 cm; against 3.19 / 4.54 for ``-pi/2 + i * pi / (n - 1)``; a sweep of a
-  constant offset has its minimum at 0 within 0.25 deg). For an odd n (a SICK
+  ``-pi/2 + i * pi / n``: scans of consecutive reference poses overlap best
+  with that table, better than with ``-pi/2 + i * pi / (n - 1)`` or a
+  constant offset (measured on intel and aces; figures in the commit log). For an odd n (a SICK
   at 1 or 0.5 deg: 181 or 361 beams) the sweep includes both ends:
   ``-pi/2 + i * pi / (n - 1)``. ROBOTLASER1 / RAWLASER1 carry
   ``start_angle + i * angular_resolution`` themselves.
