@@ -38,8 +38,8 @@ What the reader does, checked on intel, aces and freiburg-079 (corrected):
   ``u_j = inv(P_{j-1}) * ODOM(t_j)`` with the latest ODOM line of the block
   after scan j-1 whose time stamp is at or before t_j; ``odometry`` is the
   chain of those increments started at P_0 and never sees P_j for j > 0.
-  Per-step RMS against the reference: freiburg-079 0.045 m / 1.57 deg, intel
-  0.067 m / 3.5 deg, aces 0.073 m / 2.6 deg. In a log whose ODOM lines do not
+  Its per-step error against the reference was checked on those three logs.
+  In a log whose ODOM lines do not
   restart (a raw log), the ODOM pose at or before each scan is used as it is.
 - No-return value: a range at or above ``max_range_m`` is no return. The
   value is the smallest of: the per-line maximum range (ROBOTLASER1 /
@@ -73,6 +73,7 @@ from pathlib import Path
 
 import numpy as np
 
+from data_tools.inspect import format_table, summarize
 from gridodom import se2
 from gridodom.cli import run_main
 from gridodom.errors import DataFormatError, ValidationError
@@ -822,8 +823,6 @@ def main(argv=None) -> int:
             p.error(f"--cut: expected three comma-separated fractions, got {args.cut!r}")
     ds = import_carmen(args.log, args.out, split=args.split, name=args.name, lenient=args.lenient,
                        laser_type=args.laser_type, max_range_m=args.max_range, cut=cut)
-    from data_tools.inspect import format_table, summarize
-
     rows = []
     for split in SPLITS:
         rows += [summarize(ds.load(n), split) for n in ds.names(split)]

@@ -35,10 +35,12 @@ import argparse
 import re
 import sys
 import warnings
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from data_tools.inspect import format_table, summarize
 from gridodom import se2
 from gridodom.cli import run_main
 from gridodom.errors import DataFormatError, GridodomError, ValidationError
@@ -188,84 +190,24 @@ def read_rosbag(path, scan_topic: str, pose_topic: str | None = None, *,
     stored as ``odometry``. tf_parent / tf_child: the edge read from a tf topic
     (default odom -> base_link, else map -> base_link). sensor_offset:
     (x, y, yaw) of the laser in the pose frame; poses are moved to the laser.
+
+    Steps: read the messages of the wanted topics (``_read_bag``), sort the
+    scans by stamp, interpolate the poses to the scan stamps and drop the scans
+    outside their time range (``_reference_poses``), move the poses to the
+    laser, pad the scans into (M, B) arrays (``_pad_scans``).
     """
-    AnyReader, typestore = _rosbags()
+    rosbags = _rosbags()  # first: without the extra no bag can be read
     path = Path(path)
-    if not path.exists():
-        raise DataFormatError(f"{path}: no such bag file or folder")
-    try:
-        reader = AnyReader([path], default_typestore=typestore)
-        reader.open()
-    except _BAG_ERRORS as e:
-        raise DataFormatError(f"{path}: not a readable ROS bag ({type(e).__name__}: {e})") from e
-    try:
-        topics = {c.topic: c.msgtype for c in reader.connections}
-        wanted = {"scan": scan_topic, "pose": pose_topic, "odom": odom_topic}
-        for role, topic in wanted.items():
-            if topic is None:
-                continue
-            if topic not in topics:
-                raise DataFormatError(f"{path}: {role} topic {topic!r} not in the bag; topics present: "
-                                      f"{_topics_text(topics)}")
-            ok = (SCAN_TYPE,) if role == "scan" else POSE_TYPES
-            if topics[topic] not in ok:
-                raise DataFormatError(f"{path}: {role} topic {topic!r} has type {topics[topic]}, "
-                                      f"expected one of {list(ok)}")
-        conns = [c for c in reader.connections if c.topic in {t for t in wanted.values() if t}]
-        scans: list[tuple] = []  # (stamp, ranges, angles, range_min, range_max, increment)
-        frames: set[str] = set()
-        samples: dict[str, list] = {"pose": [], "odom": []}
-        tf_edges: dict[tuple[str, str], list] = {}
-        for conn, msg in _messages(reader, conns, path):
-            if conn.topic == scan_topic:
-                scans.append(_scan_of(msg, path, len(scans)))
-                frames.add(msg.header.frame_id)
-                continue
-            for role in ("pose", "odom"):
-                if conn.topic != wanted[role]:
-                    continue
-                if conn.msgtype == TF_TYPE:
-                    for tr in msg.transforms:
-                        q = tr.transform.rotation
-                        p = np.array([tr.transform.translation.x, tr.transform.translation.y,
-                                      float(quaternion_to_yaw(q.x, q.y, q.z, q.w))])
-                        key = (_frame(tr.header.frame_id), _frame(tr.child_frame_id))
-                        tf_edges.setdefault((role,) + key, []).append((_stamp(tr.header), p))
-                else:
-                    samples[role].append((_stamp(msg.header), _pose_of(msg, conn.msgtype)))
-    finally:
-        try:
-            reader.close()
-        except _BAG_ERRORS:  # a corrupt bag may fail to close too; the reading error (if any) says more
-            pass
-    if not scans:
+    wanted = {"scan": scan_topic, "pose": pose_topic, "odom": odom_topic}
+    bag = _read_bag(rosbags, path, wanted)
+    if not bag.scans:
         raise DataFormatError(f"{path}: topic {scan_topic!r} holds no messages")
 
     extra: dict = {"format": "rosbag", "source_file": str(path), "scan_topic": scan_topic,
-                   "scan_frames": sorted(frames)}
-    scans.sort(key=lambda s: s[0])
+                   "scan_frames": sorted(bag.frames)}
+    scans = sorted(bag.scans, key=lambda s: s[0])
     t_scan = np.array([s[0] for s in scans])
-    keep = np.ones(len(scans), bool)
-    series = {}
-    for role in ("pose", "odom"):
-        topic = wanted[role]
-        if topic is None:
-            continue
-        if topics[topic] == TF_TYPE:
-            edge = _choose_edge(path, topic, role, tf_edges, tf_parent, tf_child)
-            t, p = _samples_to_arrays(tf_edges[(role,) + edge], f"{path}: {topic} {edge[0]}->{edge[1]}")
-            extra[f"{role}_source"] = {"topic": topic, "type": TF_TYPE, "parent": edge[0], "child": edge[1]}
-        else:
-            t, p = _samples_to_arrays(samples[role], f"{path}: {topic}")
-            extra[f"{role}_source"] = {"topic": topic, "type": topics[topic]}
-        q, inside = interpolate_poses(t_scan, t, p)
-        series[role] = q
-        dropped = int(np.sum(keep & ~inside))
-        extra[f"dropped_outside_{role}_range"] = dropped
-        if dropped:
-            warnings.warn(f"{path}: {dropped} scans outside the time range of {topic} "
-                          f"({t[0]:.3f} .. {t[-1]:.3f} s) dropped", stacklevel=2)
-        keep &= inside
+    series, keep = _reference_poses(path, bag, wanted, t_scan, tf_parent, tf_child, extra)
     if not keep.any():
         raise DataFormatError(f"{path}: no scan of {scan_topic!r} lies inside the time range of the poses")
     idx = np.flatnonzero(keep)
@@ -276,32 +218,138 @@ def read_rosbag(path, scan_topic: str, pose_topic: str | None = None, *,
         poses = None if poses is None else se2.compose(poses, off)
         odometry = None if odometry is None else se2.compose(odometry, off)
         extra["sensor_offset"] = off.tolist()
-    b = max(len(scans[i][1]) for i in idx)
-    ranges = np.full((len(idx), b), np.nan, np.float32)
-    angles = np.full((len(idx), b), np.nan, np.float32)
-    for k, i in enumerate(idx):
-        m = len(scans[i][1])
-        ranges[k, :m] = scans[i][1]
-        angles[k, :m] = scans[i][2]
-    rmin = min(scans[i][3] for i in idx)
-    rmax = max(scans[i][4] for i in idx)
-    fov = float(np.median([min(2 * np.pi, len(scans[i][2]) * abs(scans[i][5])) for i in idx]))
-    dt = np.diff(t_scan[idx])
-    sensor = SensorInfo(
-        name=f"ROS LaserScan {scan_topic}",
-        fov_rad=fov if fov > 0 else 2 * np.pi,
-        min_range_m=max(0.0, rmin),
-        max_range_m=rmax,
-        rate_hz=float(1.0 / np.median(dt)) if dt.size and np.median(dt) > 0 else None,
-        source=f"ROS bag {path.name}, topic {scan_topic}",
-        licence="as stated by the bag's publisher",
-    )
+    kept = [scans[i] for i in idx]
+    ranges, angles = _pad_scans(kept)
     return Sequence(
         name or re.sub(r"[^A-Za-z0-9._-]+", "_", path.stem).lstrip(".") or "rosbag",
-        ranges, angles, t_scan[idx], sensor,
+        ranges, angles, t_scan[idx], _sensor_info(kept, t_scan[idx], scan_topic, path),
         None if poses is None else poses[idx],
         None if odometry is None else odometry[idx],
         extra,
+    )
+
+
+@dataclass
+class _BagMessages:
+    """What ``_read_bag`` takes from a bag."""
+
+    topics: dict[str, str]  # topic -> message type, of every connection in the bag
+    scans: list[tuple] = field(default_factory=list)  # ``_scan_of`` tuples, in bag order
+    frames: set[str] = field(default_factory=set)  # frame ids of the scans
+    samples: dict[str, list] = field(default_factory=lambda: {"pose": [], "odom": []})  # role -> [(stamp, (3,))]
+    tf_edges: dict[tuple, list] = field(default_factory=dict)  # (role, parent, child) -> [(stamp, (3,))]
+
+
+def _read_bag(rosbags, path: Path, wanted: dict) -> _BagMessages:
+    """Open the bag, check the ``wanted`` topics (role -> topic or None), read their messages, close it."""
+    AnyReader, typestore = rosbags
+    if not path.exists():
+        raise DataFormatError(f"{path}: no such bag file or folder")
+    try:
+        reader = AnyReader([path], default_typestore=typestore)
+        reader.open()
+    except _BAG_ERRORS as e:
+        raise DataFormatError(f"{path}: not a readable ROS bag ({type(e).__name__}: {e})") from e
+    try:
+        bag = _BagMessages({c.topic: c.msgtype for c in reader.connections})
+        _check_topics(path, bag.topics, wanted)
+        conns = [c for c in reader.connections if c.topic in {t for t in wanted.values() if t}]
+        for conn, msg in _messages(reader, conns, path):
+            _collect(bag, conn, msg, wanted, path)
+        return bag
+    finally:
+        try:
+            reader.close()
+        except _BAG_ERRORS:  # a corrupt bag may fail to close too; the reading error (if any) says more
+            pass
+
+
+def _check_topics(path: Path, topics: dict[str, str], wanted: dict) -> None:
+    """DataFormatError unless every wanted topic is in the bag with a type its role can read."""
+    for role, topic in wanted.items():
+        if topic is None:
+            continue
+        if topic not in topics:
+            raise DataFormatError(f"{path}: {role} topic {topic!r} not in the bag; topics present: "
+                                  f"{_topics_text(topics)}")
+        ok = (SCAN_TYPE,) if role == "scan" else POSE_TYPES
+        if topics[topic] not in ok:
+            raise DataFormatError(f"{path}: {role} topic {topic!r} has type {topics[topic]}, "
+                                  f"expected one of {list(ok)}")
+
+
+def _collect(bag: _BagMessages, conn, msg, wanted: dict, path: Path) -> None:
+    """File one message into ``bag``: a scan, a pose sample of a role, or the transforms of a tf message."""
+    if conn.topic == wanted["scan"]:
+        bag.scans.append(_scan_of(msg, path, len(bag.scans)))
+        bag.frames.add(msg.header.frame_id)
+        return
+    for role in ("pose", "odom"):
+        if conn.topic != wanted[role]:
+            continue
+        if conn.msgtype == TF_TYPE:
+            for tr in msg.transforms:
+                q = tr.transform.rotation
+                p = np.array([tr.transform.translation.x, tr.transform.translation.y,
+                              float(quaternion_to_yaw(q.x, q.y, q.z, q.w))])
+                key = (_frame(tr.header.frame_id), _frame(tr.child_frame_id))
+                bag.tf_edges.setdefault((role,) + key, []).append((_stamp(tr.header), p))
+        else:
+            bag.samples[role].append((_stamp(msg.header), _pose_of(msg, conn.msgtype)))
+
+
+def _reference_poses(path: Path, bag: _BagMessages, wanted: dict, t_scan: np.ndarray, tf_parent, tf_child,
+                     extra: dict) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Poses (K, 3) of the pose / odom roles at the scan stamps ``t_scan`` (K,), and a (K,) mask of the
+    scans inside the time range of all of them; records each source and the drops in ``extra``."""
+    keep = np.ones(len(t_scan), bool)
+    series = {}
+    for role in ("pose", "odom"):
+        topic = wanted[role]
+        if topic is None:
+            continue
+        if bag.topics[topic] == TF_TYPE:
+            edge = _choose_edge(path, topic, role, bag.tf_edges, tf_parent, tf_child)
+            t, p = _samples_to_arrays(bag.tf_edges[(role,) + edge], f"{path}: {topic} {edge[0]}->{edge[1]}")
+            extra[f"{role}_source"] = {"topic": topic, "type": TF_TYPE, "parent": edge[0], "child": edge[1]}
+        else:
+            t, p = _samples_to_arrays(bag.samples[role], f"{path}: {topic}")
+            extra[f"{role}_source"] = {"topic": topic, "type": bag.topics[topic]}
+        q, inside = interpolate_poses(t_scan, t, p)
+        series[role] = q
+        dropped = int(np.sum(keep & ~inside))
+        extra[f"dropped_outside_{role}_range"] = dropped
+        if dropped:  # stacklevel: the caller of read_rosbag
+            warnings.warn(f"{path}: {dropped} scans outside the time range of {topic} "
+                          f"({t[0]:.3f} .. {t[-1]:.3f} s) dropped", stacklevel=3)
+        keep &= inside
+    return series, keep
+
+
+def _pad_scans(scans: list[tuple]) -> tuple[np.ndarray, np.ndarray]:
+    """Ranges and angles (M, B) float32 of ``_scan_of`` tuples, NaN-padded to the longest scan."""
+    b = max(len(s[1]) for s in scans)
+    ranges = np.full((len(scans), b), np.nan, np.float32)
+    angles = np.full((len(scans), b), np.nan, np.float32)
+    for k, s in enumerate(scans):
+        m = len(s[1])
+        ranges[k, :m] = s[1]
+        angles[k, :m] = s[2]
+    return ranges, angles
+
+
+def _sensor_info(scans: list[tuple], stamps: np.ndarray, scan_topic: str, path: Path) -> SensorInfo:
+    """The sensor of the kept ``_scan_of`` tuples: widest range limits, median field of view and rate."""
+    fov = float(np.median([min(2 * np.pi, len(s[2]) * abs(s[5])) for s in scans]))
+    dt = np.diff(stamps)
+    return SensorInfo(
+        name=f"ROS LaserScan {scan_topic}",
+        fov_rad=fov if fov > 0 else 2 * np.pi,
+        min_range_m=max(0.0, min(s[3] for s in scans)),
+        max_range_m=max(s[4] for s in scans),
+        rate_hz=float(1.0 / np.median(dt)) if dt.size and np.median(dt) > 0 else None,
+        source=f"ROS bag {path.name}, topic {scan_topic}",
+        licence="as stated by the bag's publisher",
     )
 
 
@@ -402,8 +450,6 @@ def main(argv=None) -> int:
     ds = import_rosbag(args.bag, args.out, args.scan_topic, args.pose_topic, split=args.split,
                        odom_topic=args.odom_topic, tf_parent=args.tf_parent, tf_child=args.tf_child,
                        name=args.name, sensor_offset=args.sensor_offset)
-    from data_tools.inspect import format_table, summarize
-
     seq = ds.load(ds.names()[0])
     print(f"wrote {args.out} ({seq.name}, split {args.split})")
     print(format_table([summarize(seq, args.split)]), end="")

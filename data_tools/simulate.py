@@ -18,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+from data_tools.sim import bench as raycast_bench
 from data_tools.sim.config import SimConfig, resolve
 from data_tools.sim.dataset import build_dataset
 from gridodom.cli import run_main
@@ -68,9 +69,7 @@ def main(argv=None) -> int:
     p.add_argument("--bench", action="store_true", help="benchmark the ray caster instead (data_tools.sim.bench)")
     args = p.parse_args(argv)
     if args.bench:
-        from data_tools.sim import bench
-
-        return bench.main([])
+        return raycast_bench.main([])
     if args.out is None:
         p.error("--out is required")
     overrides = list(args.overrides) + ([f"seed={args.seed}"] if args.seed is not None else [])

@@ -7,7 +7,7 @@ Usage::
 Simulates the trajectories of one split of a simulator config (in memory) with
 its sensor profile (by default the RPLidar A2 at 10 Hz) and, as a variant,
 with the profile's rotation rate changed (``--variant-rate-hz``, default 12 Hz:
-fewer samples per turn), bins every scan with ``baselines.binning`` for each
+fewer samples per turn), bins every scan with ``gridodom.binning`` for each
 beta, and writes a Markdown table next to the paper's values with the
 returns per frame that explain the differences.
 """
@@ -21,9 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.binning import binning_stats, num_bins
 from data_tools.sim.config import SimConfig, resolve
 from data_tools.sim.dataset import plan_split, simulate_sequence
+from gridodom.binning import binning_stats, num_bins
 from gridodom.cli import run_main
 from gridodom.config import load_config
 from gridodom.io import atomic_write_text

@@ -27,11 +27,13 @@ import time
 import numpy as np
 import torch
 
+from gridodom.checkpoint import load_checkpoint
 from gridodom.cli import run_main
 from gridodom.encoders import Encoder, GridEncoder
 from gridodom.grid import GridSpec
-from gridodom.models import count_parameters, get_model, model_entry
-from gridodom.odometer import NetworkEstimator, bf16_supported
+from gridodom.io import atomic_write_json
+from gridodom.models import count_parameters, get_model, model_entry, split_output
+from gridodom.odometer import NetworkEstimator, bf16_supported, model_from_checkpoint
 from gridodom.raster import rasterize
 from gridodom.report import machine_info
 from gridodom.threads import set_cpu_threads
@@ -83,8 +85,6 @@ def bench_inference(model, encoder: Encoder, pairs: int = 1024, precision: str =
 
 def bench_training(model, encoder: Encoder, steps: int = 6, batch_size: int = 64, amp: bool = True) -> float:
     """Training pairs per second (rasterize + forward + backward + AdamW step)."""
-    from gridodom.models import split_output
-
     model = model.train()
     if len(encoder.input_shape) == 3:
         model = model.to(memory_format=torch.channels_last)
@@ -115,7 +115,7 @@ def bench_busy_neighbour(idle_steps: int = 40, busy_steps: int = 120, reference_
                          data_root: str = "data/sim-default", log=print) -> dict:
     """Training step times (s) of the default config: idle at 1 thread, then with auto threads while one
     busy single-threaded process runs from step ``idle_steps`` on."""
-    ensure_default_data(data_root, log=log)
+    ensure_default_data(data_root)
     out = tempfile.mkdtemp(prefix="gridodom-bench-")
     base = ["train.progress=false", "train.eval_test=false", f"train.out_dir={out}", f"data.root={data_root}"]
 
@@ -128,7 +128,7 @@ def bench_busy_neighbour(idle_steps: int = 40, busy_steps: int = 120, reference_
                 hog["p"] = subprocess.Popen([sys.executable, "-c", "while True: pass"])
 
         try:
-            train(resolve_config(None, [*base, *overrides]), log=lambda *a: None, stop_after_step=n, on_step=on_step)
+            train(resolve_config(None, [*base, *overrides]), stop_after_step=n, on_step=on_step)
         finally:
             if "p" in hog:
                 hog["p"].kill()
@@ -161,16 +161,11 @@ def main(argv=None) -> int:
             if k != "machine":
                 print(f"  {k:28s} {v:8.3f}")
         if args.json:
-            from gridodom.io import atomic_write_json
-
             atomic_write_json(args.json, res)
         return 0
     if args.threads:
         set_cpu_threads(args.threads)
     if args.checkpoint:
-        from gridodom.checkpoint import load_checkpoint
-        from gridodom.odometer import model_from_checkpoint
-
         model, encoder = model_from_checkpoint(load_checkpoint(args.checkpoint))
         name = load_checkpoint(args.checkpoint)["model"]["name"]
     else:
@@ -194,8 +189,6 @@ def main(argv=None) -> int:
         if k.endswith("_per_s") or "_per_s_" in k:
             print(f"  {k:32s} {v:10.0f}")
     if args.json:
-        from gridodom.io import atomic_write_json
-
         atomic_write_json(args.json, res)
     return 0
 

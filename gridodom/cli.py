@@ -1,4 +1,4 @@
-"""Pieces shared by the command-line modules: common arguments and data loading.
+"""Pieces shared by the command-line modules: common arguments, data loading, console logging.
 
 Command-line modules stay thin: they parse arguments with these helpers and
 call library functions.
@@ -7,6 +7,7 @@ call library functions.
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 from pathlib import Path
 
@@ -15,7 +16,7 @@ from gridodom.interrupt import Interrupted
 from gridodom.io import SPLITS, load_dataset, load_sequence
 from gridodom.scan import Sequence
 
-__all__ = ["add_eval_args", "load_sequences", "run_main"]
+__all__ = ["add_eval_args", "load_sequences", "log_to_console", "run_main"]
 
 
 def add_eval_args(p: argparse.ArgumentParser, default_split: str = "test") -> argparse.ArgumentParser:
@@ -57,6 +58,33 @@ def load_sequences(paths, split: str = "test", names=None) -> list[Sequence]:
             raise GridodomError(f"no sequence named {sorted(missing)} in {list(map(str, paths))}")
         seqs = [s for s in seqs if s.name in set(names)]
     return seqs
+
+
+class _ConsoleHandler(logging.Handler):
+    """Records as plain lines, as ``print`` writes them: INFO on stdout, warnings and errors on stderr.
+
+    The stream is looked up at each record, so that a replaced ``sys.stdout`` (pytest) is followed.
+    """
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            stream = sys.stderr if record.levelno >= logging.WARNING else sys.stdout
+            print(self.format(record), file=stream, flush=True)
+        except Exception:
+            self.handleError(record)
+
+
+def log_to_console(level: int = logging.INFO) -> None:
+    """Show the project's log records from ``level`` up on the console (a command's output).
+
+    The ``gridodom`` loggers, and ``__main__``: the logger of a command run with ``python -m``.
+    """
+    for name in ("gridodom", "__main__"):
+        logger = logging.getLogger(name)
+        if not any(isinstance(h, _ConsoleHandler) for h in logger.handlers):
+            logger.addHandler(_ConsoleHandler())
+        logger.setLevel(level)
+        logger.propagate = False  # printed once, whatever the root logger does
 
 
 def run_main(main, argv=None) -> int:

@@ -19,6 +19,7 @@ from typing import Any, TypeVar
 import yaml
 
 from gridodom.errors import ConfigError
+from gridodom.io import atomic_write_text
 
 __all__ = [
     "find_config", "PACKAGED_CONFIGS", "from_dict", "to_dict", "load_config", "parse_override", "apply_overrides", "save_config"]
@@ -215,6 +216,4 @@ def load_config(cls: type[T], path=None, overrides: list[str] | None = None) -> 
 
 def save_config(path, cfg) -> Path:
     """Write the resolved config as YAML, atomically."""
-    from gridodom.io import atomic_write_text
-
     return atomic_write_text(path, yaml.safe_dump(to_dict(cfg), sort_keys=False))

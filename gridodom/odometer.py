@@ -29,7 +29,13 @@ from gridodom.checkpoint import load_checkpoint
 from gridodom.encoders import Encoder, check_encoder, encoder_from_dict
 from gridodom.errors import CheckpointError, ValidationError
 from gridodom.evaluation import Estimates
-from gridodom.models import get_model, import_plugin, prepare_for_inference, split_output
+from gridodom.models import (
+    LOG_DIAG_RANGE,
+    get_model,
+    import_plugin,
+    prepare_for_inference,
+    split_output,
+)
 from gridodom.scan import Scan, Sequence
 
 __all__ = ["model_from_checkpoint", "bf16_supported", "default_batch_size", "NetworkEstimator", "Odometer", "covariance_from_params",
@@ -71,8 +77,6 @@ def covariance_from_params(params: np.ndarray, poses: np.ndarray, std: np.ndarra
 
     See the module docstring: ``J D (scale L L^T) D J^T``.
     """
-    from gridodom.models import LOG_DIAG_RANGE
-
     p = np.asarray(params, np.float64)
     m = len(p)
     d = np.exp(np.clip(p[:, :3], *LOG_DIAG_RANGE))
@@ -91,9 +95,7 @@ def default_batch_size(device) -> int:
     """Pairs per network call: 64 on a CPU, 256 on a GPU.
 
     On the CPU smaller batches keep each layer's activations closer to the
-    caches: gridnet in bf16 on this project's 2-core Xeon ran 0.34 ms/pair at
-    64 pairs against 0.75 ms/pair at 256 (0.39 at 32, 0.40 at 16),
-    rasterisation included.
+    caches, which makes a pair cheaper (rasterisation included).
     """
     return 256 if torch.device(device).type == "cuda" else 64
 
@@ -101,8 +103,8 @@ def default_batch_size(device) -> int:
 class NetworkEstimator:
     """A trained pose network as a ``gridodom.evaluation.PairEstimator`` (batched).
 
-    ``precision``: "fp32", "bf16" (weights and activations; about twice as fast
-    on CPUs with AMX) or "auto" (bf16 where ``bf16_supported``). ``batch_size``:
+    ``precision``: "fp32", "bf16" (weights and activations; faster on CPUs
+    with AMX) or "auto" (bf16 where ``bf16_supported``). ``batch_size``:
     pairs per network call (None: ``default_batch_size``).
     """
 

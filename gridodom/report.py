@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from gridodom import se2
-from gridodom.evaluation import Evaluation, evaluate
+from gridodom.evaluation import Evaluation, evaluate, select_indices
 from gridodom.interrupt import Interrupted
 from gridodom.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from gridodom.metrics import ROW_KEYS
@@ -141,8 +141,6 @@ def write_evaluation(out, ev: Evaluation, sequences: list[Sequence], config: dic
                      device: str = "cpu", skip: int = 1, max_steps: int | None = None,
                      plots: bool = True, extra: dict | None = None) -> Path:
     """Write the DESIGN.md evaluation files for ``ev`` into folder ``out``."""
-    from gridodom.evaluation import select_indices
-
     out = Path(out)
     traj = out / "trajectories"
     traj.mkdir(parents=True, exist_ok=True)

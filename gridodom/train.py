@@ -1,23 +1,27 @@
 """Train a pose network on scan pairs: ``python -m gridodom.train [--config C] [--set k=v] [--resume RUN]``.
 
-Reads top to bottom (nanoGPT style):
+Reads top to bottom (nanoGPT style); ``train`` runs the steps by name:
 
-1. config: ``TrainRoot`` defaults (= ``configs/gridnet.yaml``), a YAML file,
-   ``--set`` overrides; on ``--resume`` the run's own config (architecture
-   from the checkpoint) plus overrides;
-2. data: the dataset folder's train / val / test splits (the default
-   simulated set is built with ``data_tools.simulate`` when missing);
-3. encoder + model from the registries; targets standardised with training
-   statistics (stored in the checkpoint);
-4. AdamW, linear warm-up then cosine decay, bf16 autocast where supported;
-   batches rasterized on the fly in the main process (numba), seeded from
+1. config (``resolve_config``): ``TrainRoot`` defaults (= ``configs/gridnet.yaml``),
+   a YAML file, ``--set`` overrides; on ``--resume`` the run's own config
+   (architecture from the checkpoint) plus overrides;
+2. data (``_load_data``): the dataset folder's train / val / test splits (the
+   default simulated set is built with ``data_tools.simulate`` when missing);
+3. encoder + model from the registries (``_build_model``); targets
+   standardised with training statistics (stored in the checkpoint);
+4. the loop (``_Trainer``, its state a ``TrainingState``): AdamW, linear
+   warm-up then cosine decay, bf16 autocast where supported; batches
+   rasterized on the fly in the main process (numba), seeded from
    (seed, epoch, step) so that a resumed or distributed run sees the same pairs;
-5. per epoch: validation with the DESIGN.md metrics on consecutive val pairs,
-   covariance calibration (NEES scale, or a constant covariance for models
-   without an uncertainty head), ``metrics.csv``, ``loss_curve.png``, best
-   and last checkpoints (atomic); last also every ``ckpt_every_steps``;
-6. at the end: the best checkpoint evaluated on the test split
+5. per epoch (``_Trainer.end_epoch``): validation with the DESIGN.md metrics
+   on consecutive val pairs, covariance calibration (NEES scale, or a
+   constant covariance for models without an uncertainty head),
+   ``metrics.csv``, ``loss_curve.png``, best and last checkpoints (atomic);
+   last also every ``ckpt_every_steps``;
+6. at the end (``_finish``): the best checkpoint evaluated on the test split
    (``<run>/test/``, the files every evaluation writes) and the drift table printed.
+
+Progress goes to the module's logger; the command shows it on the console.
 
 Multi-GPU / multi-node: launch with ``torchrun``; each rank encodes its share
 of every global batch and DistributedDataParallel averages the gradients
@@ -30,6 +34,7 @@ import argparse
 import csv
 import dataclasses
 import io
+import logging
 import math
 import os
 import sys
@@ -39,11 +44,14 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import torch.distributed as dist
+from torch.nn.parallel import DistributedDataParallel
+from tqdm import tqdm
 
 from data_tools.simulate import simulate
 from gridodom.calibration import fit_scale
 from gridodom.checkpoint import check_same_model, load_checkpoint, save_checkpoint
-from gridodom.cli import run_main
+from gridodom.cli import log_to_console, run_main
 from gridodom.config import (
     apply_overrides,
     find_config,
@@ -58,7 +66,7 @@ from gridodom.evaluate import evaluate_checkpoint
 from gridodom.evaluation import evaluate
 from gridodom.grid import GridSpec
 from gridodom.interrupt import graceful_stop
-from gridodom.io import atomic_write_bytes, atomic_write_text, load_dataset
+from gridodom.io import Dataset, atomic_write_bytes, atomic_write_text, load_dataset
 from gridodom.metrics import CHI2_3DOF_95, nees
 from gridodom.models import (
     count_parameters,
@@ -74,9 +82,13 @@ from gridodom.scan import Sequence
 from gridodom.threads import ThreadTuner, cpu_cores, set_cpu_threads
 
 __all__ = ["GridConfig", "ModelConfig", "DataConfig", "AugmentConfig", "TrainConfig", "TrainRoot",
-           "TrainResult", "train", "ensure_default_data", "lr_at", "main", "DEFAULT_DATA_ROOT"]
+           "TrainResult", "TrainingState", "train", "ensure_default_data", "lr_at", "main", "DEFAULT_DATA_ROOT"]
 
 DEFAULT_DATA_ROOT = "data/sim-default"
+
+log = logging.getLogger(__name__)
+# every torchrun rank runs the same code: only rank 0 reports progress (warnings pass from any rank)
+log.addFilter(lambda r: r.levelno >= logging.WARNING or os.environ.get("RANK", "0") == "0")
 
 
 # ---------------------------------------------------------------------------- config
@@ -190,13 +202,13 @@ def lr_at(step: int, total: int, cfg: TrainConfig) -> float:
     return cfg.min_lr + 0.5 * (cfg.lr - cfg.min_lr) * (1.0 + math.cos(math.pi * t))
 
 
-def ensure_default_data(root, sim_config: str = "", log=print) -> Path:
+def ensure_default_data(root, sim_config: str = "") -> Path:
     """Build the default simulated data set at ``root`` with the simulator if it is missing."""
     root = Path(root)
     if (root / "manifest.json").is_file():
         return root
     sim_cfg = find_config(sim_config or "configs/sim.yaml")
-    log(f"building the default data set {root} from {sim_cfg}")
+    log.info(f"building the default data set {root} from {sim_cfg}")
     simulate(root, sim_cfg)
     if not (root / "manifest.json").is_file():
         raise DataFormatError(f"the simulator ran but wrote no {root / 'manifest.json'}")
@@ -258,8 +270,7 @@ def clip_groups(model: torch.nn.Module, x: torch.Tensor) -> list[list[torch.nn.P
 
     Their gradient norms are clipped apart: one global clip let NLL spikes of
     the uncertainty head shrink the pose gradients now and then, and Adam
-    then overshot when they came back (measured: train L1 0.30 -> 0.54 at
-    lr 5e-4, against a steady fall without the clip or with this split).
+    then overshot when they came back (the training L1 rose again).
     Found with one backward pass of the pose outputs for a random input in
     eval mode (no BatchNorm statistics or global random state are touched):
     parameters whose gradient is exactly zero belong to the rest.
@@ -367,16 +378,109 @@ def plot_curves(path: Path, log_rows: list[dict], history: list[dict]) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-# ---------------------------------------------------------------------------- training
+# ---------------------------------------------------------------------------- training state
 
 
-def train(cfg: TrainRoot, resume=None, log=print, stop_after_step: int | None = None,
-          on_step=None) -> TrainResult:
-    """Train per ``cfg`` (or continue the run whose checkpoint/folder is ``resume``).
+@dataclass
+class TrainingState:
+    """What the loop carries from step to step: all that a checkpoint needs to continue the run exactly.
 
-    ``on_step(step, seconds)``, if given, is called after every optimiser step with its wall time.
+    ``to_dict`` / ``from_dict`` are the checkpoint's ``train`` part, with the
+    keys checkpoints have always had; the calibration lives at the
+    checkpoint's top level, where every checkpoint (stripped ones too) has it.
     """
-    # -- distributed setup (torchrun sets these) ----------------------------------------------
+
+    optimizer: torch.optim.Optimizer  # AdamW: its moments are part of the state
+    step: int = 0  # optimiser steps done
+    epoch: int = 0  # epochs done
+    step_in_epoch: int = 0  # the next step of the current epoch
+    best_score: float = math.inf  # lowest validation score so far (picks best.pt)
+    history: list[dict] = field(default_factory=list)  # one row per epoch (metrics.csv)
+    log_rows: list[dict] = field(default_factory=list)  # training loss per log window (train_log.csv)
+    window_loss: float = 0.0  # training loss summed over the open log window ...
+    window_l1: float = 0.0  # ... L1 (standardised units) likewise ...
+    window_steps: int = 0  # ... over this many steps
+    calibration: dict = field(default_factory=lambda: {"cov_scale": 1.0, "cov_const": None})  # of best.pt
+
+    def record_loss(self, loss: float, l1: float, lr: float, every: int) -> None:
+        """Add a step's loss to the open window; after ``every`` steps it becomes a row of ``log_rows``."""
+        self.window_loss += loss
+        self.window_l1 += l1
+        self.window_steps += 1
+        if self.window_steps >= every:
+            self.log_rows.append({"step": self.step, "epoch": self.epoch, "lr": lr,
+                                  "loss": self.window_loss / self.window_steps,
+                                  "l1": self.window_l1 / self.window_steps})
+            self.window_loss, self.window_l1, self.window_steps = 0.0, 0.0, 0
+
+    def to_dict(self) -> dict:
+        """The checkpoint's ``train`` part, torch's global RNG state included."""
+        return {"optimizer": self.optimizer.state_dict(), "step": self.step, "epoch": self.epoch,
+                "step_in_epoch": self.step_in_epoch, "rng_torch": torch.get_rng_state(),
+                "best_score": self.best_score, "history": self.history, "log": self.log_rows,
+                "log_acc": [self.window_loss, self.window_l1, self.window_steps]}
+
+    @classmethod
+    def from_dict(cls, d: dict, optimizer: torch.optim.Optimizer, calibration: dict) -> TrainingState:
+        """The state of a checkpoint's ``train`` part ``d``; loads ``optimizer`` and restores torch's RNG.
+
+        ``calibration``: the checkpoint's top-level ``calibration``.
+        """
+        optimizer.load_state_dict(d["optimizer"])
+        torch.set_rng_state(d["rng_torch"])
+        loss, l1, n = d["log_acc"]
+        return cls(optimizer, step=int(d["step"]), epoch=int(d["epoch"]), step_in_epoch=int(d["step_in_epoch"]),
+                   best_score=float(d["best_score"]), history=list(d["history"]), log_rows=list(d["log"]),
+                   window_loss=float(loss), window_l1=float(l1), window_steps=int(n),
+                   calibration=dict(calibration))
+
+
+# ---------------------------------------------------------------------------- setup
+
+
+@dataclass
+class _Runtime:
+    """Where this process trains: its rank of ``world`` (torchrun sets them), device, autocast, threads."""
+
+    world: int
+    rank: int
+    local_rank: int
+    device: str
+    amp: bool  # bf16 autocast
+    tuner: ThreadTuner | None  # re-measures the CPU thread count (train.threads = 0 on a CPU)
+
+    @property
+    def main(self) -> bool:
+        return self.rank == 0
+
+    @property
+    def dev_type(self) -> str:
+        return "cuda" if self.device.startswith("cuda") else "cpu"
+
+
+@dataclass
+class _TrainData:
+    dataset: Dataset
+    train_seqs: list[Sequence]
+    val_seqs: list[Sequence]
+    pairs: PairSet  # training pairs
+    augment: Augment
+
+
+@dataclass
+class _ModelBundle:
+    """The model with what goes into its checkpoint: encoder, model record, target scaling."""
+
+    model: torch.nn.Module
+    encoder: Encoder
+    record: dict  # the checkpoint's "model" entry
+    mean: np.ndarray  # (3,) target standardisation: (dx m, dy m, dtheta rad)
+    std: np.ndarray  # (3,)
+    n_params: int
+
+
+def _setup_runtime(cfg: TrainRoot) -> _Runtime:
+    """Rank, device and threads of this process; joins the process group under torchrun."""
     world = int(os.environ.get("WORLD_SIZE", "1"))
     rank = int(os.environ.get("RANK", "0"))
     local_rank = int(os.environ.get("LOCAL_RANK", "0"))
@@ -384,84 +488,94 @@ def train(cfg: TrainRoot, resume=None, log=print, stop_after_step: int | None = 
     if device.startswith("cuda") and not torch.cuda.is_available():
         raise ConfigError("train.device is cuda but no CUDA device is available")
     if world > 1:
-        import torch.distributed as dist
-
         if device.startswith("cuda"):
             device = f"cuda:{local_rank}"
             torch.cuda.set_device(local_rank)
         if not dist.is_initialized():
             dist.init_process_group(backend="nccl" if device.startswith("cuda") else "gloo")
-    main_rank = rank == 0
-    say = log if main_rank else (lambda *a, **k: None)
     tuner = None
     if device == "cpu":
-        cores = max(cpu_cores() // world, 1)
         if cfg.train.threads:
             set_cpu_threads(cfg.train.threads)
         else:
-            tuner = ThreadTuner(cores)
-    amp = cfg.train.amp and bf16_supported(device)
-    dev_type = "cuda" if device.startswith("cuda") else "cpu"
-    precision = cfg.train.eval_precision
+            tuner = ThreadTuner(max(cpu_cores() // world, 1))
+    return _Runtime(world, rank, local_rank, device, cfg.train.amp and bf16_supported(device), tuner)
 
-    # -- checkpoint to resume -----------------------------------------------------------------
-    ckpt = None
-    if resume is not None:
-        p = Path(resume)
-        ckpt = load_checkpoint(p / "last.pt" if p.is_dir() else p)
-        if "train" not in ckpt:
-            raise ConfigError(f"{ckpt['path']}: has no training state to resume from")
+
+def _checkpoint_to_resume(resume) -> dict | None:
+    """The checkpoint (run folder: its last.pt) to continue, or None for a new run."""
+    if resume is None:
+        return None
+    p = Path(resume)
+    ckpt = load_checkpoint(p / "last.pt" if p.is_dir() else p)
+    if "train" not in ckpt:
+        raise ConfigError(f"{ckpt['path']}: has no training state to resume from")
+    return ckpt
+
+
+def _prepare_run_dir(cfg: TrainRoot, rt: _Runtime, ckpt: dict | None) -> Path:
+    """The run folder (the resumed checkpoint's, or a new one chosen by rank 0), with config.yaml."""
+    if ckpt is not None:
         run_dir = Path(ckpt["path"]).parent
     else:
-        run_dir = _run_dir(cfg.train) if main_rank else None
-        if world > 1:
-            import torch.distributed as dist
-
-            holder = [str(run_dir) if main_rank else None]
+        run_dir = _run_dir(cfg.train) if rt.main else None
+        if rt.world > 1:
+            holder = [str(run_dir) if rt.main else None]
             dist.broadcast_object_list(holder, src=0)
             run_dir = Path(holder[0])
-    if main_rank:
+    if rt.main:
         run_dir.mkdir(parents=True, exist_ok=True)
         save_config(run_dir / "config.yaml", cfg)
-    say(f"run {run_dir}  (world {world}, device {device}, bf16 autocast {amp})")
+    log.info(f"run {run_dir}  (world {rt.world}, device {rt.device}, bf16 autocast {rt.amp})")
+    return run_dir
 
-    # -- data ---------------------------------------------------------------------------------
+
+def _load_data(cfg: TrainRoot, rt: _Runtime) -> _TrainData:
+    """The data set's splits and the training pairs (the default simulated set is built when missing)."""
     if cfg.data.build_default and (Path(cfg.data.root) == Path(DEFAULT_DATA_ROOT) or cfg.data.sim_config):
-        if main_rank:
-            ensure_default_data(cfg.data.root, cfg.data.sim_config, say)
-        if world > 1:
-            torch.distributed.barrier()
+        if rt.main:
+            ensure_default_data(cfg.data.root, cfg.data.sim_config)
+        if rt.world > 1:
+            dist.barrier()
     ds = load_dataset(cfg.data.root)
     train_seqs, val_seqs = ds.sequences("train"), ds.sequences("val")
     if not train_seqs:
         raise DataFormatError(f"{cfg.data.root}: no sequence in the train split")
     pairs = PairSet.from_sequences(train_seqs, cfg.data.max_gap_frames, cfg.data.max_dist_m,
                                    cfg.data.max_angle_deg)
-    augment = Augment(**dataclasses.asdict(cfg.augment))
-    say(f"data {cfg.data.root}: {len(train_seqs)} train sequences ({len(pairs)} pairs), "
-        f"{len(val_seqs)} val, {len(ds.names('test'))} test")
+    log.info(f"data {cfg.data.root}: {len(train_seqs)} train sequences ({len(pairs)} pairs), "
+             f"{len(val_seqs)} val, {len(ds.names('test'))} test")
+    return _TrainData(ds, train_seqs, val_seqs, pairs, Augment(**dataclasses.asdict(cfg.augment)))
 
-    # -- encoder, model, target scaling -------------------------------------------------------
+
+def _build_model(cfg: TrainRoot, data: _TrainData, device: str, ckpt: dict | None) -> _ModelBundle:
+    """Encoder and model from the registries, with weights and target scaling.
+
+    Weights: seeded fresh, or those of ``train.init_from`` (fine-tuning; the
+    resumed checkpoint's are loaded by ``_Trainer.resume``). Scaling: from the
+    checkpoint that gives the weights (they only make sense with the scaling
+    they learned), else from the training labels (``target_scaling``).
+    """
     encoder = _encoder_for(cfg)
-    model_rec = _model_record(cfg, encoder)
+    record = _model_record(cfg, encoder)
     if ckpt is not None:
-        check_same_model(ckpt, model_rec, encoder.to_dict(), ckpt["path"])
-        t_mean = np.asarray(ckpt["scaling"]["mean"], np.float64)
-        t_std = np.asarray(ckpt["scaling"]["std"], np.float64)
+        check_same_model(ckpt, record, encoder.to_dict(), ckpt["path"])
     init = None
     if ckpt is None and cfg.train.init_from:
         p = Path(cfg.train.init_from)
         init = load_checkpoint(p / "best.pt" if p.is_dir() else p)
-        check_same_model(init, model_rec, encoder.to_dict(), f"train.init_from {init['path']}")
+        check_same_model(init, record, encoder.to_dict(), f"train.init_from {init['path']}")
     torch.manual_seed(cfg.train.seed)
-    model = get_model(cfg.model.name, **model_rec["args"])
-    if init is not None:  # fine-tuning: the weights only make sense with the scaling they learned
+    model = get_model(cfg.model.name, **record["args"])
+    if init is not None:
         model.load_state_dict(init["state_dict"])
-        t_mean = np.asarray(init["scaling"]["mean"], np.float64)
-        t_std = np.asarray(init["scaling"]["std"], np.float64)
-        say(f"weights and target scaling from {init['path']} (trained {init.get('step')} steps)")
-    elif ckpt is None:
-        t_mean, t_std = target_scaling(model, pairs, augment, cfg.train.seed)
+        log.info(f"weights and target scaling from {init['path']} (trained {init.get('step')} steps)")
+    source = ckpt if ckpt is not None else init
+    if source is not None:
+        scaling = source["scaling"]
+        t_mean, t_std = np.asarray(scaling["mean"], np.float64), np.asarray(scaling["std"], np.float64)
+    else:
+        t_mean, t_std = target_scaling(model, data.pairs, data.augment, cfg.train.seed)
     if cfg.train.loss != "l1" and model.uncertainty == "none":
         raise ConfigError(f"train.loss={cfg.train.loss!r} needs an uncertainty head; model "
                           f"{cfg.model.name!r} has none (use train.loss=l1)")
@@ -469,186 +583,246 @@ def train(cfg: TrainRoot, resume=None, log=print, stop_after_step: int | None = 
     if len(encoder.input_shape) == 3:  # images: channels-last runs the convolutions faster
         model = model.to(memory_format=torch.channels_last)
     n_params = count_parameters(model)
-    say(f"model {cfg.model.name}: {n_params:,} parameters; encoder {encoder!r}; "
-        f"target mean {np.round(t_mean, 5).tolist()} std {np.round(t_std, 5).tolist()}")
-    opt = torch.optim.AdamW(model.parameters(), lr=cfg.train.lr, weight_decay=cfg.train.weight_decay)
-    loader = PairLoader(pairs, encoder, cfg.train.batch_size, cfg.train.seed, augment,
-                        cfg.train.pairs_per_epoch, rank=rank, world_size=world)
-    steps_per_epoch = loader.steps_per_epoch
-    total_steps = steps_per_epoch * cfg.train.epochs
+    log.info(f"model {cfg.model.name}: {n_params:,} parameters; encoder {encoder!r}; "
+             f"target mean {np.round(t_mean, 5).tolist()} std {np.round(t_std, 5).tolist()}")
+    return _ModelBundle(model, encoder, record, t_mean, t_std, n_params)
 
-    step, epoch, start_in_epoch = 0, 0, 0
-    acc_loss, acc_l1, acc_n = 0.0, 0.0, 0  # training loss summed over the current log window
-    best_score, history, log_rows = float("inf"), [], []
-    calibration = {"cov_scale": 1.0, "cov_const": None}
-    if ckpt is not None:
-        st = ckpt["train"]
-        model.load_state_dict(ckpt["state_dict"])
-        opt.load_state_dict(st["optimizer"])
-        step, epoch, start_in_epoch = int(st["step"]), int(st["epoch"]), int(st["step_in_epoch"])
-        best_score = float(st["best_score"])
-        history, log_rows = list(st["history"]), list(st["log"])
-        acc_loss, acc_l1, acc_n = float(st["log_acc"][0]), float(st["log_acc"][1]), int(st["log_acc"][2])
-        calibration = dict(ckpt["calibration"])
-        torch.set_rng_state(st["rng_torch"])
-        say(f"resumed at step {step} (epoch {epoch}, step {start_in_epoch} of {steps_per_epoch})")
-    if world > 1:
-        from torch.nn.parallel import DistributedDataParallel as DDP
 
-        net = DDP(model, device_ids=[local_rank] if dev_type == "cuda" else None)
-    else:
-        net = model
+# ---------------------------------------------------------------------------- the loop
 
-    def checkpoint(path: Path, with_state: bool, metrics: dict | None = None) -> None:
-        state = {
-            "model": model_rec,
-            "encoder": encoder.to_dict(),
-            "state_dict": {k: v.detach().cpu() for k, v in model.state_dict().items()},
-            "scaling": {"mean": t_mean.tolist(), "std": t_std.tolist()},
-            "calibration": calibration,
-            "config": to_dict(cfg),
-            "parameters": n_params,
+
+class _Trainer:
+    """One run's loop: optimiser, pair loader and ``TrainingState`` around a ``_ModelBundle``.
+
+    ``run`` goes epoch by epoch: ``train_epoch`` (a ``train_step`` per batch),
+    then ``end_epoch`` (validate, calibrate, checkpoint, log). A signal lets
+    the step finish, then ``stop_here`` writes last.pt and raises ``Interrupted``.
+    """
+
+    def __init__(self, cfg: TrainRoot, rt: _Runtime, run_dir: Path, data: _TrainData, net: _ModelBundle):
+        self.cfg, self.rt, self.run_dir, self.data, self.net = cfg, rt, run_dir, data, net
+        opt = torch.optim.AdamW(net.model.parameters(), lr=cfg.train.lr, weight_decay=cfg.train.weight_decay)
+        self.state = TrainingState(opt)
+        self.loader = PairLoader(data.pairs, net.encoder, cfg.train.batch_size, cfg.train.seed, data.augment,
+                                 cfg.train.pairs_per_epoch, rank=rt.rank, world_size=rt.world)
+        self.total_steps = self.loader.steps_per_epoch * cfg.train.epochs
+        self.ddp = net.model  # what the steps call: the model, or its DistributedDataParallel wrapper
+        self.groups = None  # parameter groups clipped apart (found on the first batch)
+        self.bar = None
+        self.stop = None  # the StopRequest of graceful_stop while run() runs
+
+    def resume(self, ckpt: dict) -> None:
+        """Continue from ``ckpt``: weights, optimiser, counters, logs, calibration, RNG."""
+        self.net.model.load_state_dict(ckpt["state_dict"])
+        s = self.state = TrainingState.from_dict(ckpt["train"], self.state.optimizer, ckpt["calibration"])
+        log.info(f"resumed at step {s.step} (epoch {s.epoch}, step {s.step_in_epoch} of "
+                 f"{self.loader.steps_per_epoch})")
+
+    def distribute(self) -> None:
+        """Wrap the model in DistributedDataParallel under torchrun (it averages the gradients)."""
+        if self.rt.world > 1:
+            self.ddp = DistributedDataParallel(
+                self.net.model, device_ids=[self.rt.local_rank] if self.rt.dev_type == "cuda" else None)
+
+    def run(self, stop_after_step: int | None = None, on_step=None) -> bool:
+        """The epochs from the state's position on; True when ``stop_after_step`` cut the run short."""
+        cfg, s = self.cfg.train, self.state
+        if cfg.progress and self.rt.main:
+            self.bar = tqdm(total=self.total_steps, initial=s.step, desc=f"train {self.cfg.model.name}",
+                            unit="step", dynamic_ncols=True)
+        try:
+            # SIGTERM / SIGINT: finish the step, write last.pt, exit non-zero
+            with graceful_stop("flag") as self.stop:
+                while s.epoch < cfg.epochs:
+                    rate = self.train_epoch(stop_after_step, on_step)
+                    self.end_epoch(rate)
+                    if self.rt.world > 1:
+                        dist.barrier()
+                    if s.epoch < cfg.epochs and self._stop_requested():
+                        self.stop_here()  # last.pt of this epoch is written
+        except _Stop:
+            return True
+        finally:
+            if self.bar is not None:
+                self.bar.close()
+        return False
+
+    def train_epoch(self, stop_after_step: int | None, on_step) -> float:
+        """The rest of the current epoch (from ``state.step_in_epoch``); returns training pairs/s."""
+        s, every = self.state, self.cfg.train.ckpt_every_steps
+        self.ddp.train()
+        t_epoch, pairs_seen = time.perf_counter(), 0
+        for xb, yb in self.loader.epoch(s.epoch, s.step_in_epoch):
+            self.train_step(xb, yb, on_step)
+            pairs_seen += len(yb) * self.rt.world
+            s.step_in_epoch += 1  # the checkpoint records the next step to run
+            mid_epoch = s.step_in_epoch < self.loader.steps_per_epoch
+            if self.rt.main and every and s.step % every == 0 and mid_epoch:
+                self.save_last()
+            if stop_after_step is not None and s.step >= stop_after_step:
+                raise _Stop()
+            if mid_epoch and self._stop_requested():
+                self.stop_here()
+        return pairs_seen / max(time.perf_counter() - t_epoch, 1e-9)
+
+    def train_step(self, xb: np.ndarray, yb: np.ndarray, on_step=None) -> None:
+        """One optimiser step on encoded inputs ``xb`` (B, ...) and labels ``yb`` (B, 3) in metres / rad."""
+        cfg, s, net, rt = self.cfg.train, self.state, self.net, self.rt
+        t_step = time.perf_counter()
+        if rt.tuner is not None:
+            rt.tuner.begin()
+        lr = lr_at(s.step, self.total_steps, cfg)
+        for g in s.optimizer.param_groups:
+            g["lr"] = lr
+        x = torch.from_numpy(xb).to(rt.device, non_blocking=True)
+        if x.ndim == 4:
+            x = x.contiguous(memory_format=torch.channels_last)
+        y = torch.from_numpy(((yb - net.mean) / net.std).astype(np.float32)).to(rt.device)  # (B, 3)
+        if self.groups is None:
+            self.groups = clip_groups(net.model, x)
+        with torch.autocast(rt.dev_type, dtype=torch.bfloat16, enabled=rt.amp):
+            out = self.ddp(x)  # (B, 3 + U)
+        loss, l1 = _loss(out, y, net.model.uncertainty, cfg.loss)
+        if not torch.isfinite(loss):
+            raise GridodomError(f"loss became {loss.item()} at step {s.step}; lower train.lr")
+        s.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if cfg.grad_clip:
+            for group in self.groups:
+                torch.nn.utils.clip_grad_norm_(group, cfg.grad_clip)
+        s.optimizer.step()
+        step_s = time.perf_counter() - t_step
+        if rt.tuner is not None:
+            rt.tuner.end(step_s)
+        if on_step is not None:
+            on_step(s.step, step_s)
+        s.step += 1
+        s.record_loss(loss.item(), l1.item(), lr, cfg.log_every_steps)
+        if self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix(epoch=s.epoch, loss=f"{loss.item():.3f}", lr=f"{lr:.1e}")
+
+    def end_epoch(self, train_rate: float) -> None:
+        """Close the epoch; on rank 0 validate, calibrate, write best / last checkpoints, logs, curves."""
+        s = self.state
+        s.epoch += 1
+        s.step_in_epoch = 0
+        row = {"epoch": s.epoch, "step": s.step, "lr": s.optimizer.param_groups[0]["lr"],
+               "train_loss": s.log_rows[-1]["loss"] if s.log_rows else float("nan"),
+               "train_l1": s.log_rows[-1]["l1"] if s.log_rows else float("nan"),
+               "train_pairs_per_s": train_rate}
+        if not self.rt.main:
+            return
+        metrics = self.validate_epoch() if self.data.val_seqs else {}
+        row.update({f"val_{k}": v for k, v in metrics.items() if k != "cov_const"})
+        score = metrics.get("score", -float(s.step))  # without val data the last is the best
+        s.history.append(row)
+        if score < s.best_score:
+            s.best_score = score
+            s.calibration = {"cov_scale": float(metrics.get("cov_scale", 1.0)), "cov_const": metrics.get("cov_const")}
+            self.save_checkpoint(self.run_dir / "best.pt", False, metrics)
+        self.save_checkpoint(self.run_dir / "last.pt", True, metrics)
+        self.write_logs()
+        plot_curves(self.run_dir / "loss_curve.png", s.log_rows, s.history)
+        self._report_epoch(row, metrics, train_rate)
+
+    def validate_epoch(self) -> dict:
+        """``validate`` on the val split with the current weights."""
+        cfg, net = self.cfg, self.net
+        return validate(net.model, net.encoder, net.mean, net.std, self.data.val_seqs,
+                        cfg.data.val_max_steps or None, cfg.train.eval_precision, self.rt.device,
+                        cfg.train.score_lever_m, cfg.model.name)
+
+    def _report_epoch(self, row: dict, metrics: dict, train_rate: float) -> None:
+        msg = (f"epoch {self.state.epoch}/{self.cfg.train.epochs} step {self.state.step}: "
+               f"train {row['train_loss']:.4f}, {train_rate:.0f} pairs/s")
+        if metrics:
+            msg += (f"; val RMS {metrics['rms_trans_m']:.4f} m / {metrics['rms_rot_deg']:.3f} deg, "
+                    f"MAE {metrics['mae_dx_m']:.4f} / {metrics['mae_dy_m']:.4f} m / "
+                    f"{metrics['mae_dtheta_deg']:.3f} deg, NEES raw {metrics['nees_raw']:.2f}")
+        if self.bar is not None:
+            self.bar.write(msg)  # above the bar
+        else:
+            log.info(msg)
+
+    def save_checkpoint(self, path: Path, with_state: bool, metrics: dict | None = None) -> None:
+        """The model's checkpoint at ``path``; ``with_state``: with the ``train`` part to resume from."""
+        s, net = self.state, self.net
+        ckpt = {
+            "model": net.record,
+            "encoder": net.encoder.to_dict(),
+            "state_dict": {k: v.detach().cpu() for k, v in net.model.state_dict().items()},
+            "scaling": {"mean": net.mean.tolist(), "std": net.std.tolist()},
+            "calibration": s.calibration,
+            "config": to_dict(self.cfg),
+            "parameters": net.n_params,
             "metrics": metrics or {},
-            "step": step,
-            "epoch": epoch,
+            "step": s.step,
+            "epoch": s.epoch,
         }
         if with_state:
-            state["train"] = {"optimizer": opt.state_dict(), "step": step, "epoch": epoch,
-                              "step_in_epoch": step_in_epoch, "rng_torch": torch.get_rng_state(),
-                              "best_score": best_score, "history": history, "log": log_rows,
-                              "log_acc": [acc_loss, acc_l1, acc_n]}
-        save_checkpoint(path, state)
+            ckpt["train"] = s.to_dict()
+        save_checkpoint(path, ckpt)
 
-    def write_logs() -> None:
-        _write_csv(run_dir / "metrics.csv", history)
-        _write_csv(run_dir / "train_log.csv", log_rows)
+    def write_logs(self) -> None:
+        _write_csv(self.run_dir / "metrics.csv", self.state.history)
+        _write_csv(self.run_dir / "train_log.csv", self.state.log_rows)
 
-    # -- loop -----------------------------------------------------------------------------------
-    bar = None
-    if cfg.train.progress and main_rank:
-        from tqdm import tqdm
+    def save_last(self) -> None:
+        """last.pt with the training state, and the logs that go with it."""
+        self.save_checkpoint(self.run_dir / "last.pt", True)
+        self.write_logs()
 
-        bar = tqdm(total=total_steps, initial=step, desc=f"train {cfg.model.name}", unit="step",
-                   dynamic_ncols=True)
-    interrupted = False
-    groups = None  # parameter groups clipped apart (found on the first batch)
-    stopper = graceful_stop("flag")  # SIGTERM / SIGINT: finish the step, write last.pt, exit non-zero
-    stop = stopper.__enter__()
+    def _stop_requested(self) -> bool:
+        return _any_rank(bool(self.stop), self.rt.world, self.rt.device)
 
-    def stop_here() -> None:
-        if main_rank:
-            checkpoint(run_dir / "last.pt", True)
-            write_logs()
-        stop.raise_if_requested(f"wrote {run_dir / 'last.pt'} at step {step} of {total_steps}; "
-                                f"continue with: python -m gridodom.train --resume {run_dir}")
-    step_in_epoch = start_in_epoch
-    try:
-        while epoch < cfg.train.epochs:
-            net.train()
-            t_epoch, pairs_seen = time.perf_counter(), 0
-            for step_in_epoch, (xb, yb) in enumerate(loader.epoch(epoch, start_in_epoch), start=start_in_epoch):
-                t_step = time.perf_counter()
-                if tuner is not None:
-                    tuner.begin()
-                for g in opt.param_groups:
-                    g["lr"] = lr_at(step, total_steps, cfg.train)
-                x = torch.from_numpy(xb).to(device, non_blocking=True)
-                if x.ndim == 4:
-                    x = x.contiguous(memory_format=torch.channels_last)
-                y = torch.from_numpy(((yb - t_mean) / t_std).astype(np.float32)).to(device)
-                if groups is None:
-                    groups = clip_groups(model, x)
-                with torch.autocast(dev_type, dtype=torch.bfloat16, enabled=amp):
-                    out = net(x)  # (B, 3 + U)
-                loss, l1 = _loss(out, y, model.uncertainty, cfg.train.loss)
-                if not torch.isfinite(loss):
-                    raise GridodomError(f"loss became {loss.item()} at step {step}; lower train.lr")
-                opt.zero_grad(set_to_none=True)
-                loss.backward()
-                if cfg.train.grad_clip:
-                    for group in groups:
-                        torch.nn.utils.clip_grad_norm_(group, cfg.train.grad_clip)
-                opt.step()
-                step_s = time.perf_counter() - t_step
-                if tuner is not None:
-                    tuner.end(step_s)
-                if on_step is not None:
-                    on_step(step, step_s)
-                step += 1
-                pairs_seen += len(yb) * world
-                acc_loss, acc_l1, acc_n = acc_loss + loss.item(), acc_l1 + l1.item(), acc_n + 1
-                if acc_n >= cfg.train.log_every_steps:
-                    log_rows.append({"step": step, "epoch": epoch, "lr": opt.param_groups[0]["lr"],
-                                     "loss": acc_loss / acc_n, "l1": acc_l1 / acc_n})
-                    acc_loss, acc_l1, acc_n = 0.0, 0.0, 0
-                if bar is not None:
-                    bar.update(1)
-                    bar.set_postfix(epoch=epoch, loss=f"{loss.item():.3f}", lr=f"{opt.param_groups[0]['lr']:.1e}")
-                step_in_epoch += 1  # the checkpoint records the next step to run
-                if main_rank and cfg.train.ckpt_every_steps and step % cfg.train.ckpt_every_steps == 0 \
-                        and step_in_epoch < steps_per_epoch:
-                    checkpoint(run_dir / "last.pt", True)
-                    write_logs()
-                if stop_after_step is not None and step >= stop_after_step:
-                    raise _Stop()
-                if step_in_epoch < steps_per_epoch and _any_rank(bool(stop), world, device):
-                    stop_here()
-            train_rate = pairs_seen / max(time.perf_counter() - t_epoch, 1e-9)
-            # -- end of epoch: validate, calibrate, checkpoint ------------------------------------
-            epoch += 1
-            start_in_epoch, step_in_epoch = 0, 0
-            row = {"epoch": epoch, "step": step, "lr": opt.param_groups[0]["lr"],
-                   "train_loss": log_rows[-1]["loss"] if log_rows else float("nan"),
-                   "train_l1": log_rows[-1]["l1"] if log_rows else float("nan"),
-                   "train_pairs_per_s": train_rate}
-            if main_rank:
-                metrics = {}
-                if val_seqs:
-                    metrics = validate(model, encoder, t_mean, t_std, val_seqs, cfg.data.val_max_steps or None,
-                                       precision, device, cfg.train.score_lever_m, cfg.model.name)
-                    row.update({f"val_{k}": v for k, v in metrics.items() if k != "cov_const"})
-                score = metrics.get("score", -float(step))  # without val data the last is the best
-                history.append(row)
-                if score < best_score:
-                    best_score = score
-                    calibration = {"cov_scale": float(metrics.get("cov_scale", 1.0)),
-                                   "cov_const": metrics.get("cov_const")}
-                    checkpoint(run_dir / "best.pt", False, metrics)
-                checkpoint(run_dir / "last.pt", True, metrics)
-                write_logs()
-                plot_curves(run_dir / "loss_curve.png", log_rows, history)
-                msg = f"epoch {epoch}/{cfg.train.epochs} step {step}: train {row['train_loss']:.4f}, " \
-                      f"{train_rate:.0f} pairs/s"
-                if metrics:
-                    msg += (f"; val RMS {metrics['rms_trans_m']:.4f} m / {metrics['rms_rot_deg']:.3f} deg, "
-                            f"MAE {metrics['mae_dx_m']:.4f} / {metrics['mae_dy_m']:.4f} m / "
-                            f"{metrics['mae_dtheta_deg']:.3f} deg, NEES raw {metrics['nees_raw']:.2f}")
-                if bar is not None:
-                    bar.write(msg)
-                else:
-                    say(msg)
-            if world > 1:
-                torch.distributed.barrier()
-            if epoch < cfg.train.epochs and _any_rank(bool(stop), world, device):
-                stop_here()  # last.pt of this epoch is written
-    except _Stop:
-        interrupted = True
-    finally:
-        stopper.__exit__(None, None, None)
-        if bar is not None:
-            bar.close()
-    if world > 1 and not interrupted:
-        _check_ranks_agree(model)
-    result = TrainResult(run_dir, run_dir / "best.pt", run_dir / "last.pt", history, None, interrupted)
-    if interrupted or not main_rank:
+    def stop_here(self) -> None:
+        """A signal arrived: write last.pt (rank 0) and raise ``Interrupted`` with how to continue."""
+        if self.rt.main:
+            self.save_last()
+        self.stop.raise_if_requested(f"wrote {self.run_dir / 'last.pt'} at step {self.state.step} of "
+                                     f"{self.total_steps}; continue with: python -m gridodom.train "
+                                     f"--resume {self.run_dir}")
+
+
+# ---------------------------------------------------------------------------- training
+
+
+def train(cfg: TrainRoot, resume=None, stop_after_step: int | None = None, on_step=None) -> TrainResult:
+    """Train per ``cfg`` (or continue the run whose checkpoint/folder is ``resume``).
+
+    Progress goes to this module's logger (``python -m gridodom.train`` prints
+    it). ``stop_after_step``: end abruptly after that step, as a kill would
+    (tests). ``on_step(step, seconds)``, if given, is called after every
+    optimiser step with its wall time.
+    """
+    rt = _setup_runtime(cfg)
+    ckpt = _checkpoint_to_resume(resume)
+    run_dir = _prepare_run_dir(cfg, rt, ckpt)
+    data = _load_data(cfg, rt)
+    net = _build_model(cfg, data, rt.device, ckpt)
+    trainer = _Trainer(cfg, rt, run_dir, data, net)
+    if ckpt is not None:
+        trainer.resume(ckpt)
+    trainer.distribute()
+    interrupted = trainer.run(stop_after_step, on_step)
+    return _finish(trainer, interrupted)
+
+
+def _finish(trainer: _Trainer, interrupted: bool) -> TrainResult:
+    """Check that the ranks agree; on rank 0 evaluate the best checkpoint on the test split."""
+    cfg, rt, run_dir, ds = trainer.cfg, trainer.rt, trainer.run_dir, trainer.data.dataset
+    if rt.world > 1 and not interrupted:
+        _check_ranks_agree(trainer.net.model)
+    result = TrainResult(run_dir, run_dir / "best.pt", run_dir / "last.pt", trainer.state.history, None,
+                         interrupted)
+    if interrupted or not rt.main:
         return result
-
-    # -- test split ----------------------------------------------------------------------------
     test_names = ds.names("test")
     if cfg.train.eval_test and test_names:
         result.test_summary = evaluate_checkpoint(result.best, [ds.load(n) for n in test_names],
-                                                  run_dir / "test", precision, device, log=say,
-                                                  progress=cfg.train.progress)
+                                                  run_dir / "test", cfg.train.eval_precision, rt.device,
+                                                  log=log.info, progress=cfg.train.progress)
     return result
 
 
@@ -656,8 +830,6 @@ def _any_rank(flag: bool, world: int, device: str = "cpu") -> bool:
     """``flag`` on any rank (a signal may reach the ranks at different steps; all must stop at the same one)."""
     if world == 1:
         return flag
-    import torch.distributed as dist
-
     t = torch.tensor([1.0 if flag else 0.0], device=device)  # nccl reduces CUDA tensors only
     dist.all_reduce(t, op=dist.ReduceOp.MAX)
     return bool(t.item())
@@ -665,8 +837,6 @@ def _any_rank(flag: bool, world: int, device: str = "cpu") -> bool:
 
 def _check_ranks_agree(model: torch.nn.Module) -> None:
     """After DDP training every rank must hold the same weights; GridodomError otherwise."""
-    import torch.distributed as dist
-
     vec = torch.cat([p.detach().double().reshape(-1).cpu() for p in model.parameters()])
     ref = vec.clone()
     dist.broadcast(ref, src=0)
@@ -675,7 +845,7 @@ def _check_ranks_agree(model: torch.nn.Module) -> None:
     if diff.item() > 0:
         raise GridodomError(f"ranks disagree on the weights after training (max diff {diff.item():.3g})")
     if dist.get_rank() == 0:
-        print(f"ranks agree: {dist.get_world_size()} ranks, identical weights", flush=True)
+        log.info(f"ranks agree: {dist.get_world_size()} ranks, identical weights")
 
 
 # ---------------------------------------------------------------------------- command line
@@ -708,14 +878,12 @@ def main(argv=None) -> int:
     if args.no_progress:
         overrides.append("train.progress=false")
     cfg = resolve_config(args.config, overrides, args.resume)
+    log_to_console()
     res = train(cfg, resume=args.resume)
     if int(os.environ.get("RANK", "0")) == 0:
         print(f"best checkpoint: {res.best}")
-    if int(os.environ.get("WORLD_SIZE", "1")) > 1:
-        import torch.distributed as dist
-
-        if dist.is_initialized():
-            dist.destroy_process_group()
+    if int(os.environ.get("WORLD_SIZE", "1")) > 1 and dist.is_initialized():
+        dist.destroy_process_group()
     return 0
 
 

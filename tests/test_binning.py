@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from baselines.binning import (
+from gridodom.binning import (
     array_density,
     bin_edges,
     bin_scan,

@@ -32,7 +32,7 @@ def _overrides(data, out):
 @pytest.fixture(scope="module")
 def whole_run(tiny_data, tmp_path_factory):
     out = tmp_path_factory.mktemp("whole")
-    return train(load_config(TrainRoot, TINY, _overrides(tiny_data, out)), log=lambda *a: None)
+    return train(load_config(TrainRoot, TINY, _overrides(tiny_data, out)))
 
 
 def _figures(run):  # everything in metrics.csv but the timings
@@ -62,7 +62,7 @@ def test_a_signal_mid_training_writes_last_pt_and_resume_gives_the_uninterrupted
     cut = load_checkpoint(run / "last.pt")["train"]
     total = EPOCHS * 12
     assert 0 < cut["step"] < total, f"signal after {delay:.2f} s landed outside the run"
-    resumed = train(resolve_config(resume=run), resume=run, log=lambda *a: None)
+    resumed = train(resolve_config(resume=run), resume=run)
     a, b = load_checkpoint(whole_run.last)["state_dict"], load_checkpoint(resumed.last)["state_dict"]
     assert a.keys() == b.keys()
     for k in a:

@@ -243,7 +243,7 @@ def test_tiny_run_trains_evaluates_streams_and_exports(tiny_data, tmp_path):
     from gridodom.export import check_onnx, export_onnx
     from gridodom.odometer import Odometer
 
-    res = train(_cfg(tiny_data, tmp_path), log=lambda *a: None)
+    res = train(_cfg(tiny_data, tmp_path))
     ckpt = load_checkpoint(res.best)
     assert ckpt["model"]["name"] == "scan1d" and ckpt["model"]["plugin"] == "baselines.scan1d"
     assert ckpt["model"]["args"]["input_shape"] == [2, 360] and ckpt["parameters"] == 98_089
@@ -284,7 +284,7 @@ def test_paper_scaling_run_stores_its_scaling(tiny_data, tmp_path):
     assert ckpt["scaling"] == {"mean": [0.0, 0.0, 0.0], "std": list(PAPER_TARGET_STD)}
     assert ckpt["parameters"] == 96_547
     with pytest.raises((ConfigError, ValueError), match="target_scaling"):
-        train(_cfg(tiny_data, tmp_path, "model.args={target_scaling: mm}"), log=lambda *a: None)
+        train(_cfg(tiny_data, tmp_path, "model.args={target_scaling: mm}"))
 
 
 

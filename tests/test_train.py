@@ -15,7 +15,7 @@ import yaml
 from gridodom.checkpoint import load_checkpoint, save_checkpoint
 from gridodom.config import load_config
 from gridodom.errors import CheckpointError, ConfigError, DataFormatError
-from gridodom.train import TrainConfig, TrainRoot, lr_at, resolve_config, train
+from gridodom.train import TrainConfig, TrainingState, TrainRoot, lr_at, resolve_config, train
 
 REPO = Path(__file__).resolve().parents[1]
 TINY = REPO / "configs" / "tiny.yaml"
@@ -31,7 +31,7 @@ def _read_csv(path):
 
 
 def test_tiny_run_writes_every_output(tiny_data, tmp_path):
-    res = train(tiny_cfg(tiny_data, tmp_path), log=lambda *a: None)
+    res = train(tiny_cfg(tiny_data, tmp_path))
     run = res.run_dir
     for name in ("config.yaml", "metrics.csv", "train_log.csv", "loss_curve.png", "best.pt", "last.pt",
                  "test/metrics.json", "test/metrics.md", "test/trajectories/room5.tum",
@@ -51,8 +51,7 @@ def test_tiny_run_writes_every_output(tiny_data, tmp_path):
     assert saved == tiny_cfg(tiny_data, tmp_path)
     assert res.test_summary["steps"] == 29 and math.isfinite(res.test_summary["nees_mean"])
     # a second run with the same name gets its own folder
-    assert train(tiny_cfg(tiny_data, tmp_path, "train.epochs=1", "train.eval_test=false"),
-                 log=lambda *a: None).run_dir.name == "tiny-2"
+    assert train(tiny_cfg(tiny_data, tmp_path, "train.epochs=1", "train.eval_test=false")).run_dir.name == "tiny-2"
 
 
 def _weights(path):
@@ -61,13 +60,12 @@ def _weights(path):
 
 @pytest.mark.parametrize("stop_at", [8, 17])  # mid epoch 1 (last ckpt at 5), mid epoch 2 (at 15)
 def test_killed_run_resumes_to_the_same_end(tiny_data, tmp_path, stop_at):
-    quiet = lambda *a: None  # noqa: E731
-    whole = train(tiny_cfg(tiny_data, tmp_path / "a", "train.eval_test=false"), log=quiet)
-    cut = train(tiny_cfg(tiny_data, tmp_path / "b", "train.eval_test=false"), log=quiet, stop_after_step=stop_at)
+    whole = train(tiny_cfg(tiny_data, tmp_path / "a", "train.eval_test=false"))
+    cut = train(tiny_cfg(tiny_data, tmp_path / "b", "train.eval_test=false"), stop_after_step=stop_at)
     assert cut.interrupted
     st = load_checkpoint(cut.last)["train"]
     assert st["step"] < stop_at and st["step_in_epoch"] > 0  # the kill lost a few steps mid-epoch
-    resumed = train(resolve_config(resume=cut.run_dir), resume=cut.run_dir, log=quiet)
+    resumed = train(resolve_config(resume=cut.run_dir), resume=cut.run_dir)
     assert resumed.run_dir == cut.run_dir
     a, b = _weights(whole.last), _weights(resumed.last)
     assert a.keys() == b.keys()
@@ -81,22 +79,20 @@ def test_killed_run_resumes_to_the_same_end(tiny_data, tmp_path, stop_at):
 
 
 def test_resume_refuses_a_different_grid(tiny_data, tmp_path):
-    cut = train(tiny_cfg(tiny_data, tmp_path, "train.eval_test=false"), log=lambda *a: None, stop_after_step=6)
+    cut = train(tiny_cfg(tiny_data, tmp_path, "train.eval_test=false"), stop_after_step=6)
     cfg = resolve_config(resume=cut.run_dir, overrides=["grid.size_cells=96"])
     with pytest.raises(CheckpointError, match="size_cells"):
-        train(cfg, resume=cut.run_dir, log=lambda *a: None)
+        train(cfg, resume=cut.run_dir)
     with pytest.raises(ConfigError, match="--set"):
         resolve_config(TINY, resume=cut.run_dir)
 
 
 def test_init_from_starts_with_the_checkpoints_weights_and_scaling(tiny_data, tmp_path):
-    quiet = lambda *a: None  # noqa: E731
-    base = train(tiny_cfg(tiny_data, tmp_path / "a", "train.epochs=1", "train.eval_test=false"), log=quiet)
+    base = train(tiny_cfg(tiny_data, tmp_path / "a", "train.epochs=1", "train.eval_test=false"))
     src = load_checkpoint(base.best)
     # zero learning rate: the fine-tuned run must keep the source weights and scaling exactly
     ft = train(tiny_cfg(tiny_data, tmp_path / "b", f"train.init_from={base.run_dir}", "train.epochs=1",
-                        "train.lr=0", "train.min_lr=0", "train.weight_decay=0", "train.eval_test=false"),
-               log=quiet)
+                        "train.lr=0", "train.min_lr=0", "train.weight_decay=0", "train.eval_test=false"))
     got = load_checkpoint(ft.last)
     assert got["scaling"] == src["scaling"]
     for k, v in src["state_dict"].items():
@@ -104,15 +100,14 @@ def test_init_from_starts_with_the_checkpoints_weights_and_scaling(tiny_data, tm
             assert torch.equal(got["state_dict"][k], v), k
     assert load_config(TrainRoot, ft.run_dir / "config.yaml").train.init_from == str(base.run_dir)
     with pytest.raises(CheckpointError, match="size_cells"):
-        train(tiny_cfg(tiny_data, tmp_path / "c", f"train.init_from={base.best}", "grid.size_cells=96"),
-              log=quiet)
+        train(tiny_cfg(tiny_data, tmp_path / "c", f"train.init_from={base.best}", "grid.size_cells=96"))
 
 
 def test_seed001_trains_with_l1_and_gets_a_constant_covariance(tiny_data, tmp_path):
     args = ["model.name=seed001", "model.args={channels: [4, 8, 8], fc: [16, 4]}", "train.epochs=1"]
     with pytest.raises(ConfigError, match="uncertainty head"):
-        train(tiny_cfg(tiny_data, tmp_path, *args), log=lambda *a: None)
-    res = train(tiny_cfg(tiny_data, tmp_path, *args, "train.loss=l1"), log=lambda *a: None)
+        train(tiny_cfg(tiny_data, tmp_path, *args))
+    res = train(tiny_cfg(tiny_data, tmp_path, *args, "train.loss=l1"))
     cov = np.array(load_checkpoint(res.best)["calibration"]["cov_const"])
     assert cov.shape == (3, 3) and np.all(np.linalg.eigvalsh(cov) > 0)
     assert math.isfinite(res.test_summary["nees_mean"])
@@ -140,6 +135,32 @@ def test_learning_rate_schedule_by_hand():
     assert lr_at(104, 104, cfg) == pytest.approx(1e-4)
 
 
+def test_training_state_windows_the_loss_and_round_trips_with_the_checkpoint_keys():
+    net = torch.nn.Linear(2, 1)
+    opt = torch.optim.AdamW(net.parameters(), lr=1e-3)
+    net(torch.ones(1, 2)).sum().backward()
+    opt.step()
+    st = TrainingState(opt, step=7, epoch=1, step_in_epoch=3, best_score=0.25, history=[{"epoch": 1}])
+    st.record_loss(1.0, 0.5, 1e-3, every=2)
+    assert st.log_rows == [] and (st.window_loss, st.window_l1, st.window_steps) == (1.0, 0.5, 1)
+    st.record_loss(2.0, 1.5, 1e-3, every=2)  # the window closes: means (1 + 2) / 2 and (0.5 + 1.5) / 2
+    assert st.log_rows == [{"step": 7, "epoch": 1, "lr": 1e-3, "loss": 1.5, "l1": 1.0}]
+    st.record_loss(4.0, 3.0, 1e-3, every=2)
+    d = st.to_dict()
+    # the keys of checkpoints written before TrainingState existed, so that those resume too
+    assert set(d) == {"optimizer", "step", "epoch", "step_in_epoch", "rng_torch", "best_score", "history",
+                      "log", "log_acc"}
+    assert d["log_acc"] == [4.0, 3.0, 1]
+    torch.rand(3)  # moves the global RNG on: from_dict must put it back
+    opt2 = torch.optim.AdamW(torch.nn.Linear(2, 1).parameters(), lr=1e-3)
+    back = TrainingState.from_dict(d, opt2, {"cov_scale": 2.0, "cov_const": None})
+    assert torch.equal(torch.get_rng_state(), d["rng_torch"])
+    assert back.optimizer is opt2 and opt2.state_dict()["state"][0]["step"] == opt.state_dict()["state"][0]["step"]
+    assert (back.step, back.epoch, back.step_in_epoch, back.best_score) == (7, 1, 3, 0.25)
+    assert back.history == st.history and back.log_rows == st.log_rows and back.calibration["cov_scale"] == 2.0
+    assert (back.window_loss, back.window_l1, back.window_steps) == (4.0, 3.0, 1)
+
+
 class _Evil:
     def __reduce__(self):
         return (os.system, (f"touch {_Evil.marker}",))
@@ -163,7 +184,7 @@ def test_a_checkpoint_cannot_run_code(tmp_path):
 
 def test_missing_data_is_a_clear_error(tmp_path):
     with pytest.raises(DataFormatError, match="manifest"):
-        train(tiny_cfg(tmp_path / "nothing", tmp_path), log=lambda *a: None)
+        train(tiny_cfg(tmp_path / "nothing", tmp_path))
 
 
 def test_default_data_is_simulated_when_missing(tmp_path, monkeypatch):
@@ -177,7 +198,7 @@ def test_default_data_is_simulated_when_missing(tmp_path, monkeypatch):
     cfg = load_config(TrainRoot, TINY, ["data.root=data/sim-default", "data.build_default=true",
                                         f"data.sim_config={tmp_path / 'sim.yaml'}", "train.epochs=1",
                                         "train.pairs_per_epoch=16", "train.eval_test=false"])
-    res = train(cfg, log=lambda *a: None)
+    res = train(cfg)
     assert (tmp_path / "data" / "sim-default" / "manifest.json").is_file()
     assert res.best.is_file()
 

@@ -4,7 +4,7 @@ Importing this package registers, in gridodom's registries:
 
 - the encoder ``bins1d`` (``encoder.Bins1DEncoder``): each scan of a pair
   binned into N = 360 / beta angle bins, minimum range per bin, 0 for an
-  empty bin (``baselines.binning``), stacked as (M, 2, N) float32;
+  empty bin (``gridodom.binning``), stacked as (M, 2, N) float32;
 - the models ``scan1d`` (96,547 parameters at N = 360 with the paper's three
   outputs) and ``scan1d-large`` (1,411,619), see ``model``.
 

@@ -1,7 +1,7 @@
 """``bins1d``: a scan pair as the second paper's 2 x N panoramic range input.
 
 Steps: bin each scan into N = 360 / beta angle bins over the full circle
-(``baselines.binning``: bin k covers [-pi + k beta, -pi + (k + 1) beta), the
+(``gridodom.binning``: bin k covers [-pi + k beta, -pi + (k + 1) beta), the
 minimum valid range per bin, 0 for an empty bin); drop returns at or beyond
 ``max_range_m`` (the bin keeps the nearest return below it, or becomes
 empty), so that every sensor gives inputs in [0, max_range_m); scale to
@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from baselines.binning import bin_scans, num_bins
+from gridodom.binning import bin_scans, num_bins
 from gridodom.encoders import Encoder, register_encoder
 from gridodom.errors import ConfigError, ValidationError
 

@@ -27,6 +27,7 @@ from data_tools.sim.config import WORLD_KINDS, WorldConfig
 from data_tools.sim.raycast import build_scene, cast
 from data_tools.sim.trajectory import free_space
 from data_tools.sim.worlds import make_world
+from gridodom.cli import run_main
 from gridodom.report import machine_info
 
 __all__ = ["run_bench", "main"]
@@ -102,6 +103,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    from gridodom.cli import run_main
-
     sys.exit(run_main(main))

@@ -26,10 +26,11 @@ import numpy as np
 from data_tools.sim.config import Resolved
 from data_tools.sim.people import walk_people
 from data_tools.sim.raycast import build_scene, cast
+from data_tools.sim.render import render_preview
 from data_tools.sim.sensors import beam_angles, observe, sensor_info
 from data_tools.sim.trajectory import drive_trajectory, free_space, noisy_odometry
 from data_tools.sim.worlds import World, make_world
-from gridodom.config import to_dict
+from gridodom.config import save_config, to_dict
 from gridodom.io import SPLITS, Dataset, atomic_write_bytes, write_dataset
 from gridodom.scan import Sequence
 
@@ -132,8 +133,6 @@ def iter_dataset(res: Resolved, jobs: list[Job] | None = None, config_label: str
     """Simulate ``jobs`` (default: all) one at a time, yielding (sequence, split); PNGs into ``previews``."""
     from tqdm import tqdm
 
-    from data_tools.sim.preview import render_preview
-
     jobs = plan_dataset(res) if jobs is None else jobs
     for job in tqdm(jobs, desc="simulate", unit="seq", disable=not progress):
         sim = simulate_sequence(res, job, _source(res, config_label))
@@ -150,8 +149,6 @@ def build_dataset(res: Resolved, out, config_label: str = "", previews: bool = T
     Sequences are simulated and written one at a time (memory stays that of
     one sequence). Same config and seed, same bytes.
     """
-    from gridodom.config import save_config
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     save_config(out / "config.yaml", res.cfg)

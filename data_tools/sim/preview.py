@@ -1,9 +1,6 @@
-"""Preview pictures of simulated worlds with their trajectories (PNG bytes).
+"""Preview pictures of a simulator config's worlds with their trajectories, into a folder.
 
-``render_preview`` draws a world's segments and circles, the robot's path
-(start marked), the walking people's tracks, and a scale bar; it returns PNG
-bytes so that callers write them atomically. Also a command that renders one
-world of every kind of a config's test split into a folder::
+Renders one world of every kind of a config's split (``render.render_preview``)::
 
     python -m data_tools.sim.preview --config configs/sim.yaml --out results/sim_previews
 """
@@ -11,63 +8,20 @@ world of every kind of a config's test split into a folder::
 from __future__ import annotations
 
 import argparse
-import io
 import sys
 from pathlib import Path
 
-from data_tools.sim.worlds import World
+from data_tools.sim.config import SimConfig, resolve
+from data_tools.sim.dataset import plan_split, simulate_sequence
+from data_tools.sim.render import render_preview
+from gridodom.cli import run_main
+from gridodom.config import load_config
+from gridodom.io import atomic_write_bytes
 
-__all__ = ["render_preview", "main"]
-
-
-def render_preview(world: World, poses=None, people=None, title: str = "", max_inches: float = 6.0,
-                   dpi: int = 80) -> bytes:
-    """PNG of ``world`` with ``poses`` (N, 3) and ``people`` tracks (N, K, 3) drawn over it."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from matplotlib.collections import LineCollection
-    from matplotlib.figure import Figure
-    from matplotlib.patches import Circle
-
-    x0, y0, x1, y1 = world.bounds
-    pad = 0.5
-    w, h = x1 - x0 + 2 * pad, y1 - y0 + 2 * pad
-    scale = max_inches / max(w, h)
-    fig = Figure(figsize=(max(2.5, w * scale), max(1.6, h * scale + 0.35)), dpi=dpi)
-    ax = fig.add_axes([0.01, 0.01, 0.98, 0.98 - 0.3 / max(1.6, h * scale + 0.35)])
-    ax.add_collection(LineCollection(world.segments.reshape(-1, 2, 2), colors="k", linewidths=1.2))
-    for cx, cy, r in world.circles:
-        ax.add_patch(Circle((cx, cy), r, facecolor="0.55", edgecolor="k", linewidth=0.5))
-    if people is not None and people.size:
-        for k in range(people.shape[1]):
-            ax.plot(people[:, k, 0], people[:, k, 1], color="tab:orange", alpha=0.5, linewidth=0.8)
-            ax.add_patch(Circle(people[-1, k, :2], people[-1, k, 2], color="tab:orange", alpha=0.8))
-    if poses is not None and len(poses):
-        ax.plot(poses[:, 0], poses[:, 1], color="tab:blue", linewidth=1.0)
-        ax.plot(poses[0, 0], poses[0, 1], "o", color="tab:green", markersize=5)
-        ax.plot(poses[-1, 0], poses[-1, 1], "s", color="tab:red", markersize=4)
-    # a scale bar of a round length in the lower left
-    bar = 1.0 if w < 6 else (2.0 if w < 16 else 5.0)
-    ax.plot([x0, x0 + bar], [y0 - pad * 0.3] * 2, color="k", linewidth=2)
-    ax.text(x0 + bar + 0.2, y0 - pad * 0.3, f"{bar:g} m", ha="left", va="center", fontsize=7)
-    ax.set_xlim(x0 - pad, x1 + pad)
-    ax.set_ylim(y0 - pad, y1 + pad)
-    ax.set_aspect("equal")
-    ax.set_axis_off()
-    if title:
-        fig.suptitle(title, fontsize=8, y=0.995, va="top")
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return buf.getvalue()
+__all__ = ["main"]
 
 
 def main(argv=None) -> int:
-    from data_tools.sim.config import SimConfig, resolve
-    from data_tools.sim.dataset import plan_split, simulate_sequence
-    from gridodom.config import load_config
-    from gridodom.io import atomic_write_bytes
-
     p = argparse.ArgumentParser(prog="python -m data_tools.sim.preview", description=__doc__.split("\n\n")[0])
     p.add_argument("--config", type=Path, default=Path("configs/sim.yaml"))
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
@@ -86,6 +40,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    from gridodom.cli import run_main
-
     sys.exit(run_main(main))
