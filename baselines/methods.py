@@ -1,16 +1,25 @@
-"""Factories that build each baseline from its config file, for ``configs/benchmark.yaml``.
+"""Factories that build each method from plain keyword arguments, registered by name for ``configs/benchmark.yaml``.
 
-The comparison names methods as ``"module:callable"``; these callables take
-plain keyword arguments (a config path and ``--set``-style overrides) and
-return a ``gridodom.evaluation.PairEstimator``.
+A method row of the comparison names its factory (``factory: csm``) and
+gives its keyword arguments (``args:``, a config path and ``--set``-style
+overrides, ``checkpoint``); ``factory(name)`` looks the name up in
+``FACTORIES``, and the factory returns a ``gridodom.evaluation.PairEstimator``.
+Peers whose packages are optional (extra ``peers``) import them when built.
 """
 
 from __future__ import annotations
 
-from baselines.csm.config import CSMConfig
-from gridodom.config import load_config
+from collections.abc import Callable
 
-__all__ = ["csm", "karto", "csm_fused", "csm_coarse_to_fine", "small_gicp", "kiss_icp"]
+import baselines.scan1d  # noqa: F401  (registers the scan1d models and the bins1d encoder)
+from baselines.csm.config import CSMConfig
+from baselines.hybrid import hybrid_from_checkpoint
+from baselines.simple import RawOdometry, ZeroMotion
+from gridodom.config import load_config
+from gridodom.errors import ConfigError
+from gridodom.odometer import estimator_from_checkpoint
+
+__all__ = ["FACTORIES", "factory", "csm", "karto", "csm_fused", "csm_coarse_to_fine", "small_gicp", "kiss_icp"]
 
 
 def _config(config: str, overrides) -> CSMConfig:
@@ -61,10 +70,34 @@ def kiss_icp(name: str = "", **options):
     return KissICPOdometry(KissICPConfig(**options), name=name)
 
 
-def csm_coarse_to_fine(config: str = "configs/csm.yaml", coarse_overrides=(), fine_overrides=(), name: str = ""):
+def csm_coarse_to_fine(config: str = "configs/csm.yaml", coarse_overrides=(), fine_overrides=(), name: str = "",
+                       coarse_prior: bool = False):
     """``CoarseToFineCSM``: the matcher of ``config`` with ``coarse_overrides`` (e.g. a wide window and a larger
     ``sigma_m``) centring it with ``fine_overrides`` (e.g. a small window)."""
     from baselines.csm.odometry import CoarseToFineCSM
 
     return CoarseToFineCSM(_config(config, coarse_overrides).matcher, _config(config, fine_overrides).matcher,
-                           name=name or "csm-coarse-to-fine")
+                           name=name or "csm-coarse-to-fine", coarse_prior=coarse_prior)
+
+
+# name in a method row's ``factory:`` -> the callable that builds it (``**args`` -> PairEstimator)
+FACTORIES: dict[str, Callable[..., object]] = {
+    "network": estimator_from_checkpoint,  # a trained network (gridnet, seed001, scan1d) from its checkpoint
+    "hybrid": hybrid_from_checkpoint,  # the network's estimate centring a small CSM window
+    "csm": csm,
+    "csm_fused": csm_fused,
+    "csm_coarse_to_fine": csm_coarse_to_fine,
+    "karto": karto,
+    "small_gicp": small_gicp,
+    "kiss_icp": kiss_icp,
+    "zero_motion": ZeroMotion,  # floor: no motion at all
+    "raw_odometry": RawOdometry,  # floor: the wheel odometry increment as it is
+}
+
+
+def factory(name: str) -> Callable[..., object]:
+    """The factory registered as ``name`` in ``FACTORIES``; ConfigError naming the known ones otherwise."""
+    try:
+        return FACTORIES[name]
+    except KeyError:
+        raise ConfigError(f"unknown method factory {name!r}; known: {', '.join(FACTORIES)}") from None

@@ -61,115 +61,115 @@ benchmarks:
 methods:
   - name: gridnet
     description: "trained on the default simulator only, on pairs within 0.5 m / 10 deg: it cannot cover intel and aces, whose steps reach ~1.5 m / ~80 deg (rows kept to show it)"
-    factory: gridodom.odometer:estimator_from_checkpoint
+    factory: network
     args: {precision: auto}
     checkpoint: runs/gridnet/best.pt
     train: [gridodom.train]
     benchmarks: [sim, freiburg-079, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: gridnet-ft
     description: "gridnet fine-tuned on the first 60 % of freiburg-079 (configs/gridnet-finetune-freiburg.yaml); still pairs within 0.5 m / 10 deg, so it cannot cover intel and aces either"
-    factory: gridodom.odometer:estimator_from_checkpoint
+    factory: network
     args: {precision: auto, name: gridnet-ft}
     checkpoint: runs/gridnet-ft-freiburg/best.pt
     train: [gridodom.train, --config, configs/gridnet-finetune-freiburg.yaml]
     benchmarks: [freiburg-079-last30, intel, aces]
   - name: seed001
     description: "the first paper's network as published (configs/seed001.yaml), trained on the default simulator"
-    factory: gridodom.odometer:estimator_from_checkpoint
+    factory: network
     args: {precision: auto}
     checkpoint: runs/seed001/best.pt
     train: [gridodom.train, --config, configs/seed001.yaml]
     benchmarks: [sim, freiburg-079, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: scan1d
     description: "the second paper's 1D network trained on the default simulator (360 deg bins, 12 m range, pairs within 0.5 m / 10 deg): it cannot cover intel and aces"
-    factory: gridodom.odometer:estimator_from_checkpoint
+    factory: network
     args: {precision: fp32}
     checkpoint: runs/scan1d/best.pt
     train: [gridodom.train, --config, configs/scan1d.yaml]
     benchmarks: [sim, freiburg-079, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: hybrid
     description: "gridnet's estimate and covariance centre a small exact CSM window (every 2nd heading of the CSM's lattice); a best on its border moves the window (up to twice), then re-matches with the full window, as does a score far below the recent pairs'; the network runs one chunk ahead on a second thread"
-    factory: baselines.hybrid:hybrid_from_checkpoint
+    factory: hybrid
     checkpoint: runs/gridnet/best.pt
     train: [gridodom.train]
     benchmarks: [sim, freiburg-079, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: hybrid-ft
     description: "the hybrid with the fine-tuned gridnet as its proposal"
-    factory: baselines.hybrid:hybrid_from_checkpoint
+    factory: hybrid
     args: {name: hybrid-ft}
     checkpoint: runs/gridnet-ft-freiburg/best.pt
     train: [gridodom.train, --config, configs/gridnet-finetune-freiburg.yaml]
     benchmarks: [freiburg-079-last30]
   - name: csm-bnb
     description: "correlative scan matcher, exact branch and bound, 0.02 m, +-0.4 m / +-20 deg around zero motion, sub-cell refinement (configs/csm.yaml)"
-    factory: baselines.methods:csm
+    factory: csm
     args: {config: configs/csm.yaml}
     benchmarks: [sim, freiburg-079, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: csm-exhaustive
-    factory: baselines.methods:csm
+    factory: csm
     description: "the reference search (same optimum as csm-bnb, see tests/test_csm_search.py), on the first 100 steps of each test sequence: about 0.2 s per pair"
     args: {config: configs/csm.yaml, overrides: [matcher.method=exhaustive], name: csm-exhaustive}
     benchmarks: [sim]
     max_steps: 100
   - name: csm-bnb-wide
     description: "the CSM with the +-2 m / +-45 deg window the keyframe logs need"
-    factory: baselines.methods:csm
+    factory: csm
     args: {config: configs/csm.yaml, overrides: [matcher.linear_window_m=2.0, matcher.angular_window_deg=45.0, matcher.resolution_m=0.03], name: csm-bnb-wide}
     benchmarks: [intel, aces]
   - name: csm-bnb-odom
     description: "the CSM (configs/csm.yaml, 0.02 m) with a +-0.5 m / +-20 deg window centred on the odometry increment (raw odometry errs up to 0.38 m / 14.5 deg per step on these logs): what a robot with wheel odometry would run"
-    factory: baselines.methods:csm
+    factory: csm
     args: {config: configs/csm.yaml, overrides: [matcher.use_odometry_prior=true, matcher.linear_window_m=0.5, matcher.angular_window_deg=20.0], name: csm-bnb-odom}
     benchmarks: [freiburg-079, intel, aces]
   - name: karto
     description: "the Karto peer (karto-scanmatcher, OpenKarto's matcher used by slam_toolbox), +-0.4 m / +-20 deg, 0.01 m"
-    factory: baselines.methods:karto
+    factory: karto
     args: {config: configs/csm.yaml}
     benchmarks: [sim, freiburg-079, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: karto-wide
     description: "the Karto peer with a +-2 m / +-45 deg search at 0.02 m for the keyframe logs (at 0.03 m karto-scanmatcher 1.0.0 throws index-out-of-range errors inside its grid)"
-    factory: baselines.methods:karto
+    factory: karto
     args: {config: configs/csm.yaml, overrides: [karto.search_size_m=4.0, karto.coarse_angle_offset_deg=45.0, karto.resolution_m=0.02], name: karto-wide}
     benchmarks: [intel, aces]
   - name: karto-odom
     description: "the Karto peer with its +-0.5 m / +-20 deg search centred on the odometry increment"
-    factory: baselines.methods:karto
+    factory: karto
     args: {config: configs/csm.yaml, overrides: [karto.use_odometry_prior=true, karto.search_size_m=1.0, karto.coarse_angle_offset_deg=20.0], name: karto-odom}
     benchmarks: [intel, aces]
   - name: csm-bnb-odom-fused
     description: "csm-bnb-odom (covariance_beta 0.3, whose covariance stays informative on keyframe logs) fused with the wheel-odometry increment by their covariances (baselines.fusion, default OdometryNoise)"
-    factory: baselines.methods:csm_fused
+    factory: csm_fused
     args: {config: configs/csm.yaml, overrides: [matcher.use_odometry_prior=true, matcher.linear_window_m=0.5, matcher.angular_window_deg=20.0, matcher.covariance_beta=0.3], name: csm-bnb-odom-fused}
     benchmarks: [freiburg-079, intel, aces]
   - name: small-gicp-icp-odom
     description: "small_gicp 1.0 point-to-point ICP from the odometry increment, 0.1 m downsampling, 0.25 m correspondences, 1 thread (the best of 22 settings on intel; GICP on points stacked at z = -0.5/0/0.5 m did worse there)"
-    factory: baselines.methods:small_gicp
+    factory: small_gicp
     args: {name: small-gicp-icp-odom, registration_type: ICP, downsampling_resolution_m: 0.1, max_correspondence_distance_m: 0.25, use_odometry_prior: true}
     benchmarks: [freiburg-079, intel, aces]
   - name: small-gicp-gicp-odom
     description: "small_gicp 1.0 GICP on the scan stacked at z = -0.5/0/0.5 m, from the odometry increment, 0.05 m downsampling, 0.5 m correspondences, 1 thread (the best GICP setting on intel)"
-    factory: baselines.methods:small_gicp
+    factory: small_gicp
     args: {name: small-gicp-gicp-odom, registration_type: GICP, downsampling_resolution_m: 0.05, max_correspondence_distance_m: 0.5, use_odometry_prior: true}
     benchmarks: [freiburg-079, intel, aces]
   - name: small-gicp-icp
     description: "small_gicp point-to-point ICP as small-gicp-icp-odom but started from zero motion (no wheel odometry)"
-    factory: baselines.methods:small_gicp
+    factory: small_gicp
     args: {name: small-gicp-icp, registration_type: ICP, downsampling_resolution_m: 0.1, max_correspondence_distance_m: 0.25}
     benchmarks: [freiburg-079, intel, aces]
   - name: kiss-icp
     description: "KISS-ICP 1.3 (scan to local map, points at z = 0) with its own constant-velocity prediction, 0.25 m voxels, 1 thread"
-    factory: baselines.methods:kiss_icp
+    factory: kiss_icp
     args: {name: kiss-icp, voxel_size_m: 0.25}
     benchmarks: [freiburg-079, intel, aces]
   - name: kiss-icp-odom
     description: "KISS-ICP 1.3 as kiss-icp with the odometry increment as its prediction (0.25 m voxels: the best of 0.1-1.0 m on intel)"
-    factory: baselines.methods:kiss_icp
+    factory: kiss_icp
     args: {name: kiss-icp-odom, voxel_size_m: 0.25, use_odometry_prior: true}
     benchmarks: [freiburg-079, intel, aces]
   - name: zero-motion
-    factory: baselines.simple:ZeroMotion
+    factory: zero_motion
   - name: raw-odometry
-    factory: baselines.simple:RawOdometry
+    factory: raw_odometry
 skip_study:
   benchmarks: [sim, freiburg-079]
   skips: [1, 2, 4, 8]

@@ -27,6 +27,7 @@ import time
 import numpy as np
 import torch
 
+import baselines.scan1d  # noqa: F401  (registers the scan1d models and the bins1d encoder)
 from gridodom.checkpoint import load_checkpoint
 from gridodom.cli import run_main
 from gridodom.encoders import Encoder, GridEncoder

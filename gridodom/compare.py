@@ -2,24 +2,29 @@
 
 ``python -m gridodom.compare --config configs/benchmark.yaml [--out results] [--quick]``
 
-Steps:
+Steps of ``compare``:
 
-1. make sure each benchmark's data set exists (build it with the command its
-   config names, e.g. the simulator or the CARMEN importer);
-2. make sure each method can be built: a learned method whose checkpoint is
-   missing is trained first with the command its config names, or its row says
-   why it is absent;
-3. run every method on every benchmark through ``gridodom.evaluation`` (one
-   evaluation loop, one set of metrics) and keep each run's files
-   (``metrics.json``, trajectories) under ``runs/compare/<benchmark>/<method>/``
-   (``runs/compare-quick/`` for ``--quick``);
-4. write per-benchmark tables (markdown and CSV), the first paper's Table 2
-   layout, the frame-skip study (error against step length), trajectory
-   overlays and a bar chart of per-step error and speed into ``results/``.
+1. ``prepare_benchmarks``: make sure each benchmark's data set exists (build it
+   with the command its config names, e.g. the simulator or the CARMEN importer);
+2. ``build_methods``: make sure each method can be built: a learned method whose
+   checkpoint is missing is trained first with the command its config names,
+   or its row says why it is absent;
+3. ``run_benchmark``, once per benchmark: run every method through
+   ``gridodom.evaluation`` (one evaluation loop, one set of metrics), keep each
+   run's files (``metrics.json``, trajectories) under
+   ``runs/compare/<benchmark>/<method>/`` (``runs/compare-quick/`` for
+   ``--quick``) and reuse a run saved there under the same key (``run_key``,
+   ``gridodom.runcache``); write the benchmark's tables (markdown and CSV), the
+   first paper's Table 2 layout, trajectory overlays and a bar chart of
+   per-step error and speed into ``results/``;
+4. ``run_skip_study``: the frame-skip study (error against step length);
+5. ``write_index``: the headline tables (and the README's block), ``index.md``,
+   the resolved config and ``summary.json``.
 
-Methods are named in the config by a factory ``"module:callable"`` that
-returns a ``PairEstimator``, so gridodom never imports ``baselines``: the
-config says where each method lives.
+A method row names its factory by a name of ``baselines.methods.FACTORIES``
+(``factory: csm``). The commands that build data and train checkpoints are
+written as ``python -m`` argument lists (module first) and run in this process
+through the ``main`` functions in ``COMMANDS``.
 """
 
 from __future__ import annotations
@@ -29,17 +34,26 @@ import csv
 import functools
 import importlib
 import io
+import logging
 import math
-import signal
-import subprocess
 import sys
 import time
 import traceback
+import warnings
+from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
+import numba
 import numpy as np
+import torch
 
+from baselines.methods import FACTORIES, factory
+from data_tools.carmen import main as carmen_main
+from data_tools.rosbag import main as rosbag_main
+from data_tools.simulate import main as simulate_main
 from gridodom.calibration import ScaledCovariance, calibrate
 from gridodom.cli import load_sequences, run_main
 from gridodom.config import load_config, save_config, to_dict
@@ -48,9 +62,19 @@ from gridodom.evaluation import evaluate, select_indices
 from gridodom.interrupt import Interrupted, graceful_stop
 from gridodom.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from gridodom.report import format_value, machine_info, write_evaluation
-from gridodom.runcache import code_version, data_digest, file_digest, forget_run, load_run, save_run
+from gridodom.runcache import (
+    PACKAGES,
+    code_version,
+    data_digest,
+    file_digest,
+    forget_run,
+    load_run,
+    save_run,
+)
+from gridodom.train import main as train_main
 
-__all__ = ["BenchmarkSpec", "CalibrationSpec", "MethodSpec", "SkipStudy", "CompareConfig", "compare", "main"]
+__all__ = ["BenchmarkSpec", "CalibrationSpec", "MethodSpec", "SkipStudy", "CompareConfig", "COMMANDS", "compare",
+           "main"]
 
 
 @dataclass
@@ -67,7 +91,7 @@ class BenchmarkSpec:
     name: str  # e.g. "sim", "freiburg-079"
     data: str  # dataset folder (relative to the working directory)
     split: str = "test"  # which split of the data set to evaluate ("all" for a single log)
-    build: list[str] = field(default_factory=list)  # `python -m ...` arguments that build the data when missing
+    build: list[str] = field(default_factory=list)  # `python -m` arguments (a module of COMMANDS first) building it
     skip: int = 1  # use every K-th scan
     max_steps: int | None = None  # evaluate only the first N steps of each sequence
     methods: list[str] = field(default_factory=list)  # only these methods (empty: all)
@@ -80,10 +104,10 @@ class BenchmarkSpec:
 @dataclass
 class MethodSpec:
     name: str  # row name in the tables
-    factory: str  # "module:callable" returning a PairEstimator
+    factory: str  # a name of baselines.methods.FACTORIES (an old "module:callable" still works, with a warning)
     args: dict = field(default_factory=dict)  # keyword arguments of the factory
     checkpoint: str = ""  # file the method needs (passed as args["checkpoint"]); trained when missing
-    train: list[str] = field(default_factory=list)  # `python -m ...` arguments that make the checkpoint
+    train: list[str] = field(default_factory=list)  # `python -m` arguments (a module of COMMANDS first) making it
     benchmarks: list[str] = field(default_factory=list)  # only on these benchmarks (empty: all)
     description: str = ""
     max_steps: int | None = None  # at most N steps per sequence (a slow reference method); its row says so
@@ -124,9 +148,17 @@ TABLE_COLUMNS = (
     ("parameters", "params"),
 )
 
+# the commands a `build:` or `train:` list may name (its first item), run in this process by their main(argv)
+COMMANDS: dict[str, Callable[[list[str]], int]] = {
+    "data_tools.simulate": simulate_main,
+    "data_tools.carmen": carmen_main,
+    "data_tools.rosbag": rosbag_main,
+    "gridodom.train": train_main,
+}
+
 
 def resolve_factory(spec: str):
-    """``"package.module:attr.attr"`` -> the callable it names."""
+    """``"package.module:attr.attr"`` -> the callable it names (the old way to name a factory)."""
     if ":" not in spec:
         raise ConfigError(f"factory {spec!r}: expected 'module:callable'")
     mod, attr = spec.split(":", 1)
@@ -141,22 +173,86 @@ def resolve_factory(spec: str):
     return obj
 
 
-def _python_m(args: list[str], log) -> None:
-    cmd = [sys.executable, "-m", *args]
-    log("running: " + " ".join(cmd))
-    child = subprocess.Popen(cmd)
+def method_factory(spec: str):
+    """The callable a method row's ``factory`` names: a name of ``baselines.methods.FACTORIES``, or a
+    ``"module:callable"`` string for a method of your own outside the project (a plugin)."""
+    if ":" not in spec:
+        return factory(spec)
+    fn = resolve_factory(spec)
+    name = _registered_name(fn)
+    if name:
+        warnings.warn(f"factory {spec!r} is registered: write `factory: {name}`", FutureWarning, stacklevel=2)
+    return fn
+
+
+def _registered_name(fn) -> str:
+    return next((n for n, f in FACTORIES.items() if f is fn), "")
+
+
+def factory_key(spec: str) -> str:
+    """The factory as the run cache knows it: an old ``"module:callable"`` string of a registered factory counts
+    as its name, so that an old and a new config of the same method share their saved runs."""
+    if ":" not in spec:
+        return spec
     try:
-        code = child.wait()
-    except Interrupted as e:  # pass the stop on, so that a training run writes its checkpoint before it ends
-        if e.signum == signal.SIGTERM:  # Ctrl-C's SIGINT reaches the child itself (same process group)
-            child.send_signal(signal.SIGTERM)
+        return _registered_name(resolve_factory(spec)) or spec
+    except ConfigError:
+        return spec
+
+
+@contextmanager
+def _as_in_a_child_process():
+    """Keep what a command run in this process may change but a child process could not: torch's and numba's
+    thread counts (a training's thread tuner sets them, and the evaluations after it are timed) and the
+    project's loggers (a command sends them to the console)."""
+    threads = torch.get_num_threads(), numba.get_num_threads()
+    loggers = [logging.getLogger(n) for n in PACKAGES]
+    saved = [(lg.handlers[:], lg.level, lg.propagate) for lg in loggers]
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads[0])
+        numba.set_num_threads(threads[1])
+        for lg, (handlers, level, propagate) in zip(loggers, saved):
+            lg.handlers[:] = handlers
+            lg.setLevel(level)
+            lg.propagate = propagate
+
+
+def run_command(args: list[str], log=print) -> None:
+    """Run ``python -m <args>`` in this process: ``args[0]`` names one of ``COMMANDS``, the rest is its argv.
+
+    A nonzero exit status or an exception becomes a GridodomError naming the command. A stop by a signal
+    (``Interrupted``) goes through: a training, whose loop handles the signal (``graceful_stop("flag")``),
+    has written its checkpoint first.
+    """
+    if not args:
+        raise ConfigError("empty command: expected a module and its arguments")
+    main_fn = COMMANDS.get(args[0])
+    if main_fn is None:
+        raise ConfigError(f"command {args[0]!r}: not one the comparison runs; known: {', '.join(COMMANDS)}")
+    line = " ".join([sys.executable, "-m", *args])  # the same command as a separate process
+    log("running: " + line)
+    with _as_in_a_child_process():
         try:
-            child.wait(timeout=300)
-        except subprocess.TimeoutExpired:
-            child.kill()
-        raise
-    if code != 0:
-        raise GridodomError(f"command failed with exit code {code}: {' '.join(cmd)}")
+            code = main_fn(list(args[1:]))
+        except SystemExit as e:  # argparse: bad arguments, --help
+            code = e.code
+        except Interrupted as e:
+            if e.message:  # what the command kept and how to go on, as its own run_main would say
+                print(str(e), file=sys.stderr)
+            raise
+        except GridodomError as e:
+            print(f"error: {e}", file=sys.stderr)
+            code = 2
+        except Exception:  # noqa: BLE001 - reported as the failed command it is
+            traceback.print_exc()
+            code = 1
+    if isinstance(code, str):
+        print(code, file=sys.stderr)
+        code = 1
+    if code:
+        raise GridodomError(f"command failed with exit code {code}: {line}")
 
 
 def ensure_data(b: BenchmarkSpec, log=print) -> Path:
@@ -164,36 +260,43 @@ def ensure_data(b: BenchmarkSpec, log=print) -> Path:
     if not (path / "manifest.json").is_file() and not path.is_file():
         if not b.build:
             raise GridodomError(f"benchmark {b.name}: {path} missing and no build command configured")
-        _python_m(b.build, log)
+        run_command(b.build, log)
         if not (path / "manifest.json").is_file():
             raise GridodomError(f"benchmark {b.name}: build command did not produce {path}/manifest.json")
     return path
 
 
-def build_method(m: MethodSpec, allow_train: bool, log=print):
+class Built(NamedTuple):
+    """A method's estimator (a ``PairEstimator``), or None and why the method is absent."""
+
+    estimator: object | None
+    absent: str
+
+
+def build_method(m: MethodSpec, allow_train: bool, log=print) -> Built:
     """The estimator of ``m`` or a reason string why it is absent."""
     args = dict(m.args)
     if m.checkpoint:
         ck = Path(m.checkpoint)
         if not ck.is_file():
             if not m.train:
-                return None, f"checkpoint {ck} missing (no training command configured)"
+                return Built(None, f"checkpoint {ck} missing (no training command configured)")
             if not allow_train:
-                return None, f"checkpoint {ck} missing; train it with `python -m {' '.join(m.train)}`"
+                return Built(None, f"checkpoint {ck} missing; train it with `python -m {' '.join(m.train)}`")
             try:
-                _python_m(m.train, log)
+                run_command(m.train, log)
             except GridodomError as e:
-                return None, f"training failed: {e}"
+                return Built(None, f"training failed: {e}")
             if not ck.is_file():
-                return None, f"training did not write {ck}"
+                return Built(None, f"training did not write {ck}")
         args["checkpoint"] = str(ck)
     try:
-        return resolve_factory(m.factory)(**args), ""
+        return Built(method_factory(m.factory)(**args), "")
     except ImportError as e:
-        return None, f"not installed ({e})"
+        return Built(None, f"not installed ({e})")
     except Exception as e:  # noqa: BLE001 - one broken method must not stop the comparison
         log(f"{m.name}: cannot build: {type(e).__name__}: {e}")
-        return None, f"cannot build: {type(e).__name__}: {e}"
+        return Built(None, f"cannot build: {type(e).__name__}: {e}")
 
 
 def calibrated(est, name: str, b: BenchmarkSpec, cal_seqs, cache: dict, max_steps, log=print):
@@ -402,6 +505,7 @@ def run_key(m: MethodSpec, b: BenchmarkSpec, skip: int, max_steps: int | None, d
     """What a saved evaluation of ``m`` on ``b`` must have been made with to be reused
     (``gridodom.runcache``): configs, the digests of the data and of every file the method reads, the code."""
     method = {k: v for k, v in to_dict(m).items() if k != "description"}
+    method["factory"] = factory_key(m.factory)
     files = {}
     for v in [m.checkpoint, *m.args.values()]:
         if isinstance(v, str) and v and Path(v).is_file():
@@ -528,180 +632,295 @@ def _mean_step_m(sequences, skip: int, max_steps) -> float:
     return float(np.concatenate(lens).mean()) if lens else float("nan")
 
 
+@dataclass
+class CompareRun:
+    """What one comparison carries from step to step (``compare``)."""
+
+    cfg: CompareConfig
+    quick: bool
+    machine: dict  # machine_info, taken before any command runs
+    methods: dict[str, MethodSpec]  # by name, in the config's order
+    benches: list[BenchmarkSpec]  # the benchmarks this run covers (--quick: cfg.quick_benchmarks)
+    data: dict[str, Path | GridodomError] = field(default_factory=dict)  # benchmark -> data set, or why it has none
+    built: dict[str, Built] = field(default_factory=dict)  # the methods some covered benchmark runs
+    provenance: str = ""  # command, config, time and machine: the first line of every file written
+    index: list[str] = field(default_factory=list)  # index.md, line by line
+    results: dict[str, list[dict]] = field(default_factory=dict)  # benchmark -> its table's rows
+    cal_cache: dict = field(default_factory=dict)  # covariance scales, fitted once per method and split
+    skip_rows: list[dict] = field(default_factory=list)  # the frame-skip table
+    skip_points: dict[str, dict[str, list]] = field(default_factory=dict)  # benchmark -> method -> (step m, summary)
+    reused: list[str] = field(default_factory=list)  # "<folder>/<method>" taken from a previous run's estimates
+
+    @property
+    def out(self) -> Path:
+        return Path(self.cfg.out)
+
+    @property
+    def runs(self) -> Path:
+        return Path(self.cfg.runs)
+
+
+@dataclass
+class BenchmarkTables:
+    """What one benchmark's files are written from, filled method by method (``evaluate_row``)."""
+
+    bench: BenchmarkSpec
+    seqs: list  # the evaluated sequences
+    max_steps: int | None  # steps per sequence of a method without a cap of its own
+    cal_seqs: list | None  # the sequences covariances are calibrated on (None: not calibrated)
+    cal_steps: int | None  # steps per calibration sequence
+    rows: list[dict] = field(default_factory=list)  # the table, one row per method (absent ones included)
+    per_seq: dict[str, list[dict]] = field(default_factory=dict)  # method -> per-sequence rows (Table 2)
+    trajs: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # sequence -> method -> (N, 3) poses
+    notes: list[str] = field(default_factory=list)  # the "On this benchmark" list
+    scaled: list[str] = field(default_factory=list)  # "<method> x <scale>" of the calibrated methods
+
+
 def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, command: str = "",
             config_path: str = "", log=print, readme=None) -> dict:
     """Run the comparison; returns {benchmark: rows}. Writes tables and plots into ``cfg.out``."""
-    out = Path(cfg.out)
-    runs = Path(cfg.runs)
-    out.mkdir(parents=True, exist_ok=True)
+    run = start_run(cfg, quick)
+    prepare_benchmarks(run, log)
+    build_methods(run, allow_train, log)
+    stamp(run, command, config_path)
+    for b in run.benches:
+        run_benchmark(run, b, log)
+    run_skip_study(run, log)
+    write_index(run, readme, log)
+    return run.results
+
+
+def start_run(cfg: CompareConfig, quick: bool) -> CompareRun:
+    """The run's state before anything is built: unique method names, the benchmarks it covers."""
+    Path(cfg.out).mkdir(parents=True, exist_ok=True)
     machine = machine_info("cpu")
     methods = {m.name: m for m in cfg.methods}
     if len(methods) != len(cfg.methods):
         raise ConfigError("method names in the config must be unique")
     benches = [b for b in cfg.benchmarks if not (quick and cfg.quick_benchmarks and b.name not in cfg.quick_benchmarks)]
-    data: dict[str, Path | GridodomError] = {}
-    for b in benches:  # data first: a method's training may need a benchmark's data (fine-tuning)
+    return CompareRun(cfg, quick, machine, methods, benches)
+
+
+def prepare_benchmarks(run: CompareRun, log=print) -> None:
+    """Each benchmark's data set, built when missing (before any training: a fine-tuning may need it); a build
+    that fails is kept as the reason its benchmark is skipped."""
+    for b in run.benches:
         try:
-            data[b.name] = ensure_data(b, log)
+            run.data[b.name] = ensure_data(b, log)
         except GridodomError as e:
-            data[b.name] = e
-    built: dict[str, tuple] = {}
-    for m in cfg.methods:
-        if not any(_runs_on(m, b) for b in benches):
-            continue  # only build (and train) what the selected benchmarks use
-        built[m.name] = build_method(m, allow_train, log)
-        if built[m.name][1]:
-            log(f"{m.name}: absent ({built[m.name][1]})")
-    stamp = time.strftime("%Y-%m-%d %H:%M")
-    provenance = (f"Written by `{command}` (config `{config_path}`) on {stamp}; machine: {machine['cpu']}, "
-                  f"{machine['threads']} threads, device {machine['device']}.")
-    results: dict[str, list[dict]] = {}
-    cal_cache: dict = {}
-    reused: list[str] = []  # evaluations taken from a previous run's saved estimates
-    index = ["# Benchmark results\n", provenance + "\n"]
-    for b in benches:
-        try:
-            if isinstance(data[b.name], GridodomError):
-                raise data[b.name]
-            seqs = load_sequences([data[b.name]], b.split)
-        except GridodomError as e:
-            log(f"benchmark {b.name} skipped: {e}")
-            index.append(f"- {b.name}: skipped ({e})\n")
+            run.data[b.name] = e
+
+
+def build_methods(run: CompareRun, allow_train: bool, log=print) -> None:
+    """Build (and train) only the methods that the covered benchmarks run."""
+    for m in run.cfg.methods:
+        if not any(_runs_on(m, b) for b in run.benches):
             continue
-        max_steps = cfg.quick_max_steps if quick else b.max_steps
-        rows, per_seq, trajs, counted, scaled = [], {}, {}, [], []
-        cal_seqs = _calibration_sequences(b, log)
-        cal_steps = cfg.quick_max_steps if quick else (b.calibration.max_steps if b.calibration else None)
-        for name, m in methods.items():
-            if not _runs_on(m, b):
-                continue
-            est, why = built[name]
-            if est is None:
-                rows.append({"method": name, "absent": why})
-                continue
-            log(f"== {b.name}: {name}")
-            m_steps = _min_steps(max_steps, m.max_steps)
-            m_cal_steps = _min_steps(cal_steps, m.max_steps)
-            key = run_key(m, b, b.skip, m_steps, data[b.name], m_cal_steps if cal_seqs is not None else None)
-            try:
-                ev, info = evaluate_method(est, m, b, seqs, runs / b.name / name, key, b.skip, m_steps,
-                                           functools.partial(calibrated, name=name, b=b, cal_seqs=cal_seqs,
-                                                             cache=cal_cache, max_steps=m_cal_steps, log=log),
-                                           log)
-            except Exception as e:  # noqa: BLE001
-                traceback.print_exc()
-                rows.append({"method": name, "absent": f"evaluation failed: {type(e).__name__}: {e}"})
-                continue
-            if info.get("reused"):
-                reused.append(f"{b.name}/{name}")
-            if info.get("scale_note"):
-                scaled.append(f"{name} {info['scale_note']}")
-            rows.append(_row(name if m_steps == max_steps else f"{name} (first {m_steps} steps)", ev.summary, est))
-            if info.get("counts_note"):  # e.g. the hybrid: pairs it re-matched with the full window
-                counted.append(f"- {rows[-1]['method']}: {info['counts_note']}\n")
-                log(f"{name}: {info['counts_note']}")
-            for why in [*ev.failures, *ev.summary.get("metric_errors", [])]:
-                counted.append(f"- {rows[-1]['method']}: not scored: {why}\n")
-            if m_steps == max_steps:  # Table 2 compares whole trajectories only
-                per_seq[name] = ev.rows
-            if m_steps == max_steps and (not cfg.overlay_methods or name in cfg.overlay_methods):
-                for r in ev.results:  # overlays: methods run on the whole benchmark
-                    trajs.setdefault(r.name, {})[name] = r.est_poses()
-        results[b.name] = rows
-        heading = f"# {b.name}: {b.description}\n\n{provenance} Split `{b.split}`, skip {b.skip}, " \
-                  f"max steps {max_steps or 'all'}; {len(seqs)} sequence(s), " \
-                  f"{sum(len(s) for s in seqs)} scans.\n\n"
-        if b.calibration is not None:
-            c = b.calibration
-            if cal_seqs is None:
-                counted.insert(0, f"- covariances not calibrated: `{c.data}` split `{c.split}` is missing\n")
-            else:
-                counted.insert(0, f"- covariances scaled to mean NEES 3 on `{c.data}` split `{c.split}` ("
-                                  f"{f'first {cal_steps}' if cal_steps else 'all'} steps per sequence; "
-                                  "`gridodom.calibration`): "
-                                  + (", ".join(scaled) if scaled else "none applicable") + "\n")
-        atomic_write_text(out / f"{b.name}.md", heading + table_markdown(rows) + method_notes(rows, methods)
-                          + ("\nOn this benchmark:\n\n" + "".join(counted) if counted else ""))
-        atomic_write_text(out / f"{b.name}.csv", table_csv(rows))
-        index.append(f"- [{b.name}]({b.name}.md): {b.description}\n")
-        if b.table2:
-            shown = [m for m in per_seq if m in ("gridnet", "seed001", "csm-exhaustive", "csm-bnb", "hybrid")]
-            atomic_write_text(out / f"{b.name}-table2.md",
-                              f"# {b.name}: the first paper's Table 2 layout\n\n{provenance}\n\n"
-                              "RMS drift over the trajectory and end-of-trajectory error (position m, heading deg).\n\n"
-                              + table2_markdown(per_seq, shown))
-        if cfg.plots:
-            plot_bars(out / f"{b.name}-bars.png", rows, f"{b.name}: per-step error and speed")
-            if plot_drift_vs_time(out / f"{b.name}-drift-vs-time.png", rows,
-                                  f"{b.name}: drift against time per pair, one point per method"):
-                index.append(f"  - [{b.name}: drift against time per pair]({b.name}-drift-vs-time.png)\n")
-            for s in seqs:
-                if s.name in trajs:
-                    idx = select_indices(len(s), b.skip, max_steps)
-                    plot_overlay(out / "trajectories" / f"{b.name}-{s.name}.png", s, trajs[s.name], idx,
-                                 f"{b.name} / {s.name}: all methods")
-    # frame-skip study
-    st = cfg.skip_study
-    study: dict[str, dict[str, list]] = {}
-    skip_rows = []
+        run.built[m.name] = build_method(m, allow_train, log)
+        if run.built[m.name].absent:
+            log(f"{m.name}: absent ({run.built[m.name].absent})")
+
+
+def stamp(run: CompareRun, command: str, config_path: str) -> None:
+    """The provenance line (after the trainings, so its time is that of the evaluations) and index.md's head."""
+    m = run.machine
+    run.provenance = (f"Written by `{command}` (config `{config_path}`) on {time.strftime('%Y-%m-%d %H:%M')}; "
+                      f"machine: {m['cpu']}, {m['threads']} threads, device {m['device']}.")
+    run.index = ["# Benchmark results\n", run.provenance + "\n"]
+
+
+def _sequences(run: CompareRun, b: BenchmarkSpec) -> list:
+    """``b``'s sequences; GridodomError when its data set is missing or could not be built."""
+    data = run.data[b.name]
+    if isinstance(data, GridodomError):
+        raise data
+    return load_sequences([data], b.split)
+
+
+def run_benchmark(run: CompareRun, b: BenchmarkSpec, log=print) -> None:
+    """Every method on ``b``, then ``b``'s tables and plots; a benchmark without data is skipped, not fatal."""
+    try:
+        seqs = _sequences(run, b)
+    except GridodomError as e:
+        log(f"benchmark {b.name} skipped: {e}")
+        run.index.append(f"- {b.name}: skipped ({e})\n")
+        return
+    max_steps = run.cfg.quick_max_steps if run.quick else b.max_steps
+    cal_seqs = _calibration_sequences(b, log)
+    cal_steps = run.cfg.quick_max_steps if run.quick else (b.calibration.max_steps if b.calibration else None)
+    tab = BenchmarkTables(b, seqs, max_steps, cal_seqs, cal_steps)
+    for m in run.methods.values():
+        if _runs_on(m, b):
+            evaluate_row(run, tab, m, log)
+    run.results[b.name] = tab.rows
+    write_benchmark_tables(run, tab)
+    if run.cfg.plots:
+        plot_benchmark(run, tab)
+
+
+def _evaluate_cached(run: CompareRun, m: MethodSpec, b: BenchmarkSpec, seqs, folder: str, key: dict, skip: int,
+                     max_steps: int | None, calibrate_fn=None, log=print) -> tuple:
+    """``evaluate_method`` in ``run.runs/folder/<method>``, noting a reuse of saved estimates."""
+    ev, info = evaluate_method(run.built[m.name].estimator, m, b, seqs, run.runs / folder / m.name, key, skip,
+                               max_steps, calibrate_fn, log)
+    if info.get("reused"):
+        run.reused.append(f"{folder}/{m.name}")
+    return ev, info
+
+
+def evaluate_row(run: CompareRun, tab: BenchmarkTables, m: MethodSpec, log=print) -> None:
+    """``m``'s row on ``tab.bench`` (an absent method's row says why), its notes, Table 2 rows and overlays."""
+    b, name = tab.bench, m.name
+    est, why = run.built[name]
+    if est is None:
+        tab.rows.append({"method": name, "absent": why})
+        return
+    log(f"== {b.name}: {name}")
+    m_steps = _min_steps(tab.max_steps, m.max_steps)
+    m_cal_steps = _min_steps(tab.cal_steps, m.max_steps)
+    key = run_key(m, b, b.skip, m_steps, run.data[b.name], m_cal_steps if tab.cal_seqs is not None else None)
+    calibrate_fn = functools.partial(calibrated, name=name, b=b, cal_seqs=tab.cal_seqs, cache=run.cal_cache,
+                                     max_steps=m_cal_steps, log=log)
+    try:
+        ev, info = _evaluate_cached(run, m, b, tab.seqs, b.name, key, b.skip, m_steps, calibrate_fn, log)
+    except Exception as e:  # noqa: BLE001 - one failed evaluation must not stop the comparison
+        traceback.print_exc()
+        tab.rows.append({"method": name, "absent": f"evaluation failed: {type(e).__name__}: {e}"})
+        return
+    if info.get("scale_note"):
+        tab.scaled.append(f"{name} {info['scale_note']}")
+    whole = m_steps == tab.max_steps  # Table 2 and the overlays compare whole trajectories only
+    row = _row(name if whole else f"{name} (first {m_steps} steps)", ev.summary, est)
+    tab.rows.append(row)
+    if info.get("counts_note"):  # e.g. the hybrid: pairs it re-matched with the full window
+        tab.notes.append(f"- {row['method']}: {info['counts_note']}\n")
+        log(f"{name}: {info['counts_note']}")
+    for why in [*ev.failures, *ev.summary.get("metric_errors", [])]:
+        tab.notes.append(f"- {row['method']}: not scored: {why}\n")
+    if whole:
+        tab.per_seq[name] = ev.rows
+        if not run.cfg.overlay_methods or name in run.cfg.overlay_methods:
+            for r in ev.results:
+                tab.trajs.setdefault(r.name, {})[name] = r.est_poses()
+
+
+def _calibration_note(tab: BenchmarkTables) -> str:
+    c = tab.bench.calibration
+    if tab.cal_seqs is None:
+        return f"- covariances not calibrated: `{c.data}` split `{c.split}` is missing\n"
+    return (f"- covariances scaled to mean NEES 3 on `{c.data}` split `{c.split}` ("
+            f"{f'first {tab.cal_steps}' if tab.cal_steps else 'all'} steps per sequence; `gridodom.calibration`): "
+            + (", ".join(tab.scaled) if tab.scaled else "none applicable") + "\n")
+
+
+def write_benchmark_tables(run: CompareRun, tab: BenchmarkTables) -> None:
+    """``<benchmark>.md`` (with the method notes), ``.csv`` and, if asked for, ``-table2.md``; its index line."""
+    b, out, seqs = tab.bench, run.out, tab.seqs
+    heading = (f"# {b.name}: {b.description}\n\n{run.provenance} Split `{b.split}`, skip {b.skip}, "
+               f"max steps {tab.max_steps or 'all'}; {len(seqs)} sequence(s), {sum(len(s) for s in seqs)} scans.\n\n")
+    notes = ([_calibration_note(tab)] if b.calibration is not None else []) + tab.notes
+    atomic_write_text(out / f"{b.name}.md", heading + table_markdown(tab.rows) + method_notes(tab.rows, run.methods)
+                      + ("\nOn this benchmark:\n\n" + "".join(notes) if notes else ""))
+    atomic_write_text(out / f"{b.name}.csv", table_csv(tab.rows))
+    run.index.append(f"- [{b.name}]({b.name}.md): {b.description}\n")
+    if b.table2:
+        shown = [m for m in tab.per_seq if m in ("gridnet", "seed001", "csm-exhaustive", "csm-bnb", "hybrid")]
+        atomic_write_text(out / f"{b.name}-table2.md",
+                          f"# {b.name}: the first paper's Table 2 layout\n\n{run.provenance}\n\n"
+                          "RMS drift over the trajectory and end-of-trajectory error (position m, heading deg).\n\n"
+                          + table2_markdown(tab.per_seq, shown))
+
+
+def plot_benchmark(run: CompareRun, tab: BenchmarkTables) -> None:
+    """The bar chart, drift against time (linked from the index) and one overlay per sequence."""
+    b, out = tab.bench, run.out
+    plot_bars(out / f"{b.name}-bars.png", tab.rows, f"{b.name}: per-step error and speed")
+    if plot_drift_vs_time(out / f"{b.name}-drift-vs-time.png", tab.rows,
+                          f"{b.name}: drift against time per pair, one point per method"):
+        run.index.append(f"  - [{b.name}: drift against time per pair]({b.name}-drift-vs-time.png)\n")
+    for s in tab.seqs:
+        if s.name in tab.trajs:
+            idx = select_indices(len(s), b.skip, tab.max_steps)
+            plot_overlay(out / "trajectories" / f"{b.name}-{s.name}.png", s, tab.trajs[s.name], idx,
+                         f"{b.name} / {s.name}: all methods")
+
+
+def run_skip_study(run: CompareRun, log=print) -> None:
+    """Every built method of ``cfg.skip_study`` on its benchmarks at every skip, then the frame-skip files."""
+    st = run.cfg.skip_study
     for bname in st.benchmarks:
-        b = next((x for x in benches if x.name == bname), None)
+        b = next((x for x in run.benches if x.name == bname), None)
         if b is None:
             continue
         try:
-            if isinstance(data[b.name], GridodomError):
-                raise data[b.name]
-            seqs = load_sequences([data[b.name]], b.split)
+            seqs = _sequences(run, b)
         except GridodomError as e:
             log(f"skip study {bname} skipped: {e}")
             continue
-        max_steps = cfg.quick_max_steps if quick else st.max_steps
-        for name, (est, _) in built.items():
-            if est is None or (st.methods and name not in st.methods):
-                continue
-            if not _runs_on(methods[name], b):
+        max_steps = run.cfg.quick_max_steps if run.quick else st.max_steps
+        for name, (est, _) in run.built.items():
+            m = run.methods[name]
+            if est is None or (st.methods and name not in st.methods) or not _runs_on(m, b):
                 continue
             for k in st.skips:
-                log(f"== skip study {bname}: {name}, skip {k}")
-                k_steps = _min_steps(max_steps, methods[name].max_steps)
-                key = run_key(methods[name], b, k, k_steps, data[b.name], None)
-                try:
-                    ev, info = evaluate_method(est, methods[name], b, seqs, runs / f"{bname}-skip{k}" / name, key,
-                                               k, k_steps, log=log)
-                except Exception as e:  # noqa: BLE001
-                    log(f"{name} skip {k} failed: {e}")
-                    continue
-                if info.get("reused"):
-                    reused.append(f"{bname}-skip{k}/{name}")
-                step = _mean_step_m(seqs, k, max_steps)
-                study.setdefault(bname, {}).setdefault(name, []).append((step, ev.summary))
-                skip_rows.append({"benchmark": bname, "skip": k, "mean_step_m": step, **_row(name, ev.summary, est)})
-    if skip_rows:
-        cols = (("benchmark", "benchmark"), ("skip", "skip"), ("mean_step_m", "mean step m"), *TABLE_COLUMNS)
-        atomic_write_text(out / "frame-skip.md", "# Frame-skip study\n\n" + provenance + "\n\n"
-                          + table_markdown(skip_rows, cols))
-        atomic_write_text(out / "frame-skip.csv", table_csv(skip_rows, cols))
-        index.append("- [frame-skip](frame-skip.md): every 1, 2, 4, 8 scans\n")
-        if cfg.plots:
-            plot_skip_study(out / "frame-skip.png", study)
-    if results:
-        atomic_write_text(out / "headline.md", headline_markdown(results, benches, provenance, cfg.methods))
-        index.insert(2, "- [headline](headline.md): per-step error, 10 m segment drift, end error and speed of "
+                evaluate_skip(run, m, b, seqs, k, max_steps, log)
+    if run.skip_rows:
+        write_skip_study(run)
+
+
+def evaluate_skip(run: CompareRun, m: MethodSpec, b: BenchmarkSpec, seqs, k: int, max_steps: int | None,
+                  log=print) -> None:
+    """One point of the frame-skip study: ``m`` on every ``k``-th scan of ``b`` (no calibration)."""
+    log(f"== skip study {b.name}: {m.name}, skip {k}")
+    k_steps = _min_steps(max_steps, m.max_steps)
+    key = run_key(m, b, k, k_steps, run.data[b.name], None)
+    try:
+        ev, _ = _evaluate_cached(run, m, b, seqs, f"{b.name}-skip{k}", key, k, k_steps, log=log)
+    except Exception as e:  # noqa: BLE001
+        log(f"{m.name} skip {k} failed: {e}")
+        return
+    step = _mean_step_m(seqs, k, max_steps)
+    run.skip_points.setdefault(b.name, {}).setdefault(m.name, []).append((step, ev.summary))
+    run.skip_rows.append({"benchmark": b.name, "skip": k, "mean_step_m": step,
+                          **_row(m.name, ev.summary, run.built[m.name].estimator)})
+
+
+def write_skip_study(run: CompareRun) -> None:
+    cols = (("benchmark", "benchmark"), ("skip", "skip"), ("mean_step_m", "mean step m"), *TABLE_COLUMNS)
+    atomic_write_text(run.out / "frame-skip.md", "# Frame-skip study\n\n" + run.provenance + "\n\n"
+                      + table_markdown(run.skip_rows, cols))
+    atomic_write_text(run.out / "frame-skip.csv", table_csv(run.skip_rows, cols))
+    run.index.append("- [frame-skip](frame-skip.md): every 1, 2, 4, 8 scans\n")
+    if run.cfg.plots:
+        plot_skip_study(run.out / "frame-skip.png", run.skip_points)
+
+
+def write_headline(run: CompareRun, readme=None, log=print) -> None:
+    """``headline.md`` (first in the index) and, for a full run, the README's headline block."""
+    cfg = run.cfg
+    atomic_write_text(run.out / "headline.md", headline_markdown(run.results, run.benches, run.provenance,
+                                                                 cfg.methods))
+    run.index.insert(2, "- [headline](headline.md): per-step error, 10 m segment drift, end error and speed of "
                         "every method on every benchmark\n")
-        if readme is not None and not quick:
-            if update_readme(readme, results, benches, provenance, cfg.methods, cfg.readme_benchmarks):
-                log(f"wrote the headline tables into {readme}")
-            else:
-                log(f"{readme}: no {README_START} ... {README_END} block, not updated")
-    if reused:
-        index.append(f"\n{len(reused)} evaluation(s) reused from the saved estimates of an earlier run with the "
-                     f"same configs, data and code: {', '.join(reused)}.\n")
-        log(f"reused {len(reused)} saved evaluation(s): {', '.join(reused)}")
-    atomic_write_text(out / "index.md", "".join(index))
-    save_config(out / "benchmark-config.yaml", cfg)
-    atomic_write_json(out / "summary.json", {"provenance": provenance, "machine": machine, "benchmarks": results,
-                                             "skip_study": skip_rows})
-    return results
+    if readme is not None and not run.quick:
+        if update_readme(readme, run.results, run.benches, run.provenance, cfg.methods, cfg.readme_benchmarks):
+            log(f"wrote the headline tables into {readme}")
+        else:
+            log(f"{readme}: no {README_START} ... {README_END} block, not updated")
+
+
+def write_index(run: CompareRun, readme=None, log=print) -> None:
+    """The headline, ``index.md`` (with the reused evaluations), the resolved config and ``summary.json``."""
+    if run.results:
+        write_headline(run, readme, log)
+    if run.reused:
+        run.index.append(f"\n{len(run.reused)} evaluation(s) reused from the saved estimates of an earlier run with "
+                         f"the same configs, data and code: {', '.join(run.reused)}.\n")
+        log(f"reused {len(run.reused)} saved evaluation(s): {', '.join(run.reused)}")
+    atomic_write_text(run.out / "index.md", "".join(run.index))
+    save_config(run.out / "benchmark-config.yaml", run.cfg)
+    atomic_write_json(run.out / "summary.json", {"provenance": run.provenance, "machine": run.machine,
+                                                 "benchmarks": run.results, "skip_study": run.skip_rows})
 
 
 def read_tum_poses(path) -> np.ndarray:

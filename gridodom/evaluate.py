@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+import baselines.scan1d  # noqa: F401  (registers the scan1d models and the bins1d encoder)
 from gridodom import se2
 from gridodom.checkpoint import load_checkpoint, resolve_checkpoint
 from gridodom.cli import add_eval_args, load_sequences, run_main

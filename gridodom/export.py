@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+import baselines.scan1d  # noqa: F401  (registers the scan1d models and the bins1d encoder)
 from gridodom.checkpoint import load_checkpoint
 from gridodom.cli import run_main
 from gridodom.errors import ConfigError

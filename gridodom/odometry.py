@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+import baselines.scan1d  # noqa: F401  (registers the scan1d models and the bins1d encoder)
 from baselines.fusion import FusedOdometry
 from baselines.hybrid import hybrid_from_checkpoint
 from baselines.methods import csm

@@ -1,6 +1,6 @@
 """Reusing finished evaluations: a run folder keeps a method's estimates and the key they were made under.
 
-A comparison that dies after 20 of 25 minutes should not redo the 20. Each
+A comparison stopped near its end should not redo what it finished. Each
 finished evaluation leaves ``<folder>/estimates/<sequence>.npz`` (written by
 ``gridodom.evaluation.evaluate`` as each sequence ends) and, last, a
 ``<folder>/run.json`` naming the key: the method's and benchmark's config,

@@ -48,6 +48,7 @@ import torch.distributed as dist
 from torch.nn.parallel import DistributedDataParallel
 from tqdm import tqdm
 
+import baselines.scan1d  # noqa: F401  (registers the scan1d models and the bins1d encoder)
 from data_tools.simulate import simulate
 from gridodom.calibration import fit_scale
 from gridodom.checkpoint import check_same_model, load_checkpoint, save_checkpoint

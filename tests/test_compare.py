@@ -30,9 +30,9 @@ def test_compare_writes_tables_and_marks_absent(tmp_path):
         "out": str(tmp_path / "results"), "runs": str(tmp_path / "runs"),
         "benchmarks": [{"name": "tiny", "data": str(tmp_path / "ds"), "table2": True, "description": "two rooms"}],
         "methods": [
-            {"name": "zero-motion", "factory": "baselines.simple:ZeroMotion"},
-            {"name": "raw-odometry", "factory": "baselines.simple:RawOdometry"},
-            {"name": "gridnet", "factory": "gridodom.odometer:estimator_from_checkpoint",
+            {"name": "zero-motion", "factory": "zero_motion"},
+            {"name": "raw-odometry", "factory": "raw_odometry"},
+            {"name": "gridnet", "factory": "network",
              "checkpoint": str(tmp_path / "missing.pt")},
         ],
         "skip_study": {"benchmarks": ["tiny"], "skips": [1, 2]},
@@ -67,10 +67,10 @@ def test_compare_builds_data_first_caps_slow_methods_and_writes_the_headline(tmp
             {"name": "unused", "data": str(tmp_path / "nowhere")},
         ],
         "methods": [
-            {"name": "zero-motion", "factory": "baselines.simple:ZeroMotion", "benchmarks": ["b1"]},
-            {"name": "zero-short", "factory": "baselines.simple:ZeroMotion", "benchmarks": ["b1"], "max_steps": 5,
+            {"name": "zero-motion", "factory": "zero_motion", "benchmarks": ["b1"]},
+            {"name": "zero-short", "factory": "zero_motion", "benchmarks": ["b1"], "max_steps": 5,
              "description": "zero motion on a few steps"},
-            {"name": "never", "factory": "baselines.simple:Nope", "benchmarks": ["elsewhere"]},
+            {"name": "never", "factory": "nope", "benchmarks": ["elsewhere"]},
         ],
     })
     import shutil
@@ -102,8 +102,8 @@ def test_redraw_reads_the_saved_trajectories(tmp_path):
     write_dataset(tmp_path / "ds", [(make_sequence(15, beams=90, seed=1, name="r"), "test")])
     spec = {"out": str(tmp_path / "results"), "runs": str(tmp_path / "runs"),
             "benchmarks": [{"name": "b", "data": str(tmp_path / "ds")}],
-            "methods": [{"name": "zero-motion", "factory": "baselines.simple:ZeroMotion"},
-                        {"name": "raw-odometry", "factory": "baselines.simple:RawOdometry"}]}
+            "methods": [{"name": "zero-motion", "factory": "zero_motion"},
+                        {"name": "raw-odometry", "factory": "raw_odometry"}]}
     compare(from_dict(CompareConfig, spec), allow_train=False, log=lambda *a: None)
     png = tmp_path / "results" / "trajectories" / "b-r.png"
     png.unlink()
@@ -136,7 +136,7 @@ def test_covariances_are_scaled_on_the_validation_split(tmp_path):
         "benchmarks": [{"name": "raw", "data": str(tmp_path / "ds")},
                        {"name": "cal", "data": str(tmp_path / "ds"), "calibration": {"data": str(tmp_path / "ds")}}],
         "methods": [{"name": "cautious", "factory": "tests.test_compare:Overcautious"},
-                    {"name": "zero-motion", "factory": "baselines.simple:ZeroMotion"}],
+                    {"name": "zero-motion", "factory": "zero_motion"}],
         "plots": False,
     }
     res = compare(from_dict(CompareConfig, spec), allow_train=False, log=lambda *a: None)
@@ -159,7 +159,7 @@ def test_quick_runs_do_not_overwrite_the_full_runs(tmp_path):
     write_dataset(tmp_path / "ds", [(make_sequence(12, beams=90, seed=5, name="q"), "test")])
     cfg = {"out": str(tmp_path / "results"), "runs": str(tmp_path / "runs"), "plots": False,
            "benchmarks": [{"name": "tiny", "data": str(tmp_path / "ds")}],
-           "methods": [{"name": "zero-motion", "factory": "baselines.simple:ZeroMotion"}]}
+           "methods": [{"name": "zero-motion", "factory": "zero_motion"}]}
     (tmp_path / "c.yaml").write_text(yaml.safe_dump(cfg))
     assert main(["--config", str(tmp_path / "c.yaml"), "--quick"]) == 0
     assert (tmp_path / "runs-quick" / "tiny" / "zero-motion" / "metrics.json").exists()
@@ -199,7 +199,7 @@ def test_the_readme_headline_block_is_written_by_the_comparison(tmp_path):
     cfg = from_dict(CompareConfig, {
         "out": str(tmp_path / "results"), "runs": str(tmp_path / "runs"), "plots": False,
         "readme_benchmarks": ["b"], "benchmarks": [{"name": "b", "data": str(tmp_path / "ds"), "description": "d"}],
-        "methods": [{"name": "zero-motion", "factory": "baselines.simple:ZeroMotion"}]})
+        "methods": [{"name": "zero-motion", "factory": "zero_motion"}]})
     compare(cfg, allow_train=False, log=lambda *a: None, readme=readme)
     text = readme.read_text()
     assert "old figures" not in text and "### b" in text and "| zero-motion |" in text
