@@ -207,3 +207,68 @@ def test_coarse_to_fine_finds_a_large_motion_and_refines_it_with_the_fine_match(
     again = match(seq.scan(0), seq.scan(1), rough.poses[0], fine)  # the fine match at the coarse pose
     np.testing.assert_allclose(out.poses[0], again.pose)
     np.testing.assert_allclose(out.cov[0], again.covariance)
+
+
+@pytest.mark.parametrize("method", ["bnb", "exhaustive"])
+def test_prior_in_the_score_decides_along_a_corridor(method):
+    """Along a corridor the score is flat: the prior picks the place and the covariance along it is the
+    prior's, while across it the scan still wins."""
+    from baselines.csm.matcher import PosePrior
+
+    ref, qry = _corridor(20.0), _corridor(6.0)
+    raw = dict(covariance_scale=1.0, covariance_floor_m=0.0, covariance_floor_deg=0.0, refine=False)
+    cfg = MatcherConfig(method=method, resolution_m=0.05, sigma_m=0.05, linear_window_m=0.5,
+                        angular_window_deg=2.0, **raw)
+    wheels = PosePrior(np.array([0.3, 0.04, 0.0]), 0.1, np.radians(1.0))  # the wheels: 0.3 m along, 4 cm off
+    m = match(ref, qry, None, cfg, wheels)
+    assert m.ok
+    assert abs(m.pose[0] - 0.3) <= 0.05 + 1e-9  # along: the prior's place, to a cell
+    assert abs(m.pose[1]) <= 0.025  # across: the walls', not the prior's 4 cm
+    sx = np.sqrt(m.covariance[0, 0])
+    assert 0.05 < sx < 0.15  # the prior's 0.1 m (on a 5 cm lattice), not the flat window's ~0.3 m
+    plain = match(ref, qry, None, cfg)
+    assert np.sqrt(plain.covariance[0, 0]) > 2 * sx
+    assert m.score == pytest.approx(plain.score, abs=0.02)  # the reported score is the likelihood's part
+
+
+def test_prior_comes_from_the_odometry_only_when_asked(seq):
+    noise = dataclasses.replace(FAST.odometry_noise, trans_floor_m=0.05)
+    s2 = dataclasses.replace(seq, odometry=seq.poses.copy())
+    assert CSMOdometry(FAST).prior(s2, 0, 1) is None
+    cfg = dataclasses.replace(FAST, score_prior="odometry", odometry_noise=noise)
+    p = CSMOdometry(cfg).prior(s2, 0, 1)
+    np.testing.assert_allclose(p.mean, se2.relative(seq.poses[0], seq.poses[1]))
+    assert p.std_m >= 0.05
+    assert CSMOdometry(cfg).prior(seq, 0, 1) is None  # no odometry: no prior
+    out = CSMOdometry(cfg).estimate(s2, np.arange(5), np.arange(1, 6))
+    truth = se2.relative(seq.poses[:5], seq.poses[1:6])
+    assert out.ok.all() and np.abs(se2.relative(truth, out.poses)[:, :2]).max() < 0.03
+
+
+@pytest.mark.parametrize("with_prior", [False, True])
+def test_neighbourhood_covariance_equals_the_windows(seq, with_prior):
+    """A pose-only search plus the basin's box gives the same pose and covariance as collecting every
+    candidate above the cut over the window, here where the basin is the only region above it."""
+    from baselines.csm.matcher import PosePrior
+
+    wide = dataclasses.replace(FAST, linear_window_m=0.6, angular_window_deg=20.0, covariance_beta=0.3)
+    basin = dataclasses.replace(wide, covariance_search="neighbourhood")
+    for i in range(0, 10, 3):
+        prior = PosePrior(se2.relative(seq.poses[i], seq.poses[i + 1]) + 0.02, 0.05, 0.03) if with_prior else None
+        a = match(seq.scan(i), seq.scan(i + 1), None, wide, prior)
+        b = match(seq.scan(i), seq.scan(i + 1), None, basin, prior)
+        assert a.ok and b.ok and a.lattice_index == b.lattice_index
+        np.testing.assert_allclose(b.pose, a.pose)
+        np.testing.assert_allclose(b.covariance, a.covariance, rtol=1e-9, atol=1e-15)
+        assert b.evaluated < a.evaluated
+
+
+def test_neighbourhood_covariance_grows_along_a_corridor():
+    ref, qry = _corridor(20.0), _corridor(6.0)
+    raw = dict(covariance_scale=1.0, covariance_floor_m=0.0, covariance_floor_deg=0.0, refine=False)
+    cfg = MatcherConfig(resolution_m=0.05, sigma_m=0.05, linear_window_m=0.5, angular_window_deg=2.0, **raw)
+    a = match(ref, qry, None, cfg)
+    b = match(ref, qry, None, dataclasses.replace(cfg, covariance_search="neighbourhood"))
+    np.testing.assert_allclose(b.covariance, a.covariance, rtol=1e-9, atol=1e-15)  # grown, then the window
+    with pytest.raises(ConfigError, match="covariance_search"):
+        MatcherConfig(covariance_search="box")

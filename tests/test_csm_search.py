@@ -195,3 +195,43 @@ def test_init_moves_the_window():
     assert np.abs(pose[:2] - motion[:2]).max() <= 0.05 + 1e-9
     assert abs(pose[2] - motion[2]) <= w.angular_step_rad + 1e-9
     assert bb[:2] == ex
+
+
+def test_prior_in_the_score_exhaustive_and_bnb_agree():
+    """Score minus the prior's penalty: the same optimum and the same leaves in both searches, whatever the
+    prior's mean (inside or outside the window) and strength."""
+    from baselines.csm.search import score_prior
+
+    rng = np.random.default_rng(11)
+    seqs = [make_sequence(n=12, beams=90, fov_deg=fov, noise_m=0.01, seed=s) for s, fov in ((0, 360.0), (1, 180.0))]
+    moved = 0
+    for trial in range(40):
+        ref, qry = _random_pair(rng, seqs[trial % 2])
+        kw = dict(res=float(rng.choice([0.04, 0.05])), sigma=0.05, lin=float(rng.uniform(0.1, 0.4)),
+                  ang=float(rng.uniform(0.0, 15.0)), depth=int(rng.choice([0, 2, 3])), alev=int(rng.choice([-1, 0, 2])))
+        w, f, cells = _setup(ref, qry, **kw)
+        mean = rng.normal(0.0, [0.2, 0.2, 0.1])
+        prior = score_prior(w, mean, float(rng.uniform(0.02, 0.3)), float(rng.uniform(0.01, 0.2)),
+                            float(rng.choice([1.0, 10.0, 100.0])))
+        plain = exhaustive_scores(f, cells, w)
+        vol = plain.astype(np.int64) - prior.volume()
+        ex = best_of_volume(vol)
+        moved += ex[1] != best_of_volume(plain)[1]
+        for pyr in (max_pyramid(f.table, w.pyramid_depth), box_max(f, w)):
+            best, idx, _, leaves, ok = branch_and_bound(pyr, qry, w, f, 5 * QMAX, 10**6, prior=prior)
+            assert (best, idx) == ex, (trial, kw)
+            want, _ = volume_above(vol, ex[0] - 5 * QMAX, 10**6)
+            assert ok and sorted(map(tuple, leaves.tolist())) == sorted(map(tuple, want.tolist()))
+        assert prior.penalty(ex[1]) == int(prior.volume()[ex[1]])
+    assert moved >= 10  # the prior did change the answer in many trials
+
+
+def test_prior_penalty_by_hand():
+    from baselines.csm.search import score_prior
+
+    w = search_window(np.array([[1.0, 0.0], [0.0, 2.0]]), 0.1, 0.2, 0.0, 1.0, init=[0.1, 0.0, 0.0])
+    p = score_prior(w, [0.0, 0.0, 0.0], 0.1, 0.1, 2.0)
+    # x = 0.1 + dc * 0.1 for dc = -2..2: 0.5 * (x / 0.1)^2 nats, 2 points each, QMAX units
+    np.testing.assert_array_equal(p.cols, np.rint(QMAX * 2.0 * 0.5 * np.array([1, 0, 1, 4, 9])).astype(np.int64))
+    np.testing.assert_array_equal(p.rows, np.rint(QMAX * 2.0 * 0.5 * np.array([4, 1, 0, 1, 4])).astype(np.int64))
+    assert p.heading.tolist() == [0]

@@ -12,12 +12,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from baselines.fusion import OdometryNoise
 from baselines.peers.karto import KartoConfig
 from gridodom.errors import ConfigError
 
 __all__ = ["MatcherConfig", "CSMConfig", "METHODS"]
 
 METHODS = ("bnb", "exhaustive")
+COVARIANCE_SEARCHES = ("window", "neighbourhood")
+SCORE_PRIORS = ("none", "odometry", "constant-velocity")
 
 
 @dataclass(frozen=True)
@@ -54,9 +57,20 @@ class MatcherConfig:
     covariance_floor_deg: float = 0.373  # added standard deviation in heading
     covariance_truncation: float = 1e-3  # poses with p < this * p(best) are left out
     covariance_max_candidates: int = 200_000  # more than this above the cut: "unknown" (uniform)
+    covariance_search: str = "window"  # "window": every candidate above the cut; "neighbourhood": those
+    # of the optimum's basin, after a pose-only search (wide windows: the cut's leaves cost the most)
     # sequence odometry
     use_odometry_prior: bool = False  # centre the window on the odometry increment
     # (default: pure scan-to-scan with no prior, like the network)
+    # maximise score x prior (Olson's p(z | x) p(x | u)) instead of the score: "odometry" (the increment,
+    # with odometry_noise; where a sequence has odometry) or "constant-velocity" (the previous pair's
+    # estimate, with velocity_noise: it settles ties along corridors without any odometry)
+    score_prior: str = "none"
+    prior_points_per_nat: float = 0.0  # score points per nat of prior log-density; 0: auto, scale / beta
+    odometry_noise: OdometryNoise = field(default_factory=OdometryNoise)  # the odometry prior's deviations
+    velocity_noise: OdometryNoise = field(default_factory=lambda: OdometryNoise(
+        trans_floor_m=0.3, trans_per_m=0.3, rot_floor_deg=10.0, rot_per_deg=0.3, rot_deg_per_m=0.0))
+    prior_outlier_weight: float = 0.0  # per axis, prior = (1 - w) Gaussian + w flat: bounds what a slip costs
 
     def __post_init__(self):
         def need(cond, what):
@@ -93,6 +107,21 @@ class MatcherConfig:
         need(0 < self.covariance_truncation < 1,
              f"covariance_truncation must be in (0, 1), got {self.covariance_truncation}")
         need(self.covariance_max_candidates >= 1, "covariance_max_candidates must be >= 1")
+        need(np.isfinite(self.prior_points_per_nat) and self.prior_points_per_nat >= 0,
+             f"prior_points_per_nat must be >= 0 (0 = auto), got {self.prior_points_per_nat}")
+
+        need(self.covariance_search in COVARIANCE_SEARCHES,
+             f"covariance_search must be one of {list(COVARIANCE_SEARCHES)}, got {self.covariance_search!r}")
+        need(self.score_prior in SCORE_PRIORS,
+             f"score_prior must be one of {list(SCORE_PRIORS)}, got {self.score_prior!r}")
+        need(0 <= self.prior_outlier_weight < 1,
+             f"prior_outlier_weight must be in [0, 1), got {self.prior_outlier_weight}")
+
+    @property
+    def points_per_nat(self) -> float:
+        """Score points worth one nat of prior log-density: the calibrated likelihood is
+        ``exp(beta / scale * score)`` (the covariance's model), unless set."""
+        return self.prior_points_per_nat or self.covariance_scale / self.covariance_beta
 
     @property
     def name(self) -> str:

@@ -24,10 +24,10 @@ import numba as nb
 import numpy as np
 
 from baselines.csm.lookup import QMAX
-from baselines.csm.search import SearchWindow
+from baselines.csm.search import NO_SCORE, SearchWindow, discretize, exhaustive_scores
 
-__all__ = ["score_drop", "score_threshold", "score_covariance", "volume_covariance", "uniform_covariance",
-           "to_local_frame", "calibrate"]
+__all__ = ["score_drop", "score_threshold", "score_covariance", "volume_covariance", "neighbourhood_covariance",
+           "uniform_covariance", "to_local_frame", "calibrate"]
 
 
 def score_drop(beta: float, truncation: float) -> int:
@@ -115,6 +115,63 @@ def volume_covariance(vol: np.ndarray, best_index, threshold: int, cap: int, win
     to_pose = np.array([[0.0, 0.0, r], [0.0, -r, 0.0], [a, 0.0, 0.0]])  # (k, dr, dc) -> (x, y, theta)
     cov = to_pose @ c_idx @ to_pose.T
     return 0.5 * (cov + cov.T) + lattice_variance(window), True
+
+
+NEIGHBOURHOOD_START = (4, 8)  # first box: +- cells, +- heading steps around the optimum
+NEIGHBOURHOOD_MAX_CANDIDATES = 2_000_000  # a box growing beyond this: the caller collects over the window
+
+
+def _sub_window(window: SearchWindow, centre: np.ndarray, cells: int, steps: int) -> SearchWindow:
+    """A window on ``window``'s lattice around one of its candidates (one level: exhaustive)."""
+    return SearchWindow(centre, window.resolution_m, cells, window.angular_step_rad, steps, 1, 0, window.max_range_m)
+
+
+def neighbourhood_covariance(field, query_points, window: SearchWindow, best_index, threshold: int, beta: float,
+                             cap: int, prior_of=None) -> tuple[np.ndarray, bool]:
+    """``volume_covariance`` over a box of ``window``'s candidates around the optimum instead of the window.
+
+    The box (``NEIGHBOURHOOD_START``) is scored exhaustively and doubled along
+    translation or heading while a candidate above ``threshold`` lies on its
+    border (inside the window): a pose-only search plus this costs what the
+    optimum's basin costs, not what a wide window's cut does. The result equals
+    the whole window's unless candidates above the cut lie apart from the
+    basin (a distinct second optimum), which the window's covariance would
+    include. ``prior_of(sub_window)``: the ``ScorePrior`` on a box (None: no
+    prior). Returns (covariance, complete); not complete when the box outgrows
+    ``NEIGHBOURHOOD_MAX_CANDIDATES`` or the window's half-width while the basin
+    still reaches its border, or holds more than ``cap`` candidates above the cut.
+    """
+    k0, r0, c0 = (int(i) for i in best_index)
+    lin, ang = window.linear_cells, window.angular_steps
+    centre = window.pose(k0 - ang, r0 - lin, c0 - lin)
+    cells, steps = min(NEIGHBOURHOOD_START[0], lin), min(NEIGHBOURHOOD_START[1], ang)
+    while True:
+        sub = _sub_window(window, centre, cells, steps)
+        if sub.num_candidates > NEIGHBOURHOOD_MAX_CANDIDATES:
+            return uniform_covariance(window), False
+        vol = exhaustive_scores(field, discretize(query_points, sub, field), sub).astype(np.int64)
+        pen = prior_of(sub) if prior_of is not None else None
+        if pen is not None:
+            vol -= pen.volume()
+        # candidates of the box outside the window are not candidates
+        kk = np.arange(-steps, steps + 1) + k0
+        rr = np.arange(-cells, cells + 1) + r0
+        cc = np.arange(-cells, cells + 1) + c0
+        vol[(kk < 0) | (kk > 2 * ang)] = NO_SCORE
+        vol[:, (rr < 0) | (rr > 2 * lin)] = NO_SCORE
+        vol[:, :, (cc < 0) | (cc > 2 * lin)] = NO_SCORE
+        above = vol >= threshold  # border faces outside the window hold no candidates
+        grow_t = above[:, [0, -1]].any() or above[:, :, [0, -1]].any()
+        grow_a = above[[0, -1]].any()
+        if not (grow_t or grow_a):
+            break
+        # the field's pad holds lookups up to the window's own half-width from a candidate
+        if (grow_t and cells >= lin) or (grow_a and steps >= ang):
+            return uniform_covariance(window), False
+        cells = min(2 * cells, lin) if grow_t else cells
+        steps = min(2 * steps, ang) if grow_a else steps
+    cov, complete = volume_covariance(vol, (steps, cells, cells), threshold, cap, sub, beta)
+    return cov, complete
 
 
 def uniform_covariance(window: SearchWindow) -> np.ndarray:

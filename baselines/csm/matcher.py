@@ -35,13 +35,14 @@ from baselines.csm.search import (
     discretize,
     exhaustive_scores,
     heading_step,
+    score_prior,
     search_window,
 )
 from gridodom import se2
 from gridodom.errors import ValidationError
 from gridodom.scan import Scan
 
-__all__ = ["Match", "match", "match_points", "scan_points", "window_of", "lattice_step", "MAX_QUERY_POINTS"]
+__all__ = ["Match", "PosePrior", "match", "match_points", "scan_points", "window_of", "lattice_step", "MAX_QUERY_POINTS"]
 
 MAX_QUERY_POINTS = 65_000  # QMAX * points must fit the int32 score
 
@@ -63,6 +64,24 @@ class Match:
     candidates: int = 0  # lattice candidates in the window
     evaluated: int = 0  # candidate (or bound) scores computed
     window: SearchWindow | None = None
+
+
+@dataclass(frozen=True)
+class PosePrior:
+    """A Gaussian prior on the relative pose (e.g. the odometry increment and its noise): the matcher then
+    maximises score x prior, exactly (``search.ScorePrior``); the covariance is the posterior's."""
+
+    mean: np.ndarray  # (3,) relative pose
+    std_m: float  # per axis, x and y
+    std_rad: float
+
+
+def _prior_on(prior: PosePrior | None, cfg: MatcherConfig):
+    """``window -> ScorePrior`` of ``prior`` on any window of the search (None without a prior)."""
+    if prior is None:
+        return None
+    return lambda w: score_prior(w, prior.mean, prior.std_m, prior.std_rad, cfg.points_per_nat,
+                                 cfg.prior_outlier_weight)
 
 
 def _as_points(x, name: str) -> np.ndarray:
@@ -120,20 +139,21 @@ def _failed(reason: str, init, window: SearchWindow | None, n: int = 0, score=0.
                  window=window, **kw)
 
 
-def match(reference, query, init=None, config: MatcherConfig | None = None) -> Match:
+def match(reference, query, init=None, config: MatcherConfig | None = None, prior: PosePrior | None = None) -> Match:
     """Match ``query`` against ``reference`` (Scans or (M, 2) points in their robot frames).
 
     ``init`` (3,) centres the search window (e.g. an odometry increment); None
-    means zero motion. Returns the query's pose in the reference frame.
+    means zero motion. ``prior``: score x prior is maximised instead of the score. Returns the
+    query's pose in the reference frame.
     """
     cfg = config or MatcherConfig()
     ref = scan_points(reference, cfg, query=False, name="reference")
     qry = scan_points(query, cfg, query=True, name="query")
-    return match_points(ref, qry, init, cfg)
+    return match_points(ref, qry, init, cfg, prior=prior)
 
 
 def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherConfig | None = None,
-                 size=None) -> Match:
+                 size=None, prior: PosePrior | None = None) -> Match:
     """``match`` on prepared points: ``scan_points`` of the reference and of the query.
 
     ``size``: the window's (linear_window_m, angular_window_deg[, angular_step_deg])
@@ -155,24 +175,37 @@ def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherCon
     vol = leaves = None
     complete = False  # whether leaves holds every candidate above the covariance's cut
     drop = cv.score_drop(cfg.covariance_beta, cfg.covariance_truncation)  # the covariance's cut
+    prior_of = _prior_on(prior, cfg)
+    pen = prior_of(window) if prior_of is not None else None
     if cfg.method == "exhaustive":
         vol = exhaustive_scores(fld, discretize(qry, window, fld), window)
+        if pen is not None:
+            vol = vol.astype(np.int64) - pen.volume()
         best, idx = best_of_volume(vol)
         evaluated = window.num_candidates
     else:
         pyr = box_max(fld, window, reuse=True)  # used up below, before any other match
+        basin = cfg.covariance_search == "neighbourhood"
         best, idx, evaluated, leaves, complete = branch_and_bound(
-            pyr, qry, window, fld, drop, cfg.covariance_max_candidates)
-    ratio = best / (QMAX * len(qry)) if best > 0 else 0.0
+            pyr, qry, window, fld, -1 if basin else drop, cfg.covariance_max_candidates, prior=pen)
+    best_score = best + (pen.penalty(idx) if pen is not None else 0)  # the likelihood part of the objective
+    ratio = best_score / (QMAX * len(qry)) if best_score > 0 else 0.0
     k, dr, dc = idx[0] - window.angular_steps, idx[1] - window.linear_cells, idx[2] - window.linear_cells
     lattice = window.pose(k, dr, dc)
     if ratio < cfg.min_score_ratio:
         return _failed(f"no overlap: best mean likelihood {ratio:.3f} < {cfg.min_score_ratio}", init, window,
-                       len(qry), ratio, lattice_index=idx, lattice_score=best,
+                       len(qry), ratio, lattice_index=idx, lattice_score=best_score,
                        candidates=window.num_candidates, evaluated=evaluated)
     if vol is not None:
         cov, _ = cv.volume_covariance(vol, idx, best - drop, cfg.covariance_max_candidates, window,
                                       cfg.covariance_beta)
+    elif cfg.covariance_search == "neighbourhood":
+        cov, ok = cv.neighbourhood_covariance(fld, qry, window, idx, best - drop, cfg.covariance_beta,
+                                              cfg.covariance_max_candidates, prior_of)
+        if not ok:  # the basin is too large for a box: collect over the window after all
+            _, _, _, leaves, ok = branch_and_bound(pyr, qry, window, fld, drop, cfg.covariance_max_candidates,
+                                                   prior=pen)
+            cov = cv.score_covariance(leaves, window, cfg.covariance_beta) if ok else cv.uniform_covariance(window)
     else:
         cov = cv.score_covariance(leaves, window, cfg.covariance_beta) if complete else cv.uniform_covariance(window)
 
@@ -185,5 +218,5 @@ def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherCon
     cov = cv.calibrate(cv.to_local_frame(cov, pose[2]), cfg.covariance_scale, cfg.covariance_floor_m,
                        cfg.covariance_floor_deg)
     return Match(pose=pose, covariance=cov, score=float(ratio), ok=True, lattice_pose=lattice,
-                 lattice_index=idx, lattice_score=int(best), refined=refined, num_points=len(qry),
+                 lattice_index=idx, lattice_score=int(best_score), refined=refined, num_points=len(qry),
                  candidates=window.num_candidates, evaluated=int(evaluated), window=window)

@@ -3,8 +3,10 @@
 Each pair (prev, cur) is matched with the previous scan as the reference, so
 the estimate is ``T^ = inv(P_prev) * P_cur``. The default is pure
 scan-to-scan with the window centred on zero motion; with
-``use_odometry_prior`` the window is centred on the odometry increment (only
-where the sequence has odometry).
+``use_odometry_prior`` the window is centred on the odometry increment, and with
+``score_prior`` a prior enters the score: the odometry increment and its noise
+model (only where the sequence has odometry), or the previous pair's estimate
+(constant velocity, from the scans alone).
 """
 
 from __future__ import annotations
@@ -12,7 +14,8 @@ from __future__ import annotations
 import numpy as np
 
 from baselines.csm.config import MatcherConfig
-from baselines.csm.matcher import Match, match
+from baselines.csm.matcher import Match, PosePrior, match
+from baselines.fusion import odometry_covariance
 from gridodom import se2
 from gridodom.evaluation import Estimates
 from gridodom.scan import Sequence
@@ -27,11 +30,28 @@ class CSMOdometry:
         self.config = config or MatcherConfig()
         self.name = self.config.name
         self.last_matches: list[Match] = []  # the Match objects of the last estimate() call
+        self._last = None  # ((sequence, scan, gap), pose) of the last pair matched: the constant-velocity prior
 
     def initial_guess(self, seq: Sequence, i: int, j: int) -> np.ndarray | None:
         if self.config.use_odometry_prior and seq.odometry is not None:
             return se2.relative(seq.odometry[i], seq.odometry[j])
         return None
+
+    def prior(self, seq: Sequence, i: int, j: int) -> PosePrior | None:
+        """The ``score_prior`` of pair (i, j): the odometry increment (where the sequence has odometry) or
+        the estimate of the pair just before, (i - (j - i), i) (where that was matched), with their noise."""
+        cfg = self.config
+        if cfg.score_prior == "odometry" and seq.odometry is not None:
+            u, noise = se2.relative(seq.odometry[i], seq.odometry[j]), cfg.odometry_noise
+        elif cfg.score_prior == "constant-velocity" and self._last is not None and self._last[0] == (seq.name, i, j - i):
+            u, noise = self._last[1], cfg.velocity_noise
+        else:
+            return None
+        q = odometry_covariance(u, noise)[0]
+        return PosePrior(u, float(np.sqrt(q[0, 0])), float(np.sqrt(q[2, 2])))
+
+    def _remember(self, seq: Sequence, i: int, j: int, m: Match) -> None:
+        self._last = ((seq.name, j, j - i), m.pose.copy()) if m.ok else None
 
     def estimate(self, seq: Sequence, prev, cur) -> Estimates:
         prev = np.asarray(prev, np.int64).reshape(-1)
@@ -41,7 +61,9 @@ class CSMOdometry:
         ok = np.zeros(len(prev), bool)
         self.last_matches = []
         for n, (i, j) in enumerate(zip(prev, cur)):
-            m = match(seq.scan(int(i)), seq.scan(int(j)), self.initial_guess(seq, int(i), int(j)), self.config)
+            i, j = int(i), int(j)
+            m = match(seq.scan(i), seq.scan(j), self.initial_guess(seq, i, j), self.config, self.prior(seq, i, j))
+            self._remember(seq, i, j, m)
             poses[n], cov[n], ok[n] = m.pose, m.covariance, m.ok
             self.last_matches.append(m)
         return Estimates(poses, cov, ok)
@@ -52,12 +74,22 @@ class CoarseToFineCSM:
     large motion) centres ``fine`` (a small window on the sharp field: it gives the pose and covariance).
 
     A pair whose fine match fails keeps the coarse one; a failed coarse match is a failed pair.
+    With ``coarse_prior`` the coarse estimate and covariance are the fine match's prior in the score
+    (unless the fine config has its own ``score_prior``): along a corridor, where the sharp field is
+    flat, the fine window then stays at the coarse estimate instead of sliding to its border.
     """
 
-    def __init__(self, coarse: MatcherConfig, fine: MatcherConfig, name: str = "csm-coarse-to-fine"):
+    def __init__(self, coarse: MatcherConfig, fine: MatcherConfig, name: str = "csm-coarse-to-fine",
+                 coarse_prior: bool = False):
         self.coarse = CSMOdometry(coarse)
-        self.fine = fine
+        self.fine = CSMOdometry(fine)
         self.name = name
+        self.coarse_prior = coarse_prior
+
+    def fine_prior(self, seq: Sequence, i: int, j: int, pose: np.ndarray, cov: np.ndarray) -> PosePrior | None:
+        if self.fine.config.score_prior != "none" or not self.coarse_prior:
+            return self.fine.prior(seq, i, j)
+        return PosePrior(pose, float(np.sqrt(max(cov[0, 0], cov[1, 1]))), float(np.sqrt(cov[2, 2])))
 
     def estimate(self, seq: Sequence, prev, cur) -> Estimates:
         first = self.coarse.estimate(seq, prev, cur)
@@ -65,7 +97,9 @@ class CoarseToFineCSM:
         for n, (i, j) in enumerate(zip(np.asarray(prev), np.asarray(cur))):
             if not ok[n]:
                 continue
-            m = match(seq.scan(int(i)), seq.scan(int(j)), first.poses[n], self.fine)
+            i, j = int(i), int(j)
+            m = match(seq.scan(i), seq.scan(j), first.poses[n], self.fine.config,
+                      self.fine_prior(seq, i, j, first.poses[n], first.cov[n]))
             if m.ok:
                 poses[n], cov[n] = m.pose, m.covariance
         return Estimates(poses, cov, ok)

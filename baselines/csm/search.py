@@ -50,13 +50,15 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from baselines.csm.lookup import LikelihoodField, box_max_levels
+from baselines.csm.lookup import QMAX, LikelihoodField, box_max_levels
 
-__all__ = ["SearchWindow", "QueryCells", "search_window", "discretize", "exhaustive_scores", "best_of_volume",
-           "BoxMax", "box_max", "branch_and_bound", "volume_above", "auto_angular_step",
-           "heading_step"]
+__all__ = ["SearchWindow", "QueryCells", "ScorePrior", "score_prior", "search_window", "discretize",
+           "exhaustive_scores", "best_of_volume", "BoxMax", "box_max", "branch_and_bound", "volume_above",
+           "auto_angular_step", "heading_step"]
 
 
+NO_SCORE = -(1 << 62)  # below any objective: "no best yet"
+MAX_PENALTY = 1 << 40  # prior penalties are capped here (far beyond any score), so sums stay in int64
 TWO_PASS_CANDIDATES = 200_000  # branch_and_bound: from this many candidates, collect leaves in a second pass
 BOX_SIZE_RATIO = 1.2  # box_sizes: a square size within this factor of a larger one is rounded up to it
 
@@ -184,6 +186,68 @@ class SearchWindow:
         """Relative pose of lattice index (k, dr, dc) (offsets, not shifted indices)."""
         return np.array([self.init[0] + dc * self.resolution_m, self.init[1] - dr * self.resolution_m,
                          self.init[2] + k * self.angular_step_rad])
+
+
+@dataclass(frozen=True)
+class ScorePrior:
+    """A Gaussian prior on the pose as an integer penalty per lattice index, separable by axis.
+
+    The objective of both searches is ``score - penalty`` with
+    ``penalty(k, dr, dc) = heading[k] + rows[dr] + cols[dc]`` (shifted
+    indices). Each array is a rounded quadratic, so it is non-increasing up to
+    its first minimum and non-decreasing after it: the smallest penalty over a
+    block of indices is at the block's point nearest that minimum, which is
+    what keeps the branch and bound exact with a prior.
+    """
+
+    heading: np.ndarray  # (A,) int64
+    rows: np.ndarray  # (2L + 1,) int64
+    cols: np.ndarray  # (2L + 1,) int64
+
+    def penalty(self, index) -> int:
+        k, r, c = (int(i) for i in index)
+        return int(self.heading[k] + self.rows[r] + self.cols[c])
+
+    def volume(self) -> np.ndarray:
+        """(A, 2L + 1, 2L + 1) int64 penalty of every candidate (the exhaustive search's)."""
+        return self.heading[:, None, None] + self.rows[None, :, None] + self.cols[None, None, :]
+
+    @staticmethod
+    def none(window: SearchWindow) -> ScorePrior:
+        z = np.zeros(window.num_offsets, np.int64)
+        return ScorePrior(np.zeros(window.num_angles, np.int64), z, z.copy())
+
+
+def _penalty(x: np.ndarray, mean: float, std: float, units_per_nat: float, outlier: float) -> np.ndarray:
+    q = 0.5 * ((x - mean) / std) ** 2
+    # -log((1 - w) exp(-q) + w): Gaussian near the mean, flat (at most -log w) far from it
+    nats = q if outlier <= 0 else -np.logaddexp(np.log1p(-outlier) - q, np.log(outlier))
+    return np.minimum(np.rint(units_per_nat * nats), MAX_PENALTY).astype(np.int64)
+
+
+def score_prior(window: SearchWindow, mean, std_m: float, std_rad: float, points_per_nat: float,
+                outlier: float = 0.0) -> ScorePrior:
+    """The ``ScorePrior`` of a pose ~ N(mean, diag(std_m^2, std_m^2, std_rad^2)) on ``window``'s lattice.
+
+    ``points_per_nat``: score points worth one nat of prior log-density (the
+    matcher's likelihood is ``exp(beta_eff * score)``, so this is ``1 / beta_eff``).
+    ``outlier``: per axis, the prior is ``(1 - outlier) N + outlier`` (a flat
+    floor), so that a wheel slip far beyond the noise model costs at most
+    ``-log(outlier)`` nats per axis instead of overruling the scan.
+    Translation noise is isotropic, so the penalty does not depend on the frame
+    the mean's translation is expressed in; headings are compared wrapped.
+    """
+    mean = np.asarray(mean, np.float64).reshape(3)
+    if not (np.all(np.isfinite(mean)) and std_m > 0 and std_rad > 0 and points_per_nat > 0 and 0 <= outlier < 1):
+        raise ValueError(f"score_prior: need a finite mean and positive deviations, got mean {mean}, "
+                         f"std_m {std_m}, std_rad {std_rad}, points_per_nat {points_per_nat}, outlier {outlier}")
+    units = points_per_nat * QMAX
+    off = np.arange(-window.linear_cells, window.linear_cells + 1) * window.resolution_m
+    theta = window.init[2] + window.angles
+    dth = np.angle(np.exp(1j * (theta - mean[2])))
+    return ScorePrior(_penalty(dth, 0.0, std_rad, units, outlier),
+                      _penalty(window.init[1] - off, mean[1], std_m, units, outlier),  # row dr: y = init.y - dr * res
+                      _penalty(window.init[0] + off, mean[0], std_m, units, outlier))
 
 
 def auto_angular_step(resolution_m: float, max_range_m: float) -> float:
@@ -480,8 +544,19 @@ def _ceil_log2_nb(n):
     return g
 
 
+@nb.njit(cache=True, inline="always")
+def _least(pen, first_min, lo, hi):
+    """Smallest of the unimodal ``pen`` over ``[lo, hi]`` (``ScorePrior``)."""
+    if first_min < lo:
+        return pen[lo]
+    if first_min > hi:
+        return pen[hi]
+    return pen[first_min]
+
+
 @nb.njit(cache=True, nogil=True)
-def _bnb(levels, size_lev, width, px, py, pcls, hmap, bounds, lin, a_top, h_top, blur, cblur, margin, cap, known):
+def _bnb(levels, size_lev, width, px, py, pcls, hmap, bounds, lin, a_top, h_top, blur, cblur, pen_k, pen_r, pen_c,
+         margin, cap, known):
     """Best-first depth-first branch and bound over (heading block, offset block) nodes.
 
     With ``margin >= 0`` a node also survives while its bound is >= best - margin,
@@ -503,6 +578,7 @@ def _bnb(levels, size_lev, width, px, py, pcls, hmap, bounds, lin, a_top, h_top,
     uc = np.empty(m, np.int32)
     base = np.empty(n_cls, np.int64)
     evaluated = 0
+    min_k, min_r, min_c = np.argmin(pen_k), np.argmin(pen_r), np.argmin(pen_c)
 
     def bound(k0, a, h, r0, c0):
         # representative heading and span of the block [k0, k0 + 2^a) (clipped to the window)
@@ -519,7 +595,10 @@ def _bnb(levels, size_lev, width, px, py, pcls, hmap, bounds, lin, a_top, h_top,
         for c in range(n_cls):
             e = cblur[c, d]
             base[c] = size_lev[(1 << h) + 2 * e] * hw + (r0 - e) * width + (c0 - e)
-        s = 0
+        # the prior's smallest penalty over the node's block (shifted indices)
+        s = -(_least(pen_k, min_k, k0, min(k0 + (1 << a), a_n) - 1)
+              + _least(pen_r, min_r, r0 + lin, min(r0 + (1 << h) - 1, lin) + lin)
+              + _least(pen_c, min_c, c0 + lin, min(c0 + (1 << h) - 1, lin) + lin))
         if n_cls == 1 or d == 0:
             off = base[0]
             for j in range(counts[kc]):
@@ -566,9 +645,9 @@ def _bnb(levels, size_lev, width, px, py, pcls, hmap, bounds, lin, a_top, h_top,
     complete = True
     out = np.empty((cap if collect else 0, 4), np.int64)
     n_out = 0
-    best = -1
+    best = NO_SCORE
     bk, br, bc = 0, 0, 0
-    if known[0] >= 0:  # the optimum from an earlier search: prune against it from the start
+    if known[0] > NO_SCORE:  # the optimum from an earlier search: prune against it from the start
         best, bk, br, bc = known[0], known[1], known[2], known[3]
     ch_s = np.empty(4, np.int64)
     ch_k = np.empty(4, np.int64)
@@ -670,7 +749,7 @@ def box_max(field: LikelihoodField, window: SearchWindow, reuse: bool = False) -
 
 
 def branch_and_bound(pyr, query_points, window: SearchWindow, field: LikelihoodField,
-                     margin: int = -1, cap: int = 0, two_pass: bool | None = None):
+                     margin: int = -1, cap: int = 0, two_pass: bool | None = None, prior: ScorePrior | None = None):
     """Exact best candidate by branch and bound over max-pooled copies of ``field``'s table.
 
     ``pyr`` is ``box_max(field, window)`` or ``max_pyramid(field.table,
@@ -679,7 +758,8 @@ def branch_and_bound(pyr, query_points, window: SearchWindow, field: LikelihoodF
     bounds computed, leaves, complete). With ``margin >= 0`` the same search also
     returns every candidate scoring ``>= best - margin`` as rows (k, dr, dc,
     score) (shifted indices, unsorted; at most ``cap``, else ``complete`` is
-    False), the input of the covariance.
+    False), the input of the covariance. With a ``prior`` the objective is the score minus the
+    prior's penalty, in the best, the leaves and the bounds alike.
     """
     if isinstance(pyr, BoxMax):
         levels, sizes = pyr.levels, np.asarray(pyr.sizes, np.int64)
@@ -701,8 +781,10 @@ def branch_and_bound(pyr, query_points, window: SearchWindow, field: LikelihoodF
     hmap = _heading_map(window.angles, np.asarray(window.init, np.float64), field.affine)
     bounds = np.array(_keep_bounds(field, window.linear_cells + window.top_blur_cells), np.int64)
     args = (levels.reshape(depth, h * w), size_lev, w, px, py, pcls, hmap, bounds, window.linear_cells,
-            window.angular_levels, window.depth - 1, window._blur, window._class_blur)
+            window.angular_levels, window.depth - 1, window._blur, window._class_blur,
+            *_prior_arrays(prior, window))
     known = np.full(4, -1, np.int64)
+    known[0] = NO_SCORE
     ev0 = 0
     if two_pass is None:  # measured on freiburg-079: two passes pay from a few 1e5 candidates on
         two_pass = window.num_candidates >= TWO_PASS_CANDIDATES
@@ -717,6 +799,14 @@ def branch_and_bound(pyr, query_points, window: SearchWindow, field: LikelihoodF
     leaves = leaves.copy()
     leaves[:, 1:3] += lin
     return int(best), (int(k), int(r + lin), int(c + lin)), int(ev), leaves, bool(complete)
+
+
+def _prior_arrays(prior: ScorePrior | None, window: SearchWindow):
+    p = prior if prior is not None else ScorePrior.none(window)
+    if (len(p.heading), len(p.rows), len(p.cols)) != (window.num_angles, window.num_offsets, window.num_offsets):
+        raise ValueError("branch_and_bound: the prior was made for another window")
+    return (np.ascontiguousarray(p.heading, np.int64), np.ascontiguousarray(p.rows, np.int64),
+            np.ascontiguousarray(p.cols, np.int64))
 
 
 def volume_above(vol: np.ndarray, threshold: int, cap: int):
