@@ -7,7 +7,7 @@ quick_benchmarks: [sim, freiburg-079]
 # the methods drawn in the trajectory overlays (all of them is unreadable); redraw after a change with
 # python -m gridodom.compare --redraw
 readme_benchmarks: [sim, freiburg-079, intel, aces]  # the README's headline tables
-overlay_methods: [gridnet, gridnet-ft, hybrid, hybrid-ft, csm-bnb, csm-bnb-wide, csm-bnb-odom, csm-bnb-odom-fused, karto, karto-odom, small-gicp-icp-odom, kiss-icp-odom]
+overlay_methods: [gridnet, gridnet-ft, hybrid, hybrid-ft, csm-bnb, csm-bnb-wide, csm-bnb-odom, csm-bnb-odom-prior, csm-bnb-odom-fused, karto, karto-odom, small-gicp-icp-odom, kiss-icp-odom]
 benchmarks:
   - name: sim
     description: "default simulated test split (worlds never seen in training), RPLidar-A2-like, 10 Hz"
@@ -112,14 +112,23 @@ methods:
     benchmarks: [sim]
     max_steps: 100
   - name: csm-bnb-wide
-    description: "the CSM with the +-2 m / +-45 deg window the keyframe logs need"
-    factory: csm
-    args: {config: configs/csm.yaml, overrides: [matcher.linear_window_m=2.0, matcher.angular_window_deg=45.0, matcher.resolution_m=0.03], name: csm-bnb-wide}
+    description: "the CSM for keyframe logs without odometry, coarse to fine: +-2 m / +-45 deg at 0.1 m and 1 deg on a field blurred by 0.3 m (pose-only branch and bound, the covariance from the optimum's basin), centring +-0.2 m / +-5 deg at 0.03 m on a 0.1 m field; covariance_beta 0.3; chosen on intel (aces was looked at too: its failures are corridors, where the sharp 0.015 m field slides)"
+    factory: csm_coarse_to_fine
+    args:
+      config: configs/csm.yaml
+      coarse_overrides: [matcher.linear_window_m=2.0, matcher.angular_window_deg=45.0, matcher.resolution_m=0.1, matcher.angular_step_deg=1.0, matcher.sigma_m=0.3, matcher.covariance_beta=0.3, matcher.refine=false, matcher.covariance_search=neighbourhood]
+      fine_overrides: [matcher.linear_window_m=0.2, matcher.angular_window_deg=5.0, matcher.resolution_m=0.03, matcher.sigma_m=0.1, matcher.covariance_beta=0.3]
+      name: csm-bnb-wide
     benchmarks: [intel, aces]
   - name: csm-bnb-odom
     description: "the CSM (configs/csm.yaml, 0.02 m) with a +-0.5 m / +-20 deg window centred on the odometry increment (raw odometry errs up to 0.38 m / 14.5 deg per step on these logs): what a robot with wheel odometry would run"
     factory: csm
     args: {config: configs/csm.yaml, overrides: [matcher.use_odometry_prior=true, matcher.linear_window_m=0.5, matcher.angular_window_deg=20.0], name: csm-bnb-odom}
+    benchmarks: [freiburg-079, intel, aces]
+  - name: csm-bnb-odom-prior
+    description: "csm-bnb-odom with the odometry increment as a prior in the score (Olson's p(z | x) p(x | u); the default OdometryNoise, Gaussian plus a 0.3 flat share per axis; covariance_beta 0.3): the estimate is the posterior's optimum and its covariance the posterior's; beta, the flat share and sigma chosen on intel and freiburg-079"
+    factory: csm
+    args: {config: configs/csm.yaml, overrides: [matcher.use_odometry_prior=true, matcher.linear_window_m=0.5, matcher.angular_window_deg=20.0, matcher.score_prior=odometry, matcher.covariance_beta=0.3, matcher.prior_outlier_weight=0.3], name: csm-bnb-odom-prior}
     benchmarks: [freiburg-079, intel, aces]
   - name: karto
     description: "the Karto peer (karto-scanmatcher, OpenKarto's matcher used by slam_toolbox), +-0.4 m / +-20 deg, 0.01 m"
@@ -127,9 +136,9 @@ methods:
     args: {config: configs/csm.yaml}
     benchmarks: [sim, freiburg-079, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: karto-wide
-    description: "the Karto peer with a +-2 m / +-45 deg search at 0.02 m for the keyframe logs (at 0.03 m karto-scanmatcher 1.0.0 throws index-out-of-range errors inside its grid)"
+    description: "the Karto peer at its best for the keyframe logs: +-1.6 m / +-45 deg at 0.02 m, smear_deviation 0.2 m (Karto's largest), distance penalty off (of smear 0.05-0.2, +-1.6 / +-2 m, penalty on / off, the lowest mean failure rate over intel and aces; +-2 m found the same at 1.7x the time; at 0.03 m karto-scanmatcher 1.0.0 throws index errors)"
     factory: karto
-    args: {config: configs/csm.yaml, overrides: [karto.search_size_m=4.0, karto.coarse_angle_offset_deg=45.0, karto.resolution_m=0.02], name: karto-wide}
+    args: {config: configs/csm.yaml, overrides: [karto.search_size_m=3.2, karto.coarse_angle_offset_deg=45.0, karto.resolution_m=0.02, karto.smear_deviation_m=0.2], name: karto-wide}
     benchmarks: [intel, aces]
   - name: karto-odom
     description: "the Karto peer with its +-0.5 m / +-20 deg search centred on the odometry increment"

@@ -7,7 +7,7 @@ reference is needed; where the data carry one, the usual metrics are written
 and printed too.
 
 Steps: read the input into sequences; choose the method (``auto``: the hybrid
-with ``--checkpoint``; else the matcher with its window on the wheel odometry
+with ``--checkpoint``; else the matcher with the wheel odometry as its window centre and a prior in its score
 where every sequence has odometry; else the wide-window matcher for sparse
 logs, scans more than ``SPARSE_INTERVAL_S`` apart, and the 10 Hz matcher
 otherwise); run it through the evaluation pipeline (``report.evaluate_and_write``:
@@ -29,7 +29,7 @@ import numpy as np
 import baselines.scan1d  # noqa: F401  (registers the scan1d models and the bins1d encoder)
 from baselines.fusion import FusedOdometry
 from baselines.hybrid import hybrid_from_checkpoint
-from baselines.methods import csm
+from baselines.methods import csm, csm_coarse_to_fine
 from data_tools.carmen import read_carmen
 from data_tools.rosbag import read_rosbag
 from gridodom.cli import load_sequences, run_main
@@ -44,15 +44,22 @@ __all__ = ["METHODS", "read_input", "choose_method", "build_method", "estimates_
 
 CSM_CONFIG = "configs/csm.yaml"
 SPARSE_INTERVAL_S = 0.5  # median scan interval above which a log is taken for a keyframe log
-# the matcher's settings per regime (the comparison's csm-bnb, csm-bnb-wide and csm-bnb-odom rows)
+# the matcher's settings per regime: the comparison's csm-bnb, csm-bnb-odom and csm-bnb-odom-prior rows
 CSM_OVERRIDES = {
     "csm": [],
-    "csm-wide": ["matcher.linear_window_m=2.0", "matcher.angular_window_deg=45.0", "matcher.resolution_m=0.03"],
     "csm-odom": ["matcher.use_odometry_prior=true", "matcher.linear_window_m=0.5", "matcher.angular_window_deg=20.0"],
 }
+CSM_OVERRIDES["csm-odom-prior"] = [*CSM_OVERRIDES["csm-odom"], "matcher.score_prior=odometry",
+                                   "matcher.covariance_beta=0.3", "matcher.prior_outlier_weight=0.3"]
+# csm-bnb-wide: a wide window on a blurred field centres a small one on a sharper field
+WIDE_COARSE = ["matcher.linear_window_m=2.0", "matcher.angular_window_deg=45.0", "matcher.resolution_m=0.1",
+               "matcher.angular_step_deg=1.0", "matcher.sigma_m=0.3", "matcher.covariance_beta=0.3",
+               "matcher.refine=false", "matcher.covariance_search=neighbourhood"]
+WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "matcher.resolution_m=0.03",
+             "matcher.sigma_m=0.1", "matcher.covariance_beta=0.3"]
 # fusion weighs the matcher's covariance: beta 0.3 keeps it informative on keyframe logs (at 0.1 it fills the window)
 FUSED_OVERRIDES = [*CSM_OVERRIDES["csm-odom"], "matcher.covariance_beta=0.3"]
-METHODS = ("auto", *CSM_OVERRIDES, "fused", "network", "hybrid")
+METHODS = ("auto", *CSM_OVERRIDES, "csm-wide", "fused", "network", "hybrid")
 ROS_SUFFIXES = (".bag", ".db3", ".mcap")
 
 
@@ -80,7 +87,7 @@ def choose_method(sequences: list[Sequence], checkpoint: str | None) -> str:
     if checkpoint:
         return "hybrid"
     if all(s.odometry is not None for s in sequences):
-        return "csm-odom"
+        return "csm-odom-prior"
     dts = np.concatenate([np.diff(s.timestamps) for s in sequences])
     interval = float(np.median(dts)) if len(dts) else 0.0
     return "csm-wide" if interval > SPARSE_INTERVAL_S or interval <= 0 else "csm"
@@ -90,6 +97,8 @@ def build_method(name: str, checkpoint: str | None = None, csm_config: str = CSM
     """The ``PairEstimator`` of ``name`` (one of ``METHODS`` but auto)."""
     if name in CSM_OVERRIDES:
         return csm(csm_config, [*CSM_OVERRIDES[name], *overrides], name=name)
+    if name == "csm-wide":
+        return csm_coarse_to_fine(csm_config, [*WIDE_COARSE, *overrides], [*WIDE_FINE, *overrides], name=name)
     if name == "fused":
         return FusedOdometry(csm(csm_config, [*FUSED_OVERRIDES, *overrides], name="csm-odom"), name="fused")
     if name in ("network", "hybrid") and not checkpoint:

@@ -47,7 +47,7 @@ def test_auto_picks_by_odometry_and_scan_interval():
     sparse = type(seq)(seq.name, seq.ranges, seq.angles, seq.timestamps * 20, seq.sensor)
     assert choose_method([sparse], None) == "csm-wide"
     with_odo = type(seq)(seq.name, seq.ranges, seq.angles, seq.timestamps, seq.sensor, seq.poses, seq.poses)
-    assert choose_method([with_odo], None) == "csm-odom"
+    assert choose_method([with_odo], None) == "csm-odom-prior"
 
 
 def test_bad_input_is_named(tmp_path):

@@ -554,6 +554,8 @@ def _least(pen, first_min, lo, hi):
     return pen[first_min]
 
 
+# One kernel on purpose: cut into bound / push / leaf functions over a node record, the same search ran at
+# half the speed (the bound is the inner loop; see the architecture issue's closing note).
 @nb.njit(cache=True, nogil=True)
 def _bnb(levels, size_lev, width, px, py, pcls, hmap, bounds, lin, a_top, h_top, blur, cblur, pen_k, pen_r, pen_c,
          margin, cap, known):
