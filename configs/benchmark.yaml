@@ -141,9 +141,9 @@ methods:
     args: {config: configs/csm.yaml, overrides: [karto.search_size_m=3.2, karto.coarse_angle_offset_deg=45.0, karto.resolution_m=0.02, karto.smear_deviation_m=0.2], name: karto-wide}
     benchmarks: [intel, aces]
   - name: karto-odom
-    description: "the Karto peer with its +-0.5 m / +-20 deg search centred on the odometry increment"
+    description: "the Karto peer at its best with odometry: +-0.5 m / +-20 deg centred on the odometry increment, 0.02 m, smear_deviation 0.15 m, distance penalty on (of smear 0.03-0.2, 0.01 / 0.02 m, penalty on / off, the lowest mean failure rate over intel and aces; the top five lie within 0.8-1.0 %)"
     factory: karto
-    args: {config: configs/csm.yaml, overrides: [karto.use_odometry_prior=true, karto.search_size_m=1.0, karto.coarse_angle_offset_deg=20.0], name: karto-odom}
+    args: {config: configs/csm.yaml, overrides: [karto.use_odometry_prior=true, karto.search_size_m=1.0, karto.coarse_angle_offset_deg=20.0, karto.resolution_m=0.02, karto.smear_deviation_m=0.15, karto.penalize=true], name: karto-odom}
     benchmarks: [intel, aces]
   - name: csm-bnb-odom-fused
     description: "csm-bnb-odom (covariance_beta 0.3, whose covariance stays informative on keyframe logs) fused with the wheel-odometry increment by their covariances (baselines.fusion, default OdometryNoise)"
