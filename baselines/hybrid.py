@@ -54,6 +54,7 @@ from baselines.csm.config import CSMConfig, MatcherConfig
 from baselines.csm.matcher import lattice_step, match_points, scan_points
 from gridodom.config import load_config
 from gridodom.evaluation import Estimates
+from gridodom.odometer import NetworkEstimator
 from gridodom.scan import Scan, Sequence
 
 __all__ = ["HybridOdometry", "hybrid_from_checkpoint", "on_border"]
@@ -247,8 +248,6 @@ def on_border(m) -> bool:
 def hybrid_from_checkpoint(checkpoint, csm_config: str = "configs/csm.yaml", overrides=(),
                            precision: str = "auto", **kw) -> HybridOdometry:
     """Factory for the comparison config: a network checkpoint plus the CSM's matcher config."""
-    from gridodom.odometer import NetworkEstimator
-
     network = NetworkEstimator.from_checkpoint(checkpoint, precision=precision)
     cfg = load_config(CSMConfig, csm_config if csm_config else None, list(overrides))
     return HybridOdometry(network, dataclasses.replace(cfg.matcher, method="bnb"), **kw)

@@ -13,6 +13,10 @@ from collections.abc import Callable
 
 import baselines.scan1d  # noqa: F401  (registers the scan1d models and the bins1d encoder)
 from baselines.csm.config import CSMConfig
+from baselines.csm.odometry import CoarseToFineCSM, CSMOdometry
+from baselines.fusion import FusedOdometry, OdometryNoise
+from baselines.peers.icp import KissICPConfig, KissICPOdometry, SmallGICPConfig, SmallGICPOdometry
+from baselines.peers.karto import KartoOdometry, karto_available
 from baselines.hybrid import hybrid_from_checkpoint
 from baselines.simple import RawOdometry, ZeroMotion
 from gridodom.config import load_config
@@ -28,8 +32,6 @@ def _config(config: str, overrides) -> CSMConfig:
 
 def csm(config: str = "configs/csm.yaml", overrides=(), name: str = ""):
     """The correlative scan matcher with ``config`` plus overrides (e.g. ``matcher.method=exhaustive``)."""
-    from baselines.csm.odometry import CSMOdometry
-
     est = CSMOdometry(_config(config, overrides).matcher)
     if name:
         est.name = name
@@ -38,8 +40,6 @@ def csm(config: str = "configs/csm.yaml", overrides=(), name: str = ""):
 
 def karto(config: str = "configs/csm.yaml", overrides=(), name: str = ""):
     """The Karto peer (extra ``peers``); ImportError when karto-scanmatcher is not installed."""
-    from baselines.peers.karto import KartoOdometry, karto_available
-
     if not karto_available():
         raise ImportError("karto-scanmatcher is not installed (pip install -e '.[peers]')")
     est = KartoOdometry(_config(config, overrides).karto)
@@ -50,23 +50,17 @@ def karto(config: str = "configs/csm.yaml", overrides=(), name: str = ""):
 
 def csm_fused(config: str = "configs/csm.yaml", overrides=(), name: str = "", noise: dict | None = None):
     """The CSM fused with the wheel odometry by their covariances (``baselines.fusion``)."""
-    from baselines.fusion import FusedOdometry, OdometryNoise
-
     inner = csm(config, overrides, name=f"{name or 'csm'}-inner")
     return FusedOdometry(inner, OdometryNoise(**(noise or {})), name=name)
 
 
 def small_gicp(name: str = "", **options):
     """The small_gicp peer (extra ``peers``) with ``SmallGICPConfig`` options."""
-    from baselines.peers.icp import SmallGICPConfig, SmallGICPOdometry
-
     return SmallGICPOdometry(SmallGICPConfig(**options), name=name)
 
 
 def kiss_icp(name: str = "", **options):
     """The KISS-ICP peer (extra ``peers``) with ``KissICPConfig`` options."""
-    from baselines.peers.icp import KissICPConfig, KissICPOdometry
-
     return KissICPOdometry(KissICPConfig(**options), name=name)
 
 
@@ -74,8 +68,6 @@ def csm_coarse_to_fine(config: str = "configs/csm.yaml", coarse_overrides=(), fi
                        coarse_prior: bool = False):
     """``CoarseToFineCSM``: the matcher of ``config`` with ``coarse_overrides`` (e.g. a wide window and a larger
     ``sigma_m``) centring it with ``fine_overrides`` (e.g. a small window)."""
-    from baselines.csm.odometry import CoarseToFineCSM
-
     return CoarseToFineCSM(_config(config, coarse_overrides).matcher, _config(config, fine_overrides).matcher,
                            name=name or "csm-coarse-to-fine", coarse_prior=coarse_prior)
 

@@ -34,6 +34,7 @@ import csv
 import functools
 import importlib
 import io
+import json
 import logging
 import math
 import sys
@@ -61,7 +62,7 @@ from gridodom.errors import ConfigError, GridodomError
 from gridodom.evaluation import evaluate, select_indices
 from gridodom.interrupt import Interrupted, graceful_stop
 from gridodom.io import atomic_write_bytes, atomic_write_json, atomic_write_text
-from gridodom.report import format_value, machine_info, write_evaluation
+from gridodom.report import format_value, machine_info, plot_trajectory, write_evaluation
 from gridodom.runcache import (
     PACKAGES,
     code_version,
@@ -393,8 +394,6 @@ def _png(fig) -> bytes:
 
 def plot_overlay(path: Path, seq, trajectories: dict[str, np.ndarray], idx, title: str) -> None:
     """Every method's chained trajectory over the reference, with a faint scan map."""
-    from gridodom.report import plot_trajectory
-
     names = list(trajectories)
     first = trajectories[names[0]]
     plot_trajectory(path, seq, first, idx, title, other={n: trajectories[n] for n in names[1:]}, label=names[0])
@@ -581,6 +580,43 @@ def method_notes(rows: list[dict], methods: dict[str, MethodSpec]) -> str:
     return ("\n" + "".join(lines)) if lines else ""
 
 
+NEAR_BEST_DRIFT = 1.5  # "as good": within this factor of the least 10 m drift
+
+
+REFERENCE_FACTORIES = ("zero_motion", "raw_odometry")  # rows for scale, left out of the summary
+
+
+def benchmark_summary(rows: list[dict], methods: list[MethodSpec] = ()) -> str:
+    """What a benchmark's table says, from its rows: the least 10 m drift, the fewest failed steps, and the
+    fastest method that drifts within ``NEAR_BEST_DRIFT`` of the least (the comparison writes it; not by hand).
+    The rows of ``methods`` built by ``REFERENCE_FACTORIES`` (zero motion, raw odometry) are left out."""
+    refs = {m.name for m in methods if m.factory in REFERENCE_FACTORIES}
+    rows = [r for r in rows if r["method"] not in refs]
+    def num(r, k):
+        v = r.get(k)
+        return float(v) if isinstance(v, (int, float)) and np.isfinite(v) else None
+
+    rated = [r for r in rows if num(r, "seg10_trans_pct") is not None and num(r, "ms_per_pair") is not None]
+    if not rated:
+        return ""
+
+    def says(r):
+        return (f"`{r['method']}` ({format_value(r['seg10_trans_pct'])} % / {format_value(r['seg10_rot_deg_per_m'])}"
+                f" deg/m per 10 m, {format_value(r['fail_rate'], 'fail_rate')} failed, "
+                f"{format_value(r['ms_per_pair'])} ms/pair)")
+
+    drift = min(rated, key=lambda r: (num(r, "seg10_trans_pct"), num(r, "ms_per_pair")))
+    fail = min(rated, key=lambda r: (num(r, "fail_rate") or 0.0, num(r, "seg10_trans_pct")))
+    near = [r for r in rated if num(r, "seg10_trans_pct") <= NEAR_BEST_DRIFT * num(drift, "seg10_trans_pct")]
+    fast = min(near, key=lambda r: num(r, "ms_per_pair"))
+    out = [f"In short: the least drift, {says(drift)}"]
+    if fail is not drift and (num(fail, "fail_rate") or 0.0) < (num(drift, "fail_rate") or 0.0):
+        out.append(f"the fewest failed steps, {says(fail)}")
+    if fast is not drift:
+        out.append(f"the fastest within {NEAR_BEST_DRIFT:g}x of that drift, {says(fast)}")
+    return "; ".join(out) + ".\n\n"
+
+
 def headline_markdown(results: dict[str, list[dict]], benches: list[BenchmarkSpec], provenance: str,
                       methods: list[MethodSpec] = ()) -> str:
     """One short table per benchmark: the figures that answer "which drifts least, at what cost?"."""
@@ -594,6 +630,7 @@ def headline_markdown(results: dict[str, list[dict]], benches: list[BenchmarkSpe
         if b.name not in results:
             continue
         parts.append(f"\n## {b.name}\n\n{b.description}\n\n")
+        parts.append(benchmark_summary(results[b.name], methods))
         parts.append(table_markdown(results[b.name], HEADLINE_COLUMNS))
         parts.append(method_notes(results[b.name], {m.name: m for m in methods}))
     return "".join(parts)
@@ -614,6 +651,7 @@ def update_readme(path, results: dict[str, list[dict]], benches: list[BenchmarkS
     for b in benches:
         if b.name in names and b.name in results:
             parts.append(f"\n### {b.name}\n\n{b.description}\n\n")
+            parts.append(benchmark_summary(results[b.name], methods))
             parts.append(table_markdown(results[b.name], HEADLINE_COLUMNS))
             parts.append(method_notes(results[b.name], {m.name: m for m in methods}))
     head, rest = text.split(README_START, 1)
@@ -923,6 +961,22 @@ def write_index(run: CompareRun, readme=None, log=print) -> None:
                                                  "benchmarks": run.results, "skip_study": run.skip_rows})
 
 
+def rewrite_headline(cfg: CompareConfig, readme=None, log=print) -> bool:
+    """headline.md and ``readme``'s headline block from ``<out>/summary.json`` (no evaluation); False without it."""
+    summary = Path(cfg.out) / "summary.json"
+    if not summary.is_file():
+        log(f"{summary}: no summary of a full run to write the headline from")
+        return False
+    s = json.loads(summary.read_text())
+    benches = [b for b in cfg.benchmarks if b.name in s["benchmarks"]]
+    atomic_write_text(Path(cfg.out) / "headline.md",
+                      headline_markdown(s["benchmarks"], benches, s["provenance"], cfg.methods))
+    if readme is not None:
+        update_readme(readme, s["benchmarks"], benches, s["provenance"], cfg.methods, cfg.readme_benchmarks)
+    log(f"rewrote the headline from {summary}")
+    return True
+
+
 def read_tum_poses(path) -> np.ndarray:
     """(N, 3) x, y, theta of a TUM file written by ``report.tum_text`` (planar: yaw from qz, qw)."""
     vals = np.loadtxt(path, ndmin=2)
@@ -933,8 +987,6 @@ def read_tum_poses(path) -> np.ndarray:
 
 def redraw_overlays(cfg: CompareConfig, log=print) -> int:
     """Trajectory overlays again from the saved runs (``cfg.runs``), without running any method."""
-    import json
-
     n = 0
     runs, out = Path(cfg.runs), Path(cfg.out)
     for b in cfg.benchmarks:
@@ -977,6 +1029,8 @@ def main(argv=None) -> int:
     p.add_argument("--no-train", action="store_true", help="do not train missing checkpoints; mark them absent")
     p.add_argument("--readme", default=None, metavar="README.md",
                    help="also write the headline tables between the headline markers of this file")
+    p.add_argument("--readme-only", action="store_true",
+                   help="only rewrite headline.md (and --readme's block) from the last full run's summary.json")
     p.add_argument("--redraw", action="store_true",
                    help="only redraw the trajectory overlays and drift plots from the saved runs and summary.json")
     a = p.parse_args(argv)
@@ -988,6 +1042,8 @@ def main(argv=None) -> int:
     if a.redraw:
         redraw_overlays(cfg)
         return 0
+    if a.readme_only:
+        return 0 if rewrite_headline(cfg, a.readme) else 1
     command = "python -m gridodom.compare " + " ".join(argv if argv is not None else sys.argv[1:])
     with graceful_stop("raise"):
         try:

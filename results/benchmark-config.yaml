@@ -173,7 +173,7 @@ benchmarks:
     max_steps: 100
 methods:
 - name: gridnet
-  factory: gridodom.odometer:estimator_from_checkpoint
+  factory: network
   args:
     precision: auto
   checkpoint: runs/gridnet/best.pt
@@ -194,7 +194,7 @@ methods:
     kept to show it)'
   max_steps: null
 - name: gridnet-ft
-  factory: gridodom.odometer:estimator_from_checkpoint
+  factory: network
   args:
     precision: auto
     name: gridnet-ft
@@ -211,7 +211,7 @@ methods:
     still pairs within 0.5 m / 10 deg, so it cannot cover intel and aces either
   max_steps: null
 - name: seed001
-  factory: gridodom.odometer:estimator_from_checkpoint
+  factory: network
   args:
     precision: auto
   checkpoint: runs/seed001/best.pt
@@ -230,7 +230,7 @@ methods:
     on the default simulator
   max_steps: null
 - name: scan1d
-  factory: gridodom.odometer:estimator_from_checkpoint
+  factory: network
   args:
     precision: fp32
   checkpoint: runs/scan1d/best.pt
@@ -253,7 +253,7 @@ methods:
     aces'
   max_steps: null
 - name: hybrid
-  factory: baselines.hybrid:hybrid_from_checkpoint
+  factory: hybrid
   args: {}
   checkpoint: runs/gridnet/best.pt
   train:
@@ -272,7 +272,7 @@ methods:
     pairs'; the network runs one chunk ahead on a second thread
   max_steps: null
 - name: hybrid-ft
-  factory: baselines.hybrid:hybrid_from_checkpoint
+  factory: hybrid
   args:
     name: hybrid-ft
   checkpoint: runs/gridnet-ft-freiburg/best.pt
@@ -285,7 +285,7 @@ methods:
   description: the hybrid with the fine-tuned gridnet as its proposal
   max_steps: null
 - name: csm-bnb
-  factory: baselines.methods:csm
+  factory: csm
   args:
     config: configs/csm.yaml
   checkpoint: ''
@@ -302,7 +302,7 @@ methods:
     +-20 deg around zero motion, sub-cell refinement (configs/csm.yaml)
   max_steps: null
 - name: csm-exhaustive
-  factory: baselines.methods:csm
+  factory: csm
   args:
     config: configs/csm.yaml
     overrides:
@@ -316,23 +316,38 @@ methods:
     on the first 100 steps of each test sequence: about 0.2 s per pair'
   max_steps: 100
 - name: csm-bnb-wide
-  factory: baselines.methods:csm
+  factory: csm_coarse_to_fine
   args:
     config: configs/csm.yaml
-    overrides:
+    coarse_overrides:
     - matcher.linear_window_m=2.0
     - matcher.angular_window_deg=45.0
+    - matcher.resolution_m=0.1
+    - matcher.angular_step_deg=1.0
+    - matcher.sigma_m=0.3
+    - matcher.covariance_beta=0.3
+    - matcher.refine=false
+    - matcher.covariance_search=neighbourhood
+    fine_overrides:
+    - matcher.linear_window_m=0.2
+    - matcher.angular_window_deg=5.0
     - matcher.resolution_m=0.03
+    - matcher.sigma_m=0.1
+    - matcher.covariance_beta=0.3
     name: csm-bnb-wide
   checkpoint: ''
   train: []
   benchmarks:
   - intel
   - aces
-  description: the CSM with the +-2 m / +-45 deg window the keyframe logs need
+  description: 'the CSM for keyframe logs without odometry, coarse to fine: +-2 m
+    / +-45 deg at 0.1 m and 1 deg on a field blurred by 0.3 m (pose-only branch and
+    bound, the covariance from the optimum''s basin), centring +-0.2 m / +-5 deg at
+    0.03 m on a 0.1 m field; covariance_beta 0.3; chosen on intel (aces was looked
+    at too: its failures are corridors, where the sharp 0.015 m field slides)'
   max_steps: null
 - name: csm-bnb-odom
-  factory: baselines.methods:csm
+  factory: csm
   args:
     config: configs/csm.yaml
     overrides:
@@ -350,8 +365,31 @@ methods:
     centred on the odometry increment (raw odometry errs up to 0.38 m / 14.5 deg per
     step on these logs): what a robot with wheel odometry would run'
   max_steps: null
+- name: csm-bnb-odom-prior
+  factory: csm
+  args:
+    config: configs/csm.yaml
+    overrides:
+    - matcher.use_odometry_prior=true
+    - matcher.linear_window_m=0.5
+    - matcher.angular_window_deg=20.0
+    - matcher.score_prior=odometry
+    - matcher.covariance_beta=0.3
+    - matcher.prior_outlier_weight=0.3
+    name: csm-bnb-odom-prior
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - freiburg-079
+  - intel
+  - aces
+  description: 'csm-bnb-odom with the odometry increment as a prior in the score (Olson''s
+    p(z | x) p(x | u); the default OdometryNoise, Gaussian plus a 0.3 flat share per
+    axis; covariance_beta 0.3): the estimate is the posterior''s optimum and its covariance
+    the posterior''s; beta, the flat share and sigma chosen on intel and freiburg-079'
+  max_steps: null
 - name: karto
-  factory: baselines.methods:karto
+  factory: karto
   args:
     config: configs/csm.yaml
   checkpoint: ''
@@ -368,42 +406,50 @@ methods:
     +-0.4 m / +-20 deg, 0.01 m
   max_steps: null
 - name: karto-wide
-  factory: baselines.methods:karto
+  factory: karto
   args:
     config: configs/csm.yaml
     overrides:
-    - karto.search_size_m=4.0
+    - karto.search_size_m=3.2
     - karto.coarse_angle_offset_deg=45.0
     - karto.resolution_m=0.02
+    - karto.smear_deviation_m=0.2
     name: karto-wide
   checkpoint: ''
   train: []
   benchmarks:
   - intel
   - aces
-  description: the Karto peer with a +-2 m / +-45 deg search at 0.02 m for the keyframe
-    logs (at 0.03 m karto-scanmatcher 1.0.0 throws index-out-of-range errors inside
-    its grid)
+  description: 'the Karto peer at its best for the keyframe logs: +-1.6 m / +-45 deg
+    at 0.02 m, smear_deviation 0.2 m (Karto''s largest), distance penalty off (of
+    smear 0.05-0.2, +-1.6 / +-2 m, penalty on / off, the lowest mean failure rate
+    over intel and aces; +-2 m found the same at 1.7x the time; at 0.03 m karto-scanmatcher
+    1.0.0 throws index errors)'
   max_steps: null
 - name: karto-odom
-  factory: baselines.methods:karto
+  factory: karto
   args:
     config: configs/csm.yaml
     overrides:
     - karto.use_odometry_prior=true
     - karto.search_size_m=1.0
     - karto.coarse_angle_offset_deg=20.0
+    - karto.resolution_m=0.02
+    - karto.smear_deviation_m=0.15
+    - karto.penalize=true
     name: karto-odom
   checkpoint: ''
   train: []
   benchmarks:
   - intel
   - aces
-  description: the Karto peer with its +-0.5 m / +-20 deg search centred on the odometry
-    increment
+  description: 'the Karto peer at its best with odometry: +-0.5 m / +-20 deg centred
+    on the odometry increment, 0.02 m, smear_deviation 0.15 m, distance penalty on
+    (of smear 0.03-0.2, 0.01 / 0.02 m, penalty on / off, the lowest mean failure rate
+    over intel and aces; the top five lie within 0.8-1.0 %)'
   max_steps: null
 - name: csm-bnb-odom-fused
-  factory: baselines.methods:csm_fused
+  factory: csm_fused
   args:
     config: configs/csm.yaml
     overrides:
@@ -423,7 +469,7 @@ methods:
     (baselines.fusion, default OdometryNoise)
   max_steps: null
 - name: small-gicp-icp-odom
-  factory: baselines.methods:small_gicp
+  factory: small_gicp
   args:
     name: small-gicp-icp-odom
     registration_type: ICP
@@ -441,7 +487,7 @@ methods:
     GICP on points stacked at z = -0.5/0/0.5 m did worse there)
   max_steps: null
 - name: small-gicp-gicp-odom
-  factory: baselines.methods:small_gicp
+  factory: small_gicp
   args:
     name: small-gicp-gicp-odom
     registration_type: GICP
@@ -459,7 +505,7 @@ methods:
     best GICP setting on intel)
   max_steps: null
 - name: small-gicp-icp
-  factory: baselines.methods:small_gicp
+  factory: small_gicp
   args:
     name: small-gicp-icp
     registration_type: ICP
@@ -475,7 +521,7 @@ methods:
     zero motion (no wheel odometry)
   max_steps: null
 - name: kiss-icp
-  factory: baselines.methods:kiss_icp
+  factory: kiss_icp
   args:
     name: kiss-icp
     voxel_size_m: 0.25
@@ -489,7 +535,7 @@ methods:
     prediction, 0.25 m voxels, 1 thread
   max_steps: null
 - name: kiss-icp-odom
-  factory: baselines.methods:kiss_icp
+  factory: kiss_icp
   args:
     name: kiss-icp-odom
     voxel_size_m: 0.25
@@ -504,7 +550,7 @@ methods:
     (0.25 m voxels: the best of 0.1-1.0 m on intel)'
   max_steps: null
 - name: zero-motion
-  factory: baselines.simple:ZeroMotion
+  factory: zero_motion
   args: {}
   checkpoint: ''
   train: []
@@ -512,7 +558,7 @@ methods:
   description: ''
   max_steps: null
 - name: raw-odometry
-  factory: baselines.simple:RawOdometry
+  factory: raw_odometry
   args: {}
   checkpoint: ''
   train: []
@@ -548,9 +594,12 @@ overlay_methods:
 - csm-bnb
 - csm-bnb-wide
 - csm-bnb-odom
+- csm-bnb-odom-prior
+- csm-bnb-odom-fused
 - karto
-- karto-wide
 - karto-odom
+- small-gicp-icp-odom
+- kiss-icp-odom
 readme_benchmarks:
 - sim
 - freiburg-079

@@ -212,3 +212,18 @@ def test_pareto_front_by_hand():
     # (ms, drift): b is beaten by a on both; d is the fastest; c drifts least
     pts = [(10.0, 2.0), (20.0, 3.0), (100.0, 1.0), (1.0, 9.0)]
     assert pareto_front(pts) == [3, 0, 2]
+
+
+def test_benchmark_summary_names_the_least_drift_and_the_fastest_near_it():
+    from gridodom.compare import MethodSpec, benchmark_summary
+
+    def row(m, seg, fail, ms):
+        return {"method": m, "seg10_trans_pct": seg, "seg10_rot_deg_per_m": 0.1, "fail_rate": fail, "ms_per_pair": ms}
+
+    rows = [row("slow-best", 1.0, 0.01, 50.0), row("quick", 1.4, 0.0, 2.0), row("quicker-but-bad", 3.0, 0.0, 1.0),
+            row("odo", 0.5, 0.0, 0.001), row("broken", None, 1.0, 1.0)]
+    text = benchmark_summary(rows, [MethodSpec(name="odo", factory="raw_odometry")])
+    assert text.startswith("In short: the least drift, `slow-best`")
+    assert "the fewest failed steps, `quick`" in text and "the fastest within 1.5x of that drift, `quick`" in text
+    assert "odo" not in text and "quicker-but-bad" not in text
+    assert benchmark_summary([row("broken", None, 1.0, 1.0)]) == ""

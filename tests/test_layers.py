@@ -4,7 +4,7 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-COMMANDS = {"train", "evaluate", "compare", "odometry", "export", "bench", "__main__"}
+COMMANDS = {"train", "evaluate", "compare", "odometry", "label", "export", "bench", "__main__"}
 
 
 def _imports(path: Path) -> set[str]:

@@ -21,7 +21,10 @@ import argparse
 import sys
 from pathlib import Path
 
+from baselines.csm.bench import bench_table, run_bench
 from baselines.csm.config import METHODS, CSMConfig
+from baselines.csm.odometry import CSMOdometry
+from baselines.peers.karto import KartoOdometry, karto_available
 from gridodom.calibration import calibrate
 from gridodom.cli import add_eval_args, load_sequences, run_main
 from gridodom.config import load_config, save_config, to_dict
@@ -56,12 +59,8 @@ def resolve_config(args) -> CSMConfig:
 
 def methods_of(config: CSMConfig, karto: bool = False) -> dict:
     """name -> PairEstimator: the CSM of ``config`` and, with ``karto``, the Karto peer."""
-    from baselines.csm.odometry import CSMOdometry
-
     methods = {config.matcher.name: CSMOdometry(config.matcher)}
     if karto:
-        from baselines.peers.karto import KartoOdometry, karto_available
-
         if not karto_available():
             raise GridodomError("--karto needs the optional package karto-scanmatcher "
                                 "(pip install karto-scanmatcher)")
@@ -112,8 +111,6 @@ def _evaluate_cmd(args) -> int:
 
 
 def _bench_cmd(args) -> int:
-    from baselines.csm.bench import bench_table, run_bench
-
     cfg = load_config(CSMConfig, args.config, args.set)
     seqs = load_sequences(args.data, args.split, args.sequence)
     rows = run_bench(seqs[0], cfg, pairs=args.pairs, exhaustive_pairs=args.exhaustive_pairs,

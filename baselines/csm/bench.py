@@ -28,6 +28,7 @@ from baselines.csm.search import (
     discretize,
     exhaustive_scores,
 )
+from baselines.peers.karto import _Karto, karto_available
 from gridodom.scan import Sequence
 
 __all__ = ["SCENARIOS", "run_bench", "bench_table", "kernel_throughput", "search_only"]
@@ -123,8 +124,6 @@ def run_bench(seq: Sequence, config: CSMConfig | None = None, pairs: int = 50, e
     scen = dict(SCENARIOS if scenarios is None else scenarios)
     scen["configured (evaluation settings)"] = {}
     if karto:
-        from baselines.peers.karto import karto_available
-
         karto = karto_available()
     all_pairs = [(seq.scan(i), seq.scan(j)) for i, j in _pairs(seq, pairs, skip)]
     ex_idx = _pairs(seq, exhaustive_pairs, skip)
@@ -136,8 +135,6 @@ def run_bench(seq: Sequence, config: CSMConfig | None = None, pairs: int = 50, e
         exh = dataclasses.replace(base, method="exhaustive")
         kmatch = None
         if karto:
-            from baselines.peers.karto import _Karto
-
             kc = config.karto
             if over:  # the same window and resolution as the matcher
                 kc = dataclasses.replace(kc, resolution_m=base.resolution_m, smear_deviation_m=base.sigma_m,

@@ -15,7 +15,17 @@ from __future__ import annotations
 import argparse
 import sys
 
+import numpy as np
+import torch
+
+from baselines.scan1d.encoder import Bins1DEncoder
+from gridodom.bench import _rate, bench_inference, room_scans
+from gridodom.checkpoint import load_checkpoint
 from gridodom.cli import run_main
+from gridodom.io import atomic_write_json
+from gridodom.models import count_parameters, get_model, prepare_for_inference
+from gridodom.odometer import model_from_checkpoint
+from gridodom.report import machine_info
 from gridodom.threads import set_cpu_threads
 
 __all__ = ["bench", "main"]
@@ -25,18 +35,7 @@ def bench(model_name: str = "scan1d", checkpoint: str | None = None, pairs: int 
           batch_size: int = 256, beta_deg: float = 1.0, uncertainty: str = "cholesky",
           precision: str = "fp32") -> dict:
     """Inference speed figures (see the module docstring) as a dict."""
-    import numpy as np
-    import torch
-
-    from baselines.scan1d.encoder import Bins1DEncoder
-    from gridodom.bench import _rate, bench_inference, room_scans
-    from gridodom.models import count_parameters, get_model, prepare_for_inference
-    from gridodom.report import machine_info
-
     if checkpoint:
-        from gridodom.checkpoint import load_checkpoint
-        from gridodom.odometer import model_from_checkpoint
-
         ckpt = load_checkpoint(checkpoint)
         model, encoder = model_from_checkpoint(ckpt)
         model_name = ckpt["model"]["name"]
@@ -91,8 +90,6 @@ def _bench_main(argv) -> int:
     for k in ("binning_pairs_per_s", "network_pairs_per_s", "inference_pairs_per_s", "us_per_pair"):
         print(f"  {k:24s} {res[k]:10.1f}")
     if args.json:
-        from gridodom.io import atomic_write_json
-
         atomic_write_json(args.json, res)
     return 0
 

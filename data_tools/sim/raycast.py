@@ -178,6 +178,7 @@ def _interval(x0, y0, x1, y1):
     return lo, hi
 
 
+# One kernel on purpose: the angular sweep keeps its active-segment state in locals across beams.
 @numba.njit(cache=True)
 def _sweep_scan(ox, oy, th, ang, n, seg_data, circs, moving, max_r, out_r, out_cos):
     """Ranges of one scan: ``ang[:n]`` sorted beam angles in the sensor frame."""

@@ -1,0 +1,53 @@
+# Sim to real without a reference: gridnet (runs/gridnet) fine-tuned on labels that the exact CSM made from
+# the scans and wheel odometry of freiburg-079's first 60 % (the best epoch chosen on labels of the next 10 %);
+# the log's reference poses are never read. Tested, like gridnet-ft, on the last 30 % (never seen):
+#   python -m data_tools.carmen ../shared/data/carmen/freiburg-079-corrected.log.gz \
+#       --out data/carmen/freiburg-079-cut --name freiburg-079 --cut 0.6,0.1,0.3
+#   python -m gridodom.label data/carmen/freiburg-079-cut --split train,val --out data/labels/freiburg-079-cut
+#   python -m gridodom.train --config configs/gridnet-finetune-freiburg-labels.yaml
+grid:
+  size_cells: 224
+  span_m: 15.0
+  robot_radius_m: 0.2
+model:
+  name: gridnet
+  plugin: ''
+  encoder: ''
+  encoder_args: {}
+  args: {}
+data:
+  root: data/labels/freiburg-079-cut
+  build_default: false
+  sim_config: ''
+  max_gap_frames: 3
+  max_dist_m: 0.5
+  max_angle_deg: 10.0
+  val_max_steps: 0  # the whole val chunk
+train:
+  name: gridnet-ft-labels
+  out_dir: runs
+  seed: 0
+  epochs: 3
+  pairs_per_epoch: 12000
+  batch_size: 64
+  lr: 0.0002  # a fifth of the from-scratch peak: adapt, do not forget
+  min_lr: 1.0e-06
+  warmup_steps: 50
+  weight_decay: 0.0001
+  grad_clip: 5.0
+  loss: l1+nll
+  device: cpu
+  amp: true
+  threads: 0
+  ckpt_every_steps: 250
+  log_every_steps: 25
+  eval_precision: auto
+  eval_test: false  # the labels have no test split
+  init_from: runs/gridnet/best.pt
+  score_lever_m: 2.0
+  progress: true
+augment:
+  rotate_deg: 180.0
+  swap_prob: 0.5
+  beam_dropout: 0.1
+  range_noise_m: 0.0
