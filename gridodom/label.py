@@ -161,6 +161,8 @@ def main(argv=None) -> int:
     p.add_argument("--split", default="all",
                    help="data set folders: the splits to label, comma-separated (kept as they are); other inputs: "
                         "the split the labels go to (default train when 'all')")
+    p.add_argument("--to-split", default=None, choices=["train", "val", "test"],
+                   help="write every labelled sequence into this split (e.g. a test log's labels for training)")
     p.add_argument("--csm-config", default=CSM_CONFIG)
     p.add_argument("--max-disagreement-m", type=float, default=LabelRules.max_disagreement_m)
     p.add_argument("--max-disagreement-deg", type=float, default=LabelRules.max_disagreement_deg)
@@ -171,7 +173,10 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     rules = LabelRules(a.max_disagreement_m, a.max_disagreement_deg, a.max_std_factor, a.min_segment_scans)
     split = a.split if a.split != "all" or Path(a.input).is_dir() else "train"
-    label(_with_splits(a.input, split), a.out, a.method, rules, a.csm_config, a.score_against_reference)
+    pairs = _with_splits(a.input, split)
+    if a.to_split:
+        pairs = [(s, a.to_split) for s, _ in pairs]
+    label(pairs, a.out, a.method, rules, a.csm_config, a.score_against_reference)
     print(f"labels: {a.out}")
     return 0
 

@@ -67,3 +67,9 @@ def test_command_keeps_the_data_sets_splits(seq, tmp_path, capsys):
     assert sorted((e.name, e.split) for e in ds.entries) == [("hall-label00", "val"), ("room-label00", "train")]
     printed = capsys.readouterr().out
     assert "kept 29 of 29 steps" in printed and "against the reference" in printed
+
+
+def test_to_split_moves_every_label(seq, tmp_path):
+    write_dataset(tmp_path / "ds", [(seq, "test")])
+    assert main([str(tmp_path / "ds"), "--out", str(tmp_path / "lab"), "--method", "csm", "--to-split", "train"]) == 0
+    assert [e.split for e in load_dataset(tmp_path / "lab").entries] == ["train"]
