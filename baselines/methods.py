@@ -15,9 +15,9 @@ import baselines.scan1d  # noqa: F401  (registers the scan1d models and the bins
 from baselines.csm.config import CSMConfig
 from baselines.csm.odometry import CoarseToFineCSM, CSMOdometry
 from baselines.fusion import FusedOdometry, OdometryNoise
+from baselines.hybrid import hybrid_from_checkpoint
 from baselines.peers.icp import KissICPConfig, KissICPOdometry, SmallGICPConfig, SmallGICPOdometry
 from baselines.peers.karto import KartoOdometry, karto_available
-from baselines.hybrid import hybrid_from_checkpoint
 from baselines.simple import RawOdometry, ZeroMotion
 from gridodom.config import load_config
 from gridodom.errors import ConfigError
