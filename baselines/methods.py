@@ -64,12 +64,11 @@ def kiss_icp(name: str = "", **options):
     return KissICPOdometry(KissICPConfig(**options), name=name)
 
 
-def csm_coarse_to_fine(config: str = "configs/csm.yaml", coarse_overrides=(), fine_overrides=(), name: str = "",
-                       coarse_prior: bool = False):
+def csm_coarse_to_fine(config: str = "configs/csm.yaml", coarse_overrides=(), fine_overrides=(), name: str = ""):
     """``CoarseToFineCSM``: the matcher of ``config`` with ``coarse_overrides`` (e.g. a wide window and a larger
     ``sigma_m``) centring it with ``fine_overrides`` (e.g. a small window)."""
     return CoarseToFineCSM(_config(config, coarse_overrides).matcher, _config(config, fine_overrides).matcher,
-                           name=name or "csm-coarse-to-fine", coarse_prior=coarse_prior)
+                           name=name or "csm-coarse-to-fine")
 
 
 # name in a method row's ``factory:`` -> the callable that builds it (``**args`` -> PairEstimator)

@@ -136,12 +136,12 @@ methods:
     args: {config: configs/csm.yaml}
     benchmarks: [sim, freiburg-079, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: karto-wide
-    description: "the Karto peer at its best for the keyframe logs: +-1.6 m / +-45 deg at 0.02 m, smear_deviation 0.2 m (Karto's largest), distance penalty off (of smear 0.05-0.2, +-1.6 / +-2 m, penalty on / off, the lowest mean failure rate over intel and aces; +-2 m found the same at 1.7x the time; at 0.03 m karto-scanmatcher 1.0.0 throws index errors)"
+    description: "the Karto peer at its best for the keyframe logs: +-1.6 m / +-45 deg at 0.02 m, smear_deviation 0.2 m (Karto's largest), distance penalty off (the lowest mean failure rate over intel and aces of smear 0.05-0.2, +-1.6 / +-2 m, penalty on / off; at 0.03 m karto-scanmatcher 1.0.0 throws index errors)"
     factory: karto
     args: {config: configs/csm.yaml, overrides: [karto.search_size_m=3.2, karto.coarse_angle_offset_deg=45.0, karto.resolution_m=0.02, karto.smear_deviation_m=0.2], name: karto-wide}
     benchmarks: [intel, aces]
   - name: karto-odom
-    description: "the Karto peer at its best with odometry: +-0.5 m / +-20 deg centred on the odometry increment, 0.02 m, smear_deviation 0.15 m, distance penalty on (of smear 0.03-0.2, 0.01 / 0.02 m, penalty on / off, the lowest mean failure rate over intel and aces; the top five lie within 0.8-1.0 %)"
+    description: "the Karto peer at its best with odometry: +-0.5 m / +-20 deg centred on the odometry increment, 0.02 m, smear_deviation 0.15 m, distance penalty on (the lowest mean failure rate over intel and aces of smear 0.03-0.2, 0.01 / 0.02 m, penalty on / off)"
     factory: karto
     args: {config: configs/csm.yaml, overrides: [karto.use_odometry_prior=true, karto.search_size_m=1.0, karto.coarse_angle_offset_deg=20.0, karto.resolution_m=0.02, karto.smear_deviation_m=0.15, karto.penalize=true], name: karto-odom}
     benchmarks: [intel, aces]

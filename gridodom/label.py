@@ -74,10 +74,12 @@ def label_steps(est, seq: Sequence, rules: LabelRules) -> StepLabels:
     gap = se2.relative(fwd.poses, se2.inverse(bwd.poses))  # identity when the two agree
     apart = (np.hypot(gap[:, 0], gap[:, 1]) > rules.max_disagreement_m) | (
         np.degrees(np.abs(gap[:, 2])) > rules.max_disagreement_deg)
-    cov = fwd.cov if fwd.cov is not None else np.full((len(i), 3, 3), np.inf)
-    with np.errstate(invalid="ignore"):
-        std = np.sqrt(np.nan_to_num(np.linalg.eigvalsh(cov[:, :2, :2])[:, -1], nan=np.inf))
-    typical = np.median(std[np.isfinite(std)]) if np.isfinite(std).any() else np.inf
+    std = np.full(len(i), np.inf)  # largest translation deviation; a method without covariances: unknown
+    if fwd.cov is not None:
+        finite = np.isfinite(fwd.cov).all(axis=(1, 2))
+        std[finite] = np.sqrt(np.maximum(np.linalg.eigvalsh(fwd.cov[finite, :2, :2])[:, -1], 0.0))
+    matched = ~failed & np.isfinite(std)
+    typical = np.median(std[matched]) if matched.any() else np.inf  # of the matched steps only
     wide = ~(std <= rules.max_std_factor * typical)
     disagree = ~failed & apart
     loose = ~failed & ~apart & wide

@@ -272,3 +272,16 @@ def test_neighbourhood_covariance_grows_along_a_corridor():
     np.testing.assert_allclose(b.covariance, a.covariance, rtol=1e-9, atol=1e-15)  # grown, then the window
     with pytest.raises(ConfigError, match="covariance_search"):
         MatcherConfig(covariance_search="box")
+
+
+def test_constant_velocity_prior_is_the_previous_pairs_estimate(seq):
+    cfg = dataclasses.replace(FAST, score_prior="constant-velocity")
+    est = CSMOdometry(cfg)
+    assert est.prior(seq, 0, 1) is None  # nothing matched yet
+    out = est.estimate(seq, np.array([0, 1]), np.array([1, 2]))
+    p = est.prior(seq, 2, 3)  # follows pair (1, 2) with the same gap
+    np.testing.assert_allclose(p.mean, out.poses[1])
+    assert p.std_m >= cfg.velocity_noise.trans_floor_m
+    assert est.prior(seq, 2, 4) is None and est.prior(seq, 3, 4) is None  # another gap, not the next pair
+    truth = se2.relative(seq.poses[:2], seq.poses[1:3])
+    assert out.ok.all() and np.abs(se2.relative(truth, out.poses)[:, :2]).max() < 0.03

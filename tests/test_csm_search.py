@@ -211,6 +211,8 @@ def test_prior_in_the_score_exhaustive_and_bnb_agree():
                   ang=float(rng.uniform(0.0, 15.0)), depth=int(rng.choice([0, 2, 3])), alev=int(rng.choice([-1, 0, 2])))
         w, f, cells = _setup(ref, qry, **kw)
         mean = rng.normal(0.0, [0.2, 0.2, 0.1])
+        if trial % 5 == 4:  # a heading prior about half a turn away: the penalty must stay unimodal
+            mean[2] += np.pi * rng.choice([-1.0, 1.0]) + rng.normal(0.0, 0.3)
         prior = score_prior(w, mean, float(rng.uniform(0.02, 0.3)), float(rng.uniform(0.01, 0.2)),
                             float(rng.choice([1.0, 10.0, 100.0])))
         plain = exhaustive_scores(f, cells, w)

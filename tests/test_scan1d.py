@@ -25,7 +25,6 @@ from gridodom import se2
 from gridodom.config import load_config
 from gridodom.encoders import encoder_from_dict, get_encoder
 from gridodom.errors import ConfigError, ValidationError
-from gridodom.io import write_dataset
 from gridodom.models import count_parameters, get_model, model_entry
 from gridodom.pairs import Augment, PairSet, augment_labels, consecutive_pairs
 from gridodom.train import TrainRoot, train
@@ -216,13 +215,7 @@ def test_paper_augmentation_is_gap_two_pairs_and_reversed_order():
 # ------------------------------------------------------------------ through the pipeline
 
 
-@pytest.fixture(scope="module")
-def tiny_data(tmp_path_factory):
-    root = tmp_path_factory.mktemp("data") / "tiny1d"
-    splits = ["train"] * 3 + ["val", "test"]
-    write_dataset(root, [(make_sequence(n=24, beams=180, seed=k, name=f"room{k}", noise_m=0.005), s)
-                         for k, s in enumerate(splits)])
-    return root
+# the data: conftest's tiny_data (six small rooms, one of them the test split)
 
 
 def _overrides(data, out, *extra):
@@ -249,7 +242,7 @@ def test_tiny_run_trains_evaluates_streams_and_exports(tiny_data, tmp_path):
     assert ckpt["model"]["args"]["input_shape"] == [2, 360] and ckpt["parameters"] == 98_089
     assert ckpt["encoder"] == {"name": "bins1d", "args": {"beta_deg": 1.0, "max_range_m": 12.0,
                                                           "normalise": False}}
-    assert res.test_summary["steps"] == 23 and math.isfinite(res.test_summary["rms_trans_m"])
+    assert res.test_summary["steps"] == 29 and math.isfinite(res.test_summary["rms_trans_m"])
 
     out = tmp_path / "eval"
     assert evaluate_main(["--checkpoint", str(res.run_dir), "--data", str(tiny_data), "--out", str(out),

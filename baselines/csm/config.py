@@ -109,7 +109,6 @@ class MatcherConfig:
         need(self.covariance_max_candidates >= 1, "covariance_max_candidates must be >= 1")
         need(np.isfinite(self.prior_points_per_nat) and self.prior_points_per_nat >= 0,
              f"prior_points_per_nat must be >= 0 (0 = auto), got {self.prior_points_per_nat}")
-
         need(self.covariance_search in COVARIANCE_SEARCHES,
              f"covariance_search must be one of {list(COVARIANCE_SEARCHES)}, got {self.covariance_search!r}")
         need(self.score_prior in SCORE_PRIORS,

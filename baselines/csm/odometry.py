@@ -74,22 +74,12 @@ class CoarseToFineCSM:
     large motion) centres ``fine`` (a small window on the sharp field: it gives the pose and covariance).
 
     A pair whose fine match fails keeps the coarse one; a failed coarse match is a failed pair.
-    With ``coarse_prior`` the coarse estimate and covariance are the fine match's prior in the score
-    (unless the fine config has its own ``score_prior``): along a corridor, where the sharp field is
-    flat, the fine window then stays at the coarse estimate instead of sliding to its border.
     """
 
-    def __init__(self, coarse: MatcherConfig, fine: MatcherConfig, name: str = "csm-coarse-to-fine",
-                 coarse_prior: bool = False):
+    def __init__(self, coarse: MatcherConfig, fine: MatcherConfig, name: str = "csm-coarse-to-fine"):
         self.coarse = CSMOdometry(coarse)
         self.fine = CSMOdometry(fine)
         self.name = name
-        self.coarse_prior = coarse_prior
-
-    def fine_prior(self, seq: Sequence, i: int, j: int, pose: np.ndarray, cov: np.ndarray) -> PosePrior | None:
-        if self.fine.config.score_prior != "none" or not self.coarse_prior:
-            return self.fine.prior(seq, i, j)
-        return PosePrior(pose, float(np.sqrt(max(cov[0, 0], cov[1, 1]))), float(np.sqrt(cov[2, 2])))
 
     def estimate(self, seq: Sequence, prev, cur) -> Estimates:
         first = self.coarse.estimate(seq, prev, cur)
@@ -98,8 +88,7 @@ class CoarseToFineCSM:
             if not ok[n]:
                 continue
             i, j = int(i), int(j)
-            m = match(seq.scan(i), seq.scan(j), first.poses[n], self.fine.config,
-                      self.fine_prior(seq, i, j, first.poses[n], first.cov[n]))
+            m = match(seq.scan(i), seq.scan(j), first.poses[n], self.fine.config, self.fine.prior(seq, i, j))
             if m.ok:
                 poses[n], cov[n] = m.pose, m.covariance
         return Estimates(poses, cov, ok)

@@ -51,6 +51,7 @@ import numba as nb
 import numpy as np
 
 from baselines.csm.lookup import QMAX, LikelihoodField, box_max_levels
+from gridodom import se2
 
 __all__ = ["SearchWindow", "QueryCells", "ScorePrior", "score_prior", "search_window", "discretize",
            "exhaustive_scores", "best_of_volume", "BoxMax", "box_max", "branch_and_bound", "volume_above",
@@ -235,7 +236,10 @@ def score_prior(window: SearchWindow, mean, std_m: float, std_rad: float, points
     floor), so that a wheel slip far beyond the noise model costs at most
     ``-log(outlier)`` nats per axis instead of overruling the scan.
     Translation noise is isotropic, so the penalty does not depend on the frame
-    the mean's translation is expressed in; headings are compared wrapped.
+    the mean's translation is expressed in. The mean heading is taken at its
+    turn nearest the window's centre and headings are not wrapped after that, so
+    the heading penalty stays unimodal over any window (wrapping each heading
+    would give two minima in a window reaching half a turn from the mean).
     """
     mean = np.asarray(mean, np.float64).reshape(3)
     if not (np.all(np.isfinite(mean)) and std_m > 0 and std_rad > 0 and points_per_nat > 0 and 0 <= outlier < 1):
@@ -243,8 +247,7 @@ def score_prior(window: SearchWindow, mean, std_m: float, std_rad: float, points
                          f"std_m {std_m}, std_rad {std_rad}, points_per_nat {points_per_nat}, outlier {outlier}")
     units = points_per_nat * QMAX
     off = np.arange(-window.linear_cells, window.linear_cells + 1) * window.resolution_m
-    theta = window.init[2] + window.angles
-    dth = np.angle(np.exp(1j * (theta - mean[2])))
+    dth = window.angles - float(se2.wrap_angle(mean[2] - window.init[2]))
     return ScorePrior(_penalty(dth, 0.0, std_rad, units, outlier),
                       _penalty(window.init[1] - off, mean[1], std_m, units, outlier),  # row dr: y = init.y - dr * res
                       _penalty(window.init[0] + off, mean[0], std_m, units, outlier))
@@ -554,8 +557,8 @@ def _least(pen, first_min, lo, hi):
     return pen[first_min]
 
 
-# One kernel on purpose: cut into bound / push / leaf functions over a node record, the same search ran at
-# half the speed (the bound is the inner loop; see the architecture issue's closing note).
+# One kernel on purpose: cut into bound / push / leaf functions with the state passed between them, the
+# same search ran markedly slower (the bound is the inner loop; the architecture issue's note has figures).
 @nb.njit(cache=True, nogil=True)
 def _bnb(levels, size_lev, width, px, py, pcls, hmap, bounds, lin, a_top, h_top, blur, cblur, pen_k, pen_r, pen_c,
          margin, cap, known):
