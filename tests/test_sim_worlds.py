@@ -5,10 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from data_tools.sim.config import WORLD_KINDS, TrajectoryConfig, WorldConfig
+from data_tools.sim.config import WORLD_KINDS, BuildingConfig, TrajectoryConfig, WorldConfig
 from data_tools.sim.people import walk_people
+from data_tools.sim.raycast import build_scene, cast, cast_with_glass
 from data_tools.sim.trajectory import (
     _astar,
+    _Route,
     cost_map,
     distance_to_world,
     drive_trajectory,
@@ -136,3 +138,109 @@ def test_people_walk_and_yield():
     gap = np.linalg.norm(people[:, :, :2] - robot[:, None, :2], axis=2)
     assert (gap < 0.2 + 0.2 - 0.05).mean() < 0.02  # they rarely overlap the robot
     assert math.isfinite(people.sum())
+
+
+def test_buildings_are_corridor_loops():
+    cfg = BuildingConfig()
+    kinds_of_block = set()
+    for seed in (0, 1, 2, 3, 12, 13):  # 12 and 13 have courtyards
+        w = make_world("building", WorldConfig(), seed)
+        again = make_world("building", WorldConfig(), seed)
+        np.testing.assert_array_equal(w.segments, again.segments)
+        np.testing.assert_array_equal(w.glass, again.glass)
+        np.testing.assert_array_equal(w.circles, again.circles)
+        route = _Route(w.route)
+        assert cfg.perimeter_m[0] <= route.length <= cfg.perimeter_m[1]
+        # the whole loop is drivable, and the robot's region is the loop's (not a courtyard)
+        fs = free_space(w, 0.1, 0.2)
+        arc = np.linspace(0, route.length, 160, endpoint=False)
+        pts = np.array([route.point(s) for s in arc])
+        assert fs.reachable[fs.cells(pts)].mean() > 0.95
+        # corridor walls 1.5-3 m apart: the nearest walls either side of the centre line
+        near = distance_to_world(w, pts)
+        half = np.median(near)
+        assert cfg.corridor_width_m[0] / 2 - 1e-9 <= half <= cfg.corridor_width_m[1] / 2 + 1e-9
+        # clutter leaves clutter_clear_m free: across the corridor, some point has half of it to spare
+        ahead = np.array([route.point(s + 0.01) for s in arc]) - pts
+        normal = np.c_[-ahead[:, 1], ahead[:, 0]] / np.linalg.norm(ahead, axis=1)[:, None]
+        across = pts[:, None] + np.linspace(-half, half, 21)[None, :, None] * normal[:, None]
+        room = distance_to_world(w, across.reshape(-1, 2)).reshape(len(pts), -1).max(1)
+        assert room.min() >= cfg.clutter_clear_m / 2 - 0.03
+        # rooms off the corridor: much more free space than the corridor itself
+        assert fs.reachable.sum() * 0.01 > 1.5 * route.length * cfg.corridor_width_m[0]
+        assert len(w.circles) > 20  # clutter, furniture legs, mullions
+        assert w.glass.any()  # room fronts, windows or a courtyard
+        # a courtyard: looking out from the middle of the block, glass comes first every way
+        middle = w.route.mean(0)
+        ahead = np.linspace(-math.pi, math.pi, 16, endpoint=False)
+        pane, _ = cast(build_scene(w.segments[w.glass]), np.r_[middle, 0.0], ahead, 200.0)
+        solid, _ = cast(build_scene(w.segments[~w.glass], w.circles), np.r_[middle, 0.0], ahead, 200.0)
+        kinds_of_block.add("courtyard" if (pane < solid).mean() > 0.5 else "rooms or core")
+    assert not np.array_equal(make_world("building", WorldConfig(), 8).segments[:4],
+                              make_world("building", WorldConfig(), 9).segments[:4])
+    assert kinds_of_block == {"courtyard", "rooms or core"}
+
+
+@pytest.mark.parametrize("seed", [2, 13])
+def test_building_trajectory_runs_round_the_loop(seed):
+    w = make_world("building", WorldConfig(), seed)
+    fs = free_space(w, 0.1, 0.2)
+    route = _Route(w.route)
+    lengths = {}
+    for name, cfg in (("default", TrajectoryConfig()),
+                      ("universal", TrajectoryConfig(max_speed_mps=1.5, max_yaw_rate_dps=120.0))):
+        poses = drive_trajectory(w, fs, 500, 10.0, cfg, 0.2, np.random.default_rng(seed))
+        assert distance_to_world(w, poses[:, :2]).min() >= 0.2
+        lengths[name] = float(np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1).sum())
+        # progress along the loop (arc length, either sense) is most of the path: it runs round the loop
+        s = np.array([route.locate(p) for p in poses[:, :2]])
+        ds = (np.diff(s) + route.length / 2) % route.length - route.length / 2
+        assert np.abs(ds).sum() > 0.7 * lengths[name]
+    # 50 s at cruise speeds drawn from U(0.2, 1.0) m/s average 30 m at most; U(0.2, 1.5): 42.5 m
+    assert lengths["default"] > 22.0 and lengths["universal"] > 30.0
+    assert lengths["universal"] > 1.2 * lengths["default"]
+
+
+def test_glass_returns_only_near_its_normal():
+    # a glass pane at x = 2 in front of a wall at x = 4, and a pane with nothing behind it at y = 3
+    opaque = build_scene(np.array([[4.0, -10.0, 4.0, 10.0]]))
+    glass = build_scene(np.array([[2.0, -10.0, 2.0, 10.0], [-10.0, 3.0, 1.9, 3.0]]))
+    angles = np.radians([0.0, 3.0, 10.0, 30.0, 60.0, 100.0, 135.0])
+    r, c = cast_with_glass(opaque, glass, np.zeros(3), angles, 30.0, return_within_deg=5.0)
+    # head on and 3 deg off: the pane; 10 and 30 deg: through it to the wall
+    np.testing.assert_allclose(r[:4], [2.0, 2.0 / math.cos(math.radians(3)), 4.0 / math.cos(math.radians(10)),
+                                       4.0 / math.cos(math.radians(30))])
+    assert c[0] == pytest.approx(1.0) and r[4] == pytest.approx(4.0 / math.cos(math.radians(60)))
+    # through the other pane (met 10 deg and 45 deg off its normal): nothing behind it
+    assert np.isinf(r[5]) and np.isinf(r[6])
+    never, _ = cast_with_glass(opaque, glass, np.zeros(3), angles, 30.0, return_within_deg=0.0)
+    np.testing.assert_allclose(never[:2], [4.0, 4.0 / math.cos(math.radians(3))])
+
+
+def test_building_glass_gives_no_returns():
+    w = make_world("building", WorldConfig(), 13)  # a courtyard behind glass
+    assert w.glass.sum() > 30
+    fs = free_space(w, 0.1, 0.2)
+    poses = drive_trajectory(w, fs, 100, 10.0, TrajectoryConfig(), 0.2, np.random.default_rng(0))
+    angles = np.linspace(-math.pi, math.pi, 720, endpoint=False)
+    opaque = build_scene(w.segments[~w.glass], w.circles)
+    glass = build_scene(w.segments[w.glass])
+    through, _ = cast_with_glass(opaque, glass, poses, angles, 30.0, return_within_deg=0.0)
+    seen, _ = cast(opaque, poses, angles, 30.0)
+    pane, _ = cast(glass, poses, angles, 30.0)
+    assert (pane < seen).mean() > 0.05  # many beams cross glass first ...
+    np.testing.assert_array_equal(through, seen)  # ... and see only what lies behind it
+    # with specular returns, only beams that meet the pane nearly head on come back from it
+    spec, cos = cast_with_glass(opaque, glass, poses, angles, 30.0, return_within_deg=5.0)
+    back = spec != seen
+    assert 0 < back.sum() < 0.1 * (pane < seen).sum()
+    assert cos[back].min() >= math.cos(math.radians(5.0)) - 1e-6
+
+
+def test_building_config_is_checked():
+    with pytest.raises(ConfigError, match="world.building.*short side"):
+        BuildingConfig(perimeter_m=(12.0, 20.0))
+    with pytest.raises(ConfigError, match="world.building.open_door_prob"):
+        BuildingConfig(open_door_prob=1.5)
+    with pytest.raises(ConfigError, match="route_leg_share"):
+        TrajectoryConfig(route_leg_share=(0.3, 0.6))

@@ -31,9 +31,12 @@ __all__ = [
     "WarehouseConfig",
     "HallConfig",
     "CorridorConfig",
+    "BuildingConfig",
     "WorldConfig",
     "TrajectoryConfig",
+    "NO_RETURN",
     "SensorProfile",
+    "SensorRandomConfig",
     "SensorConfig",
     "RobotProfile",
     "RobotConfig",
@@ -48,7 +51,10 @@ __all__ = [
     "resolve",
 ]
 
-WORLD_KINDS = ("apartment", "office", "warehouse", "hall", "corridor")
+WORLD_KINDS = ("apartment", "office", "warehouse", "hall", "corridor", "building")
+# how a scanner reports a beam without return (DESIGN.md: all of them mean "no return");
+# gridodom's Sequence and Scan turn each into NaN
+NO_RETURN = ("nan", "zero", "max_range", "inf")
 PROFILE_ROOT = PACKAGED_CONFIGS  # configs/sensors, configs/robots, shipped in the package
 
 
@@ -148,6 +154,54 @@ class CorridorConfig:
         _range("world.corridor.width_m", self.width_m)
 
 
+_CORE_M = 1.5  # the smallest inner block of a building loop (a core of shafts and stairs)
+
+
+@dataclass
+class BuildingConfig:
+    """A real building: a corridor loop round an inner block, rooms off it, clutter, glass.
+
+    The corridor runs round a rectangle (its centre line is the loop); rooms lie
+    outside the loop on most sides and inside the block when it is deep enough,
+    with doors onto the corridor (most open). Boxes, shelves, bins and chairs
+    (seen as their legs) stand along the corridor walls, leaving at least
+    ``clutter_clear_m`` free; some room fronts, the facade where no rooms are and
+    the walls of an inner courtyard are glass panes (see ``WorldConfig.glass_return_deg``).
+    """
+
+    perimeter_m: tuple[float, ...] = (40.0, 120.0)  # length of the corridor loop's centre line
+    corridor_width_m: tuple[float, ...] = (1.5, 3.0)
+    aspect: tuple[float, ...] = (0.4, 1.0)  # short / long side of the loop
+    room_depth_m: tuple[float, ...] = (3.0, 5.0)
+    room_width_m: tuple[float, ...] = (2.5, 5.0)
+    door_width_m: tuple[float, ...] = (0.85, 1.1)
+    open_door_prob: float = 0.85  # a room's door is open (else the room is closed off)
+    room_side_prob: float = 0.8  # a side of the loop has rooms outside it (else a facade)
+    courtyard_prob: float = 0.3  # a large inner block is a glass-walled courtyard instead of rooms
+    glass_front_prob: float = 0.2  # a room's wall onto the corridor is glass
+    window_prob: float = 0.6  # a facade has windows (glass panes between solid piers)
+    clutter_per_10m: tuple[float, ...] = (1.0, 4.0)  # items along the corridor walls per 10 m of corridor
+    clutter_clear_m: float = 1.0  # corridor width kept free beside any clutter item
+
+    def __post_init__(self):
+        w = "world.building"
+        for k in ("perimeter_m", "corridor_width_m", "room_depth_m", "room_width_m", "door_width_m"):
+            _range(f"{w}.{k}", getattr(self, k))
+        _range(f"{w}.aspect", self.aspect)
+        if self.aspect[1] > 1:
+            raise ConfigError(f"{w}.aspect: short / long side must be <= 1, got {list(self.aspect)}")
+        _range(f"{w}.clutter_per_10m", self.clutter_per_10m, 0, strict=False)
+        _positive(f"{w}.clutter_clear_m", self.clutter_clear_m)
+        for k in ("open_door_prob", "room_side_prob", "courtyard_prob", "glass_front_prob", "window_prob"):
+            _share(f"{w}.{k}", getattr(self, k))
+        # the inner block between the two long corridors must keep some depth (at least a solid core)
+        short = self.perimeter_m[0] / 2 * self.aspect[0] / (1 + self.aspect[0])
+        if short - self.corridor_width_m[1] < _CORE_M:
+            raise ConfigError(f"{w}: a loop of {self.perimeter_m[0]} m with aspect {self.aspect[0]} has a short "
+                              f"side of {short:.2f} m, leaving less than {_CORE_M} m between corridors of "
+                              f"{self.corridor_width_m[1]} m")
+
+
 @dataclass
 class WorldConfig:
     """Which kinds of world to build (cycled over the worlds of a split) and their people."""
@@ -162,6 +216,8 @@ class WorldConfig:
     warehouse: WarehouseConfig = field(default_factory=WarehouseConfig)
     hall: HallConfig = field(default_factory=HallConfig)
     corridor: CorridorConfig = field(default_factory=CorridorConfig)
+    building: BuildingConfig = field(default_factory=BuildingConfig)
+    glass_return_deg: float = 5.0  # glass returns a beam met within this angle of its normal; others pass
 
     def __post_init__(self):
         if not self.kinds:
@@ -173,6 +229,8 @@ class WorldConfig:
         _range("world.people_count", self.people_count, 0, strict=False)
         _range("world.people_radius_m", self.people_radius_m)
         _range("world.people_speed_mps", self.people_speed_mps)
+        if not (0 <= self.glass_return_deg <= 90):
+            raise ConfigError(f"world.glass_return_deg: must be in [0, 90], got {self.glass_return_deg}")
 
 
 # ---------------------------------------------------------------------------- trajectory
@@ -197,6 +255,8 @@ class TrajectoryConfig:
     spin_rate_dps: float = 86.0  # 1.5 rad/s
     spin_angle_deg: tuple[float, ...] = (180.0, 540.0)
     planning_resolution_m: float = 0.1  # cell of the planning grid
+    route_goal_share: float = 0.75  # worlds with a route (building loops): share of goals along it
+    route_leg_share: tuple[float, ...] = (0.25, 0.45)  # ... that far ahead, as a share of the route length
     odom_trans_noise: float = 0.02  # wheel odometry: std of the translation error per metre
     odom_rot_noise: float = 0.02  # std of the rotation error per radian turned
     odom_rot_per_m_deg: float = 0.5  # std of the heading error (deg) per metre driven
@@ -211,9 +271,12 @@ class TrajectoryConfig:
             _positive(f"{w}.{k}", getattr(self, k))
         for k in ("clearance_margin_m", "odom_trans_noise", "odom_rot_noise", "odom_rot_per_m_deg"):
             _positive(f"{w}.{k}", getattr(self, k), allow_zero=True)
-        for k in ("pause_prob", "turn_prob", "spin_prob"):
+        for k in ("pause_prob", "turn_prob", "spin_prob", "route_goal_share"):
             _share(f"{w}.{k}", getattr(self, k))
         _range(f"{w}.pause_s", self.pause_s)
+        _range(f"{w}.route_leg_share", self.route_leg_share)
+        if self.route_leg_share[1] >= 0.5:  # beyond half the loop the planner takes the other way round
+            raise ConfigError(f"{w}.route_leg_share: must stay below 0.5, got {list(self.route_leg_share)}")
         _range(f"{w}.spin_angle_deg", self.spin_angle_deg)
         if self.spin_prob > 0 and self.spin_rate_dps > self.max_yaw_rate_dps + 1e-9:
             raise ConfigError(f"{w}.spin_rate_dps ({self.spin_rate_dps}) exceeds max_yaw_rate_dps "
@@ -231,9 +294,11 @@ class SensorProfile:
     takes ``samples_per_s / rate_hz`` samples per turn, so its beam count and
     spacing change with the rotation speed (``rate_jitter``); a scanner with fixed
     angles has ``angular_step_deg``. Exactly one of the two is set.
+    The field of view is centred on ``fov_centre_deg`` (0: straight ahead).
     Range noise: Gaussian, std ``noise_sigma_m + noise_sigma_per_m * r``.
     Returns are lost at random (``dropout_prob``) and when the beam meets the
-    surface more obliquely than ``grazing_dropout_deg`` from its normal.
+    surface more obliquely than ``grazing_dropout_deg`` from its normal; a lost
+    return is reported as ``no_return`` (one of ``NO_RETURN``).
     """
 
     name: str
@@ -252,10 +317,16 @@ class SensorProfile:
     turn_overlap_samples: int = 0  # rotating scanner: samples past the mark that a scan still takes
     rate_jitter: float = 0.0  # relative std of the rotation rate from scan to scan
     angle_jitter_deg: float = 0.0  # per-beam std of the angle about its nominal place
+    fov_centre_deg: float = 0.0  # direction of the middle of the field of view (robot frame, ccw)
+    no_return: str = "nan"  # what a lost beam reads: nan, zero, max_range or inf
     description: str = ""
 
     def __post_init__(self):
         w = f"sensor profile {self.name!r}"
+        if not (math.isfinite(self.fov_centre_deg) and -360 <= self.fov_centre_deg <= 360):
+            raise ConfigError(f"{w}: fov_centre_deg must be in [-360, 360], got {self.fov_centre_deg}")
+        if self.no_return not in NO_RETURN:
+            raise ConfigError(f"{w}: no_return must be one of {list(NO_RETURN)}, got {self.no_return!r}")
         if not (0 < self.fov_deg <= 360):
             raise ConfigError(f"{w}: fov_deg must be in (0, 360], got {self.fov_deg}")
         _positive(f"{w}: rate_hz", self.rate_hz)
@@ -297,6 +368,43 @@ class SensorProfile:
 
 
 @dataclass
+class SensorRandomConfig:
+    """Per-trajectory scanner randomisation (``sensor.randomise``); off: every trajectory uses the profile.
+
+    On, each trajectory draws its own scanner from its seed (``sensors.draw_sensor``):
+    the profile keeps only its rate, minimum range and grazing limit.
+    """
+
+    enabled: bool = False
+    fov_deg: tuple[float, ...] = (180.0, 360.0)  # field of view, uniform
+    fov_centre_deg: tuple[float, ...] = (-180.0, 180.0)  # its centre from straight ahead, uniform
+    beams: tuple[int, ...] = (180, 2000)  # beams per scan in the field of view, log-uniform
+    max_range_m: tuple[float, ...] = (5.0, 80.0)  # log-uniform
+    noise_sigma_m: tuple[float, ...] = (0.005, 0.03)  # range noise std, uniform, not growing with range
+    dropout_prob: tuple[float, ...] = (0.0, 0.05)  # returns lost at random, uniform
+    rotating_share: float = 0.5  # unsynchronised rotating scanners (RPLidar-like); the rest fixed angles
+    no_return: list[str] = field(default_factory=lambda: list(NO_RETURN))  # conventions drawn from
+
+    def __post_init__(self):
+        w = "sensor.randomise"
+        _range(f"{w}.fov_deg", self.fov_deg)
+        if self.fov_deg[1] > 360:
+            raise ConfigError(f"{w}.fov_deg: at most 360, got {list(self.fov_deg)}")
+        _range(f"{w}.fov_centre_deg", self.fov_centre_deg, -360.0, strict=False)
+        if self.fov_centre_deg[1] > 360:
+            raise ConfigError(f"{w}.fov_centre_deg: within [-360, 360], got {list(self.fov_centre_deg)}")
+        _range(f"{w}.beams", self.beams, 2, strict=False)
+        _range(f"{w}.max_range_m", self.max_range_m)
+        _range(f"{w}.noise_sigma_m", self.noise_sigma_m, 0.0, strict=False)
+        _range(f"{w}.dropout_prob", self.dropout_prob, 0.0, strict=False)
+        _share(f"{w}.dropout_prob", self.dropout_prob[1])
+        _share(f"{w}.rotating_share", self.rotating_share)
+        bad = [c for c in self.no_return if c not in NO_RETURN]
+        if not self.no_return or bad:
+            raise ConfigError(f"{w}.no_return: choose one or more of {list(NO_RETURN)}, got {self.no_return}")
+
+
+@dataclass
 class SensorConfig:
     """The sensor profile to use and optional overrides of its fields (null: keep)."""
 
@@ -309,6 +417,7 @@ class SensorConfig:
     noise_sigma_m: float | None = None
     noise_sigma_per_m: float | None = None
     dropout_prob: float | None = None
+    randomise: SensorRandomConfig = field(default_factory=SensorRandomConfig)
 
 
 # ---------------------------------------------------------------------------- robot
@@ -434,7 +543,7 @@ class Resolved:
 
 def _overrides(section) -> dict:
     return {f.name: getattr(section, f.name) for f in dataclasses.fields(section)
-            if f.name != "profile" and getattr(section, f.name) is not None}
+            if f.name not in ("profile", "randomise") and getattr(section, f.name) is not None}
 
 
 def _narrowest_passage(cfg: WorldConfig, kind: str) -> tuple[str, float]:
@@ -446,6 +555,9 @@ def _narrowest_passage(cfg: WorldConfig, kind: str) -> tuple[str, float]:
         "hall": ("world.hall.pillar_spacing_m",
                  cfg.hall.pillar_spacing_m[0] - 2 * cfg.hall.pillar_radius_m[1]),
         "corridor": ("world.corridor.width_m", cfg.corridor.width_m[0]),
+        "building": ("world.building.door_width_m",
+                     min(cfg.building.door_width_m[0], cfg.building.corridor_width_m[0],
+                         cfg.building.clutter_clear_m)),
     }[kind]
 
 
@@ -456,6 +568,7 @@ def _smallest_extent(cfg: WorldConfig, kind: str) -> tuple[str, float]:
         "warehouse": ("world.warehouse.size_m", cfg.warehouse.size_m[0]),
         "hall": ("world.hall.size_m", cfg.hall.size_m[0]),
         "corridor": ("world.corridor.length_m", cfg.corridor.length_m[0]),
+        "building": ("world.building.room_width_m", min(cfg.building.room_width_m[0], cfg.building.room_depth_m[0])),
     }[kind]
 
 
@@ -489,4 +602,8 @@ def resolve(cfg: SimConfig) -> Resolved:
                               f"needs to move (radius {robot.radius_m:.2f} m)")
     if sensor.max_range_m <= sensor.min_range_m + diameter / 2:
         raise ConfigError(f"sensor.max_range_m ({sensor.max_range_m}) leaves no usable range")
+    rnd = cfg.sensor.randomise
+    if rnd.enabled and rnd.max_range_m[0] <= sensor.min_range_m + diameter / 2:
+        raise ConfigError(f"sensor.randomise.max_range_m ({list(rnd.max_range_m)}) leaves no usable range "
+                          f"beyond the profile's min_range_m ({sensor.min_range_m})")
     return Resolved(cfg, sensor, robot)

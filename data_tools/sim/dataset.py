@@ -4,7 +4,8 @@ Seeds: the root seed ``cfg.seed`` makes a ``numpy.random.SeedSequence``; it
 spawns one child per split (train, val, test) and each split child one child
 per world, whose first 32-bit word is the world's seed. A world seed alone
 reproduces the world, its trajectory, its people and its scans (it spawns the
-streams of each stage). Because every trajectory has its own world, the
+streams of each stage; the fifth stream draws the trajectory's scanner when
+``sensor.randomise`` is on, so that switching it on changes no other stream). Because every trajectory has its own world, the
 splits never share a world; and a split's worlds do not change when another
 split gets more or fewer.
 
@@ -25,9 +26,9 @@ import numpy as np
 
 from data_tools.sim.config import Resolved
 from data_tools.sim.people import walk_people
-from data_tools.sim.raycast import build_scene, cast
+from data_tools.sim.raycast import build_scene, cast, cast_with_glass
 from data_tools.sim.render import render_preview
-from data_tools.sim.sensors import beam_angles, observe, sensor_info
+from data_tools.sim.sensors import beam_angles, draw_sensor, observe, sensor_info
 from data_tools.sim.trajectory import drive_trajectory, free_space, noisy_odometry
 from data_tools.sim.worlds import World, make_world
 from gridodom.config import save_config, to_dict
@@ -90,7 +91,11 @@ def simulate_sequence(res: Resolved, job: Job, source: str = "data_tools.simulat
     """Simulate the trajectory of ``job``: deterministic in (config, job)."""
     cfg, sensor, robot = res.cfg, res.sensor, res.robot
     world = make_world(job.kind, cfg.world, job.world_seed)
-    traj_ss, people_ss, sensor_ss, odom_ss = np.random.SeedSequence(job.world_seed).spawn(4)
+    # spawn(5)[:4] are spawn(4): the streams of a data set without randomisation are unchanged
+    traj_ss, people_ss, sensor_ss, odom_ss, draw_ss = np.random.SeedSequence(job.world_seed).spawn(5)
+    randomised = cfg.sensor.randomise.enabled
+    if randomised:
+        sensor = draw_sensor(sensor, cfg.sensor.randomise, np.random.default_rng(draw_ss))
     traj_rng = np.random.default_rng(traj_ss)
     fs = free_space(world, cfg.trajectory.planning_resolution_m, robot.radius_m)
     lo, hi = getattr(cfg.dataset, job.split).scans
@@ -102,8 +107,13 @@ def simulate_sequence(res: Resolved, job: Job, source: str = "data_tools.simulat
                          cfg.world.people_speed_mps, robot.radius_m, people_rng)
     sensor_rng = np.random.default_rng(sensor_ss)
     angles = beam_angles(sensor, n, sensor_rng)
-    scene = build_scene(world.segments, world.circles)
-    true, cos_inc = cast(scene, poses, angles, sensor.max_range_m, people)
+    if world.glass.any():
+        scene = build_scene(world.segments[~world.glass], world.circles)
+        true, cos_inc = cast_with_glass(scene, build_scene(world.segments[world.glass]), poses, angles,
+                                        sensor.max_range_m, people, cfg.world.glass_return_deg)
+    else:
+        scene = build_scene(world.segments, world.circles)
+        true, cos_inc = cast(scene, poses, angles, sensor.max_range_m, people)
     ranges = observe(true, cos_inc, sensor, sensor_rng)
     odometry = noisy_odometry(poses, cfg.trajectory, np.random.default_rng(odom_ss))
     extra = {
@@ -117,6 +127,11 @@ def simulate_sequence(res: Resolved, job: Job, source: str = "data_tools.simulat
         "circles": int(len(world.circles)),
         "robot_radius_m": robot.radius_m,
     }
+    # keys only where they say something, so that data sets without them keep their bytes
+    if world.glass.any():
+        extra["glass_segments"] = int(world.glass.sum())
+    if randomised:
+        extra["sensor_profile"] = dataclasses.asdict(sensor)  # the scanner drawn for this trajectory
     seq = Sequence(job.name, ranges, angles.astype(np.float32), np.arange(n) / sensor.rate_hz,
                    sensor_info(sensor, source, LICENCE), poses, odometry, extra)
     title = (f"{job.name}: {n} scans, {seq.path_length_m():.0f} m"
@@ -125,7 +140,8 @@ def simulate_sequence(res: Resolved, job: Job, source: str = "data_tools.simulat
 
 
 def _source(res: Resolved, config_label: str) -> str:
-    return f"data_tools.simulate (config {config_label or 'defaults'}, seed {res.cfg.seed}, sensor {res.sensor.name})"
+    sensor = f"randomised from {res.sensor.name}" if res.cfg.sensor.randomise.enabled else res.sensor.name
+    return f"data_tools.simulate (config {config_label or 'defaults'}, seed {res.cfg.seed}, sensor {sensor})"
 
 
 def iter_dataset(res: Resolved, jobs: list[Job] | None = None, config_label: str = "",

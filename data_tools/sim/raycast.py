@@ -28,6 +28,11 @@ walked: a scan costs O(S + C + covered beams). Scans run in parallel
 reference in tests and in the benchmark; the two agree exactly. A sensor
 inside a circle (a person walking through the robot) does not see that
 circle; a beam parallel to a segment does not see it.
+
+Glass (``cast_with_glass``): the opaque scene and the glass panes are cast
+separately; a beam that meets a pane before anything opaque passes through
+it, unless it meets the pane within ``return_within_deg`` of its normal,
+where the pane returns it (a specular return).
 """
 
 from __future__ import annotations
@@ -40,7 +45,7 @@ import numpy as np
 
 from gridodom.errors import ValidationError
 
-__all__ = ["Scene", "build_scene", "cast", "NO_HIT"]
+__all__ = ["Scene", "build_scene", "cast", "cast_with_glass", "NO_HIT"]
 
 NO_HIT = np.inf  # range of a beam that meets nothing within the maximum range
 _EPS = 1e-9  # nearest accepted hit distance (m) and the widening of angle intervals
@@ -397,3 +402,20 @@ def cast(scene: Scene, poses, angles, max_range_m: float, moving=None,
     if single:
         return out_r[0], out_c[0]
     return out_r, out_c
+
+
+def cast_with_glass(scene: Scene, glass: Scene, poses, angles, max_range_m: float, moving=None,
+                    return_within_deg: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """``cast`` in a world with glass panes ``glass`` in front of the opaque ``scene``.
+
+    A beam passes through a pane (it returns what lies behind) unless it meets it
+    within ``return_within_deg`` of the pane's normal (0: glass never returns).
+    Shapes and units as ``cast``; the moving circles are opaque.
+    """
+    r, c = cast(scene, poses, angles, max_range_m, moving)
+    if glass.num_objects == 0 or return_within_deg <= 0:  # (a float32 cosine of 1 is not "within 0 deg")
+        return r, c
+    rg, cg = cast(glass, poses, angles, max_range_m)
+    with np.errstate(invalid="ignore"):
+        mirror = (rg < r) & (cg >= np.float32(math.cos(math.radians(return_within_deg))))
+    return np.where(mirror, rg, r), np.where(mirror, cg, c)

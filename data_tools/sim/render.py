@@ -1,6 +1,6 @@
 """Preview pictures of simulated worlds with their trajectories (PNG bytes).
 
-``render_preview`` draws a world's segments and circles, the robot's path
+``render_preview`` draws a world's segments (glass light blue) and circles, the robot's path
 (start marked), the walking people's tracks, and a scale bar; it returns PNG
 bytes so that callers write them atomically (``dataset`` for the previews of
 a data set, the ``preview`` command for a config's worlds).
@@ -31,7 +31,13 @@ def render_preview(world: World, poses=None, people=None, title: str = "", max_i
     scale = max_inches / max(w, h)
     fig = Figure(figsize=(max(2.5, w * scale), max(1.6, h * scale + 0.35)), dpi=dpi)
     ax = fig.add_axes([0.01, 0.01, 0.98, 0.98 - 0.3 / max(1.6, h * scale + 0.35)])
-    ax.add_collection(LineCollection(world.segments.reshape(-1, 2, 2), colors="k", linewidths=1.2))
+    if world.glass.any():  # glass panes light blue, over the opaque walls in black
+        ax.add_collection(LineCollection(world.segments[~world.glass].reshape(-1, 2, 2), colors="k",
+                                         linewidths=1.2))
+        ax.add_collection(LineCollection(world.segments[world.glass].reshape(-1, 2, 2),
+                                         colors="tab:cyan", linewidths=1.6))
+    else:
+        ax.add_collection(LineCollection(world.segments.reshape(-1, 2, 2), colors="k", linewidths=1.2))
     for cx, cy, r in world.circles:
         ax.add_patch(Circle((cx, cy), r, facecolor="0.55", edgecolor="k", linewidth=0.5))
     if people is not None and people.size:

@@ -5,8 +5,12 @@ Steps:
 1. ``free_space``: rasterize the world on a coarse planning grid (a
    ``GridSpec`` square over the world), take the Euclidean distance transform
    as a conservative clearance map, and keep the largest connected region where
-   the robot fits that does not reach the grid border (the inside of the building).
-2. Goals: random cells of that region at least ``min_goal_distance_m`` away.
+   the robot fits that does not reach the grid border (the inside of the building;
+   in a world with a route, the region the route runs through).
+2. Goals: random cells of that region at least ``min_goal_distance_m`` away; in
+   a world with a route (a building's corridor loop), most goals lie on the
+   route a quarter to half of its length ahead, so the robot drives round the
+   loop (sometimes turning back), with detours to random goals (into rooms).
 3. ``plan_path``: A* on the 8-connected grid with a cost that grows near
    obstacles, so paths keep to the middle of rooms, doors and aisles; then the
    path is resampled and smoothed by a moving average where the smoothed path
@@ -125,7 +129,15 @@ def free_space(world: World, resolution_m: float, radius_m: float, pad_m: float 
     if count == 0 or sizes.max() == 0:
         raise GridodomError(f"{world.kind} world (seed {world.seed}): no enclosed free space for a robot "
                             f"of radius {radius_m} m")
-    return FreeSpace(spec, centre, clearance, labels == int(np.argmax(sizes)))
+    region = int(np.argmax(sizes))
+    if world.route is not None:  # the region the route runs through (not, say, a closed courtyard)
+        loop = np.r_[world.route, world.route[:1]]
+        rr, cc = spec.cell_index(_sample_segments(np.c_[loop[:-1], loop[1:]], resolution_m), centre)
+        on = labels[np.clip(rr, 0, n - 1), np.clip(cc, 0, n - 1)]
+        on = on[sizes[on] > 0]
+        if len(on):
+            region = int(np.argmax(np.bincount(on)))
+    return FreeSpace(spec, centre, clearance, labels == region)
 
 
 def cost_map(fs: FreeSpace, preferred_clearance_m: float, weight: float = 3.0) -> np.ndarray:
@@ -409,6 +421,33 @@ def _rotate(x, y, th, angle, rate, alpha_max, dt):
     return out[:n]
 
 
+class _Route:
+    """A closed polyline (K, 2) measured by arc length."""
+
+    def __init__(self, pts: np.ndarray):
+        self.a = np.asarray(pts, np.float64)
+        self.e = np.roll(self.a, -1, axis=0) - self.a
+        self.lengths = np.linalg.norm(self.e, axis=1)
+        self.start = np.r_[0.0, np.cumsum(self.lengths)[:-1]]
+        self.length = float(self.lengths.sum())
+
+    def locate(self, xy) -> float:
+        """Arc length of the route point nearest to ``xy``."""
+        w = np.asarray(xy, float) - self.a
+        t = np.clip((w * self.e).sum(1) / np.maximum(self.lengths ** 2, 1e-18), 0.0, 1.0)
+        d = np.linalg.norm(w - t[:, None] * self.e, axis=1)
+        k = int(np.argmin(d))
+        return float(self.start[k] + t[k] * self.lengths[k])
+
+    def point(self, s: float) -> np.ndarray:
+        s = s % self.length
+        k = min(int(np.searchsorted(self.start, s, side="right")) - 1, len(self.a) - 1)
+        return self.a[k] + (s - self.start[k]) / max(self.lengths[k], 1e-18) * self.e[k]
+
+
+_ROUTE_TURN_BACK_PROB = 0.15  # a route goal reverses the sense of travel round the loop
+
+
 def _pick_goal(fs: FreeSpace, cells: np.ndarray, here, min_dist: float, rng) -> np.ndarray:
     """A random region cell at least ``min_dist`` from ``here`` (the farthest of 20 draws if none)."""
     idx = rng.integers(0, len(cells), 20)
@@ -433,6 +472,10 @@ def drive_trajectory(world: World, fs: FreeSpace, n_scans: int, rate_hz: float, 
     cost = cost_map(fs, pref)
     start = fs.centres(*cells[int(rng.integers(len(cells)))])
     pose = np.array([start[0], start[1], rng.uniform(-math.pi, math.pi)])
+    route = None if world.route is None else _Route(world.route)
+    if route is not None:
+        goal_xy = fs.centres(goal_cells[:, 0], goal_cells[:, 1])
+        sense = 1.0 if rng.random() < 0.5 else -1.0
     chunks = [pose[None]]
     total = 1
     fails = 0
@@ -453,7 +496,14 @@ def drive_trajectory(world: World, fs: FreeSpace, n_scans: int, rate_hz: float, 
             pose = act[-1].copy()
             if total >= need:
                 break
-        goal = _pick_goal(fs, goal_cells, pose, cfg.min_goal_distance_m, rng)
+        if route is not None and rng.random() < cfg.route_goal_share:
+            if rng.random() < _ROUTE_TURN_BACK_PROB:
+                sense = -sense
+            s = route.locate(pose[:2]) + sense * rng.uniform(*cfg.route_leg_share) * route.length
+            target = route.point(s)
+            goal = goal_xy[int(np.argmin(np.hypot(goal_xy[:, 0] - target[0], goal_xy[:, 1] - target[1])))]
+        else:
+            goal = _pick_goal(fs, goal_cells, pose, cfg.min_goal_distance_m, rng)
         path = plan_path(fs, cost, pose[:2], goal, radius_m + 0.05)
         leg = None
         if path is not None and len(path) >= 2:

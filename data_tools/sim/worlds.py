@@ -14,11 +14,17 @@ Five kinds, each a function of its config section and a numpy Generator:
 - ``hall``: an open hall with recesses in its walls, a grid of pillars and a few
   benches, planters and kiosks.
 - ``corridor``: a long featureless corridor, the degenerate case of scan matching.
+- ``building``: a corridor loop round an inner block (rooms, a solid core or a
+  glass-walled courtyard), rooms outside the loop with doors onto it (most
+  open), boxes, shelves, bins and chairs (seen as their legs) along the
+  corridor walls, glass room fronts and facade windows; its ``route`` is the
+  loop's centre line, which the trajectory planner drives round.
 
 Walls are single segments (no thickness). Everything is axis-aligned in the
 world frame except chairs; nothing here knows about the robot but the
 passage widths its config keeps (checked against the robot in
-``config.resolve``).
+``config.resolve``). Glass panes are segments flagged in ``World.glass``: they
+block the robot but not (mostly) the beams (``raycast.cast_with_glass``).
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ import numpy as np
 
 from data_tools.sim.config import (
     ApartmentConfig,
+    BuildingConfig,
     CorridorConfig,
     HallConfig,
     OfficeConfig,
@@ -48,6 +55,19 @@ class World:
     segments: np.ndarray  # (S, 4) float64 x0, y0, x1, y1 (m)
     circles: np.ndarray  # (C, 3) float64 cx, cy, r (m)
     seed: int  # the seed it was made from
+    glass: np.ndarray | None = None  # (S,) bool: segments that are glass panes (None: no glass)
+    route: np.ndarray | None = None  # (K, 2) closed loop to drive round (a corridor loop's centre line) or None
+
+    def __post_init__(self):
+        glass = np.zeros(len(self.segments), bool) if self.glass is None else np.asarray(self.glass, bool)
+        if glass.shape != (len(self.segments),):
+            raise ConfigError(f"World.glass: expected shape ({len(self.segments)},), got {glass.shape}")
+        object.__setattr__(self, "glass", glass)
+        if self.route is not None:
+            route = np.asarray(self.route, np.float64)
+            if route.ndim != 2 or route.shape[1] != 2 or len(route) < 3:
+                raise ConfigError(f"World.route: expected a closed loop of (K >= 3, 2) points, got {route.shape}")
+            object.__setattr__(self, "route", route)
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:
@@ -78,10 +98,16 @@ class _Builder:
         self.circles: list[tuple[float, float, float]] = []
         self.boxes: list[tuple[float, float, float, float]] = []  # occupied AABBs
         self.keep_clear: list[tuple[float, float, float, float]] = []  # door zones etc.
+        self.glass_segs: list[tuple[float, float, float, float]] = []
+        self.route: list[tuple[float, float]] | None = None
 
     def seg(self, x0, y0, x1, y1):
         if np.hypot(x1 - x0, y1 - y0) > 1e-6:
             self.segs.append((float(x0), float(y0), float(x1), float(y1)))
+
+    def glass_seg(self, x0, y0, x1, y1):
+        if np.hypot(x1 - x0, y1 - y0) > 1e-6:
+            self.glass_segs.append((float(x0), float(y0), float(x1), float(y1)))
 
     def polyline(self, pts, closed=True):
         n = len(pts)
@@ -106,9 +132,11 @@ class _Builder:
         return True
 
     def world(self, kind: str, seed: int) -> World:
-        segs = np.array(self.segs, np.float64).reshape(-1, 4)
+        segs = np.array(self.segs + self.glass_segs, np.float64).reshape(-1, 4)
         circ = np.array(self.circles, np.float64).reshape(-1, 3)
-        return World(kind, segs, circ, seed)
+        glass = np.arange(len(segs)) >= len(self.segs)
+        route = None if self.route is None else np.array(self.route, np.float64)
+        return World(kind, segs, circ, seed, glass, route)
 
 
 def _recessed_side(p, q, rng, n_max, width=(0.8, 2.0), depth=(0.15, 0.5)):
@@ -520,12 +548,245 @@ def corridor(cfg: CorridorConfig, rng) -> _Builder:
     return b
 
 
+# ---------------------------------------------------------------------------- building
+
+
+class _Frame:
+    """Axes of a straight corridor wall: ``u`` along it from ``p0``, ``v`` away from the corridor.
+
+    The corridor lies at ``v`` in [-width, 0], rooms behind the wall at ``v > 0``.
+    Frames are axis-aligned, so local boxes are world boxes.
+    """
+
+    def __init__(self, p0, d, n, length: float):
+        self.p0, self.d, self.n = np.asarray(p0, float), np.asarray(d, float), np.asarray(n, float)
+        self.length = length
+
+    def pt(self, u, v) -> tuple[float, float]:
+        p = self.p0 + u * self.d + v * self.n
+        return float(p[0]), float(p[1])
+
+    def aabb(self, u0, v0, u1, v1) -> tuple[float, float, float, float]:
+        (xa, ya), (xb, yb) = self.pt(u0, v0), self.pt(u1, v1)
+        return min(xa, xb), min(ya, yb), max(xa, xb), max(ya, yb)
+
+    def seg(self, b: _Builder, u0, v0, u1, v1, glass=False):
+        (xa, ya), (xb, yb) = self.pt(u0, v0), self.pt(u1, v1)
+        (b.glass_seg if glass else b.seg)(xa, ya, xb, yb)
+
+    def along_x(self) -> bool:
+        return abs(self.d[0]) > 0.5
+
+
+def _glass_run(b: _Builder, f: _Frame, u0: float, u1: float, rng):
+    """Glass panes along the wall from ``u0`` to ``u1``, with a thin mullion between panes."""
+    cuts = _partition(u1 - u0, (0.9, 1.6), rng) if u1 - u0 > 1.8 else [0.0, u1 - u0]
+    for a, e in zip(cuts[:-1], cuts[1:]):
+        f.seg(b, u0 + a, 0.0, u0 + e, 0.0, glass=True)
+    for a in cuts[1:-1]:
+        b.circle(*f.pt(u0 + a, 0.0), 0.03)
+
+
+def _wall(b: _Builder, f: _Frame, u0: float, u1: float, openings, rng):
+    """The wall at ``v = 0`` from ``u0`` to ``u1``: solid but for ``openings`` (a, e, "door" | "glass")."""
+    u = u0
+    for a, e, what in sorted(openings):
+        f.seg(b, u, 0.0, a, 0.0)
+        if what == "glass":
+            _glass_run(b, f, a, e, rng)
+        u = e
+    f.seg(b, u, 0.0, u1, 0.0)
+
+
+def _room_front(b: _Builder, f: _Frame, u0: float, u1: float, cfg: BuildingConfig, rng) -> list:
+    """The openings of one room's wall onto the corridor: its door (if open), a glass front."""
+    out = []
+    dw = min(_u(rng, cfg.door_width_m), u1 - u0 - 0.8)
+    d0 = _u(rng, (u0 + 0.3, u1 - 0.3 - dw))
+    if rng.random() < cfg.open_door_prob:
+        out.append((d0, d0 + dw, "door"))
+        b.keep_clear.append(_door_zone(*f.pt(d0 + dw / 2, 0.0), f.along_x(), dw))
+    if rng.random() < cfg.glass_front_prob:  # solid frames at the ends and round the door
+        for a, e in ((u0 + 0.15, d0 - 0.1), (d0 + dw + 0.1, u1 - 0.15)):
+            if e - a >= 0.6:
+                out.append((a, e, "glass"))
+    return out
+
+
+def _rooms_behind(b: _Builder, f: _Frame, depth: float, cfg: BuildingConfig, rng, rooms: list,
+                  close_ends: bool = True, back: bool = True) -> list:
+    """Rooms of ``depth`` behind the whole wall of ``f``: dividers, back wall; their fronts' openings."""
+    cuts = _partition(f.length, cfg.room_width_m, rng)
+    openings = []
+    for u0, u1 in zip(cuts[:-1], cuts[1:]):
+        rooms.append(f.aabb(u0, 0.0, u1, depth))
+        openings += _room_front(b, f, u0, u1, cfg, rng)
+    for u in (cuts if close_ends else cuts[1:-1]):
+        f.seg(b, u, 0.0, u, depth)
+    if back:
+        f.seg(b, 0.0, depth, f.length, depth)
+    return openings
+
+
+def _facade(b: _Builder, f: _Frame, cfg: BuildingConfig, rng) -> list:
+    """Openings of an outer wall with no rooms behind: windows between solid piers, or none."""
+    if rng.random() >= cfg.window_prob:
+        return []
+    out, u = [], _u(rng, (0.4, 1.2))
+    while True:
+        w = _u(rng, (1.2, 3.0))
+        if u + w > f.length - 0.4:
+            return out
+        out.append((u, u + w, "glass"))
+        u += w + _u(rng, (0.4, 1.0))
+
+
+def _courtyard(b: _Builder, box, rng):
+    """Trees, planters and benches in an inner courtyard (seen through its glass walls)."""
+    x0, y0, x1, y1 = box[0] + 0.8, box[1] + 0.8, box[2] - 0.8, box[3] - 0.8
+    for _ in range(int(rng.integers(2, 8))):
+        if x1 - x0 < 1.0 or y1 - y0 < 1.0:
+            return
+        cx, cy = _u(rng, (x0 + 0.5, x1 - 0.5)), _u(rng, (y0 + 0.5, y1 - 0.5))
+        if rng.random() < 0.6:
+            r = _u(rng, (0.15, 0.5))
+            if b.free((cx - r, cy - r, cx + r, cy + r), 0.3):
+                b.boxes.append((cx - r, cy - r, cx + r, cy + r))
+                b.circle(cx, cy, r)
+        else:
+            w, h = _u(rng, (1.2, 2.0)), _u(rng, (0.4, 0.6))
+            if rng.random() < 0.5:
+                w, h = h, w
+            aabb = (cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2)
+            if aabb[0] > x0 and aabb[2] < x1 and aabb[1] > y0 and aabb[3] < y1 and b.free(aabb, 0.3):
+                b.boxes.append(aabb)
+                b.box(cx, cy, w, h)
+
+
+def _clutter_item(b: _Builder, f: _Frame, u: float, cw: float, max_depth: float, rng) -> bool:
+    """One item against the wall of ``f`` at ``u`` (corridor side); False if it does not fit there."""
+    kind = int(rng.choice(5, p=(0.25, 0.2, 0.2, 0.2, 0.15)))
+    gap = _u(rng, (0.01, 0.06))
+    if kind == 0:  # a box or a stack of boxes
+        ln, dp = _u(rng, (0.3, 0.9)), _u(rng, (0.3, 0.6))
+    elif kind == 1:  # a shelf or a rack seen as its posts
+        ln, dp = _u(rng, (0.8, 2.5)), _u(rng, (0.3, 0.5))
+    elif kind == 2:  # a bin
+        ln = dp = 2 * _u(rng, (0.12, 0.3))
+    elif kind == 3:  # a chair: four legs or a five-star base
+        ln = dp = _u(rng, (0.45, 0.6))
+    else:  # a fire extinguisher, a plant, a sign post
+        ln = dp = 2 * _u(rng, (0.06, 0.15))
+    if dp > max_depth or u - ln / 2 < 0 or u + ln / 2 > f.length:
+        return False
+    band = f.aabb(u - ln / 2 - 0.3, -cw, u + ln / 2 + 0.3, 0.0)  # the corridor stays passable beside it
+    if not b.free(band):
+        return False
+    b.boxes.append(band)
+    v0, v1 = -gap - dp, -gap
+    x0, y0, x1, y1 = f.aabb(u - ln / 2, v0, u + ln / 2, v1)
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    if kind == 0 or (kind == 1 and rng.random() < 0.6):
+        b.box(cx, cy, x1 - x0, y1 - y0)
+    elif kind == 1:
+        r = _u(rng, (0.02, 0.035))
+        n = max(1, int(round(ln / _u(rng, (0.8, 1.2)))))
+        for t in np.linspace(u - ln / 2 + r, u + ln / 2 - r, n + 1):
+            b.circle(*f.pt(t, v0 + r), r)
+            b.circle(*f.pt(t, v1 - r), r)
+    elif kind == 3:
+        r, ang = _u(rng, (0.012, 0.02)), _u(rng, (0.0, 2 * np.pi))
+        star = rng.random() < 0.5
+        k = 5 if star else 4
+        rad = ln / 2 - r if star else (ln / 2 - r) * np.sqrt(2) * 0.95
+        for j in range(k):
+            a = ang + 2 * np.pi * j / k
+            px, py = cx + rad * np.cos(a), cy + rad * np.sin(a)
+            b.circle(min(max(px, x0 + r), x1 - r), min(max(py, y0 + r), y1 - r), r)
+    else:
+        b.circle(cx, cy, min(x1 - x0, y1 - y0) / 2)
+    return True
+
+
+def building(cfg: BuildingConfig, rng) -> _Builder:
+    b = _Builder()
+    P, cw = _u(rng, cfg.perimeter_m), _u(rng, cfg.corridor_width_m)
+    r = _u(rng, cfg.aspect)
+    W = P / 2 / (1 + r)  # the loop's centre line: the rectangle [0, W] x [0, H]
+    H = P / 2 - W
+    c = cw / 2
+    b.route = [(0.0, 0.0), (W, 0.0), (W, H), (0.0, H)]
+    rooms: list = []
+    walls: list = []  # (frame, clutter range along it)
+    # outer corridor walls, counter-clockwise; away from the corridor is outwards
+    for p0, d, ln in (((-c, -c), (1, 0), W + cw), ((W + c, -c), (0, 1), H + cw),
+                      ((W + c, H + c), (-1, 0), W + cw), ((-c, H + c), (0, -1), H + cw)):
+        f = _Frame(p0, d, (d[1], -d[0]), ln)
+        if rng.random() < cfg.room_side_prob:
+            openings = _rooms_behind(b, f, _u(rng, cfg.room_depth_m), cfg, rng, rooms)
+        else:
+            openings = _facade(b, f, cfg, rng)
+        _wall(b, f, 0.0, ln, openings, rng)
+        walls.append((f, (cw + 0.3, ln - cw - 0.3)))
+    # the inner block [c, W - c] x [c, H - c] (W >= H): rooms, a glass courtyard or a solid core
+    wi, hi = W - cw, H - cw
+    lo = _Frame((c, c), (1, 0), (0, 1), wi)  # its lower wall; the block is above
+    up = _Frame((c, H - c), (1, 0), (0, -1), wi)  # its upper wall; the block is below
+    ends = [_Frame((c, c), (0, 1), (1, 0), hi), _Frame((W - c, c), (0, 1), (-1, 0), hi)]
+    two_rows = hi >= 2 * cfg.room_depth_m[0]
+    if hi >= 4.0 and wi >= 4.0 and rng.random() < cfg.courtyard_prob:
+        for f in (lo, up, *ends):
+            _wall(b, f, 0.0, f.length, [(0.4, f.length - 0.4, "glass")], rng)
+        _courtyard(b, (c, c, W - c, H - c), rng)
+    elif two_rows or hi >= cfg.room_width_m[0]:
+        split = hi * _u(rng, (0.4, 0.6)) if two_rows else hi
+        if two_rows:
+            lo_open = _rooms_behind(b, lo, split, cfg, rng, rooms, close_ends=False)
+            up_open = _rooms_behind(b, up, hi - split, cfg, rng, rooms, close_ends=False, back=False)
+        else:  # one row through the block, each room's door on either side
+            cuts = _partition(wi, cfg.room_width_m, rng)
+            lo_open, up_open = [], []
+            for u0, u1 in zip(cuts[:-1], cuts[1:]):
+                rooms.append(lo.aabb(u0, 0.0, u1, hi))
+                if rng.random() < 0.5:
+                    lo_open += _room_front(b, lo, u0, u1, cfg, rng)
+                else:
+                    up_open += _room_front(b, up, u0, u1, cfg, rng)
+            for u in cuts[1:-1]:
+                lo.seg(b, u, 0.0, u, hi)
+        _wall(b, lo, 0.0, wi, lo_open, rng)
+        _wall(b, up, 0.0, wi, up_open, rng)
+        for f in ends:
+            _wall(b, f, 0.0, hi, [], rng)
+    else:  # a core of shafts and stairs
+        for f in (lo, up, *ends):
+            _wall(b, f, 0.0, f.length, [], rng)
+    for f in (lo, up, *ends):
+        walls.append((f, (0.5, f.length - 0.5)))
+    for room in rooms:
+        _furnish(b, room, rng, int(rng.integers(1, 5)), (_desk, _wall_box, _round, _table), (0.4, 0.3, 0.15, 0.15))
+    # clutter along the corridor walls, never narrowing the corridor below clutter_clear_m
+    max_depth = cw - cfg.clutter_clear_m - 0.06
+    if max_depth > 0.1:
+        lengths = np.array([hi_ - lo_ for _, (lo_, hi_) in walls])
+        lengths = np.maximum(lengths, 0.0)
+        n = int(round(_u(rng, cfg.clutter_per_10m) * P / 10))
+        placed = tries = 0
+        while placed < n and tries < 20 * n and lengths.sum() > 0:
+            tries += 1
+            k = int(rng.choice(len(walls), p=lengths / lengths.sum()))
+            f, (u_lo, u_hi) = walls[k]
+            placed += _clutter_item(b, f, _u(rng, (u_lo, u_hi)), cw, max_depth, rng)
+    return b
+
+
 GENERATORS = {
     "apartment": lambda cfg, rng: apartment(cfg.apartment, rng),
     "office": lambda cfg, rng: office(cfg.office, rng),
     "warehouse": lambda cfg, rng: warehouse(cfg.warehouse, rng),
     "hall": lambda cfg, rng: hall(cfg.hall, rng),
     "corridor": lambda cfg, rng: corridor(cfg.corridor, rng),
+    "building": lambda cfg, rng: building(cfg.building, rng),
 }
 
 
