@@ -33,6 +33,11 @@ Steps, per pair of scans:
 5. when the matcher fails (too few points, no overlap) the network's
    estimate and covariance are kept, so a step is only lost if both fail.
 
+With a ``fallback`` matcher (a ``PairEstimator``; on keyframe logs the
+coarse-to-fine wide CSM) the escalated pairs, and those whose small window
+failed, go to it instead of the full window around zero motion, which cannot
+reach a keyframe step of a metre or more.
+
 The window is much smaller than the full-window CSM's, so the exact search is
 many times cheaper, while the final pose is the matcher's (sub-cell accurate).
 With ``pipeline`` the network estimates the next chunk of pairs on a second
@@ -52,6 +57,7 @@ import numpy as np
 
 from baselines.csm.config import CSMConfig, MatcherConfig
 from baselines.csm.matcher import lattice_step, match_points, scan_points
+from baselines.csm.odometry import CoarseToFineCSM
 from gridodom.config import load_config
 from gridodom.evaluation import Estimates
 from gridodom.odometer import NetworkEstimator
@@ -68,7 +74,7 @@ class HybridOdometry:
                  min_window_deg: float = 1.5, max_window_deg: float = 8.0, name: str = "hybrid",
                  escalate: bool = True, small_method: str = "exhaustive",
                  escalate_score_factor: float = 0.6, score_history: int = 50, max_walks: int = 2,
-                 pipeline: bool = True, chunk: int = 64, angular_step_factor: int = 2):
+                 pipeline: bool = True, chunk: int = 64, angular_step_factor: int = 2, fallback=None):
         if not (sigmas > 0 and 0 < min_window_m <= max_window_m and 0 < min_window_deg <= max_window_deg):
             raise ValueError("HybridOdometry: need sigmas > 0 and 0 < min <= max for both windows")
         self.network = network
@@ -97,6 +103,9 @@ class HybridOdometry:
             raise ValueError(f"HybridOdometry: angular_step_factor must be a whole number >= 1, "
                              f"got {angular_step_factor}")
         self.angular_step_factor = int(angular_step_factor)  # small windows: every n-th full-lattice heading
+        # escalations: the full CSM window of ``matcher`` around zero motion, or this PairEstimator (e.g. the
+        # coarse-to-fine wide matcher on keyframe logs, whose steps lie far outside the 10 Hz window)
+        self.fallback = fallback
         # the small window's search: a few thousand candidates, where the exhaustive kernel beats branch
         # and bound's max-pooled levels (measured: 0.9 ms to build them, ~0.1 ms to score every candidate)
         self._small = dataclasses.replace(self.matcher, method=self.small_method)
@@ -184,9 +193,14 @@ class HybridOdometry:
                 walks += 1
             self.walks += walks
             self.walked_pairs += walks > 0
-            if self.escalate and m.ok and (border or self._poor(m.score)):
+            if self.escalate and (border or self._poor(m.score) if m.ok else self.fallback is not None):
                 self.escalations += 1
-                self.score_escalations += not border
+                self.score_escalations += m.ok and not border
+                if self.fallback is not None:
+                    wide = self.fallback.estimate(points.seq, [int(i)], [int(j)])
+                    if wide.ok[0]:
+                        poses[n], cov[n], ok[n] = wide.poses[0], wide.cov[0], True
+                        continue
                 m = match_points(ref, qry, None, self.matcher)  # the full CSM window, around zero motion
             elif m.ok:
                 self._scores.append(m.score)
@@ -246,8 +260,20 @@ def on_border(m) -> bool:
 
 
 def hybrid_from_checkpoint(checkpoint, csm_config: str = "configs/csm.yaml", overrides=(),
-                           precision: str = "auto", **kw) -> HybridOdometry:
-    """Factory for the comparison config: a network checkpoint plus the CSM's matcher config."""
-    network = NetworkEstimator.from_checkpoint(checkpoint, precision=precision)
+                           precision: str = "auto", passes: int | None = None, fallback_coarse=None,
+                           fallback_fine=None, **kw) -> HybridOdometry:
+    """Factory for the comparison config: a network checkpoint plus the CSM's matcher config.
+
+    ``passes``: the network's refinement passes (None: the checkpoint's own setting, else 1).
+    ``fallback_coarse`` / ``fallback_fine``: overrides of ``csm_config`` for a coarse-to-fine
+    matcher that escalated pairs go to instead of the full window (keyframe logs).
+    """
+    extra = {} if passes is None else {"passes": int(passes)}
+    network = NetworkEstimator.from_checkpoint(checkpoint, precision=precision, **extra)
     cfg = load_config(CSMConfig, csm_config if csm_config else None, list(overrides))
-    return HybridOdometry(network, dataclasses.replace(cfg.matcher, method="bnb"), **kw)
+    fallback = None
+    if fallback_coarse is not None or fallback_fine is not None:
+        coarse = load_config(CSMConfig, csm_config if csm_config else None, list(fallback_coarse or ()))
+        fine = load_config(CSMConfig, csm_config if csm_config else None, list(fallback_fine or ()))
+        fallback = CoarseToFineCSM(coarse.matcher, fine.matcher, name="csm-wide")
+    return HybridOdometry(network, dataclasses.replace(cfg.matcher, method="bnb"), fallback=fallback, **kw)

@@ -13,6 +13,9 @@ training exactly:
 - ``train``: ``{"optimizer", "step", "epoch", "step_in_epoch", "rng_torch",
   "best_score", "history", "log"}`` (absent in an exported/stripped file)
 - ``config``: the resolved training config as a plain dict
+- ``release``: ``{"step", "epoch", "best_score"}`` in a released file (``release_checkpoint``:
+  the weights without the training state; the shipped ``gridodom/weights/gridnet-universal.pt``
+  is one, found under the name ``"pretrained"`` wherever a checkpoint is taken)
 
 Only tensors, numbers, strings, lists and dicts, so that loading cannot run
 code (``weights_only=True`` refuses anything else).
@@ -30,12 +33,14 @@ import torch
 from gridodom.errors import CheckpointError
 from gridodom.io import atomic_write_bytes
 
-__all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_VERSION", "save_checkpoint", "load_checkpoint",
-           "check_same_model", "resolve_checkpoint"]
+__all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_VERSION", "PRETRAINED", "save_checkpoint", "load_checkpoint",
+           "check_same_model", "resolve_checkpoint", "pretrained_path", "release_checkpoint"]
 
 CHECKPOINT_FORMAT = "gridodom-checkpoint"
 CHECKPOINT_VERSION = 1
 _REQUIRED = ("model", "encoder", "state_dict", "scaling", "calibration")
+PRETRAINED = "pretrained"  # the name that means the shipped weights wherever a checkpoint is taken
+_PRETRAINED_FILE = "gridnet-universal.pt"  # in the package folder gridodom/weights/
 
 
 def save_checkpoint(path, ckpt: dict) -> Path:
@@ -46,8 +51,34 @@ def save_checkpoint(path, ckpt: dict) -> Path:
     return atomic_write_bytes(path, buf.getvalue())
 
 
+def pretrained_path() -> Path:
+    """The shipped weights (package data ``gridodom/weights/gridnet-universal.pt``)."""
+    p = Path(__file__).resolve().parent / "weights" / _PRETRAINED_FILE
+    if not p.is_file():
+        raise CheckpointError(f"this install of gridodom has no shipped weights ({p} is missing); "
+                              f"train a network with python -m gridodom.train and give its run folder instead")
+    return p
+
+
+def release_checkpoint(src, dst, inference: dict | None = None) -> Path:
+    """Write ``src`` without its training state (optimizer, RNG, history): weights to ship or share.
+
+    ``inference``: how the network is best run (``{"passes": 3, "symmetric": false}``),
+    the defaults of ``NetworkEstimator.from_checkpoint`` for this file.
+    """
+    ckpt = load_checkpoint(src)
+    keep = {k: v for k, v in ckpt.items() if k not in ("train", "path", "format", "version")}
+    if inference is not None:
+        keep["inference"] = dict(inference)
+    state = ckpt.get("train", {})
+    keep["release"] = {k: state[k] for k in ("step", "epoch", "best_score") if k in state}  # no "train": not resumable
+    return save_checkpoint(dst, keep)
+
+
 def resolve_checkpoint(path) -> Path:
-    """A checkpoint file, or a run folder (its ``best.pt``, else ``last.pt``)."""
+    """A checkpoint file, a run folder (its ``best.pt``, else ``last.pt``), or ``"pretrained"`` (the shipped one)."""
+    if str(path) == PRETRAINED:
+        return pretrained_path()
     p = Path(path)
     if p.is_dir():
         for name in ("best.pt", "last.pt"):

@@ -42,7 +42,7 @@ import time
 import traceback
 import warnings
 from collections.abc import Callable
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -56,9 +56,10 @@ from data_tools.carmen import main as carmen_main
 from data_tools.rosbag import main as rosbag_main
 from data_tools.simulate import main as simulate_main
 from gridodom.calibration import ScaledCovariance, calibrate
+from gridodom.checkpoint import PRETRAINED, pretrained_path
 from gridodom.cli import load_sequences, run_main
 from gridodom.config import load_config, save_config, to_dict
-from gridodom.errors import ConfigError, GridodomError
+from gridodom.errors import CheckpointError, ConfigError, GridodomError
 from gridodom.evaluation import evaluate, select_indices
 from gridodom.interrupt import Interrupted, graceful_stop
 from gridodom.io import atomic_write_bytes, atomic_write_json, atomic_write_text
@@ -277,7 +278,12 @@ class Built(NamedTuple):
 def build_method(m: MethodSpec, allow_train: bool, log=print) -> Built:
     """The estimator of ``m`` or a reason string why it is absent."""
     args = dict(m.args)
-    if m.checkpoint:
+    if m.checkpoint == PRETRAINED:
+        try:
+            args["checkpoint"] = str(pretrained_path())
+        except CheckpointError as e:
+            return Built(None, str(e))
+    elif m.checkpoint:
         ck = Path(m.checkpoint)
         if not ck.is_file():
             if not m.train:
@@ -507,7 +513,10 @@ def run_key(m: MethodSpec, b: BenchmarkSpec, skip: int, max_steps: int | None, d
     method["factory"] = factory_key(m.factory)
     files = {}
     for v in [m.checkpoint, *m.args.values()]:
-        if isinstance(v, str) and v and Path(v).is_file():
+        if v == PRETRAINED:
+            with suppress(CheckpointError):
+                files[v] = file_digest(pretrained_path())
+        elif isinstance(v, str) and v and Path(v).is_file():
             files[v] = file_digest(v)
     cal = None
     if b.calibration is not None and cal_steps is not None:

@@ -31,11 +31,19 @@ __all__ = ["evaluate_checkpoint", "main"]
 
 def evaluate_checkpoint(ckpt_path, sequences: list[Sequence], out: Path, precision: str = "auto",
                         device: str = "cpu", skip: int = 1, max_steps: int | None = None, plots: bool = True,
-                        log=print, progress: bool = True, batch_size: int = 256) -> dict:
-    """Evaluate a checkpoint on sequences, write the evaluation files into ``out``, print the table."""
+                        log=print, progress: bool = True, batch_size: int = 256, passes: int | None = None,
+                        symmetric: bool | None = None) -> dict:
+    """Evaluate a checkpoint on sequences, write the evaluation files into ``out``, print the table.
+
+    ``passes`` / ``symmetric``: the network's refinement passes and forward-backward average
+    (None: the checkpoint's own ``inference`` setting, else 1 pass, forward only).
+    """
     ckpt = load_checkpoint(ckpt_path)
-    est = NetworkEstimator.from_checkpoint(ckpt_path, device=device, precision=precision, batch_size=batch_size)
-    config = {"checkpoint": str(ckpt_path), "precision": est.precision, "train_config": ckpt.get("config", {}),
+    extra = {k: v for k, v in (("passes", passes), ("symmetric", symmetric)) if v is not None}
+    est = NetworkEstimator.from_checkpoint(ckpt_path, device=device, precision=precision, batch_size=batch_size,
+                                           **extra)
+    config = {"checkpoint": str(ckpt_path), "precision": est.precision, "passes": est.passes,
+              "symmetric": est.symmetric, "train_config": ckpt.get("config", {}),
               "model": ckpt["model"], "encoder": ckpt["encoder"], "parameters": ckpt.get("parameters"),
               "calibration": ckpt["calibration"], "trained_steps": ckpt.get("step")}
     ev = evaluate_and_write(est, sequences, out, config, skip, max_steps, device, plots, progress, log)
@@ -63,6 +71,11 @@ def main(argv=None) -> int:
                    help="network arithmetic (auto: bf16 where the device has fast bf16)")
     p.add_argument("--batch-size", type=int, default=256, help="pairs per network call")
     p.add_argument("--threads", type=int, default=0, help="torch CPU threads (0 = all cores)")
+    p.add_argument("--passes", type=int, default=None,
+                   help="network passes, each on scan 2 re-drawn through the estimate so far (default: the "
+                        "checkpoint's setting, else 1)")
+    p.add_argument("--symmetric", action=argparse.BooleanOptionalAction, default=None,
+                   help="average the forward estimate with the inverted backward one")
     args = p.parse_args(argv)
     if args.device.startswith("cuda") and not torch.cuda.is_available():
         raise ConfigError("--device cuda but no CUDA device is available")
@@ -76,7 +89,8 @@ def main(argv=None) -> int:
         raise ConfigError(f"no sequences to evaluate in {args.data} (split {args.split})")
     with graceful_stop("raise"):  # SIGTERM as Ctrl-C: the finished sequences are written, then exit 143
         evaluate_checkpoint(ckpt_path, seqs, out, args.precision, args.device, args.skip, args.max_steps,
-                            plots=not args.no_plots, progress=not args.no_progress, batch_size=args.batch_size)
+                            plots=not args.no_plots, progress=not args.no_progress, batch_size=args.batch_size,
+                            passes=args.passes, symmetric=args.symmetric)
     return 0
 
 

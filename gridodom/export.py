@@ -1,4 +1,4 @@
-"""Export a trained network: ``python -m gridodom.export --checkpoint C --onnx F [--pt2 F2]``.
+"""Export a trained network: ``python -m gridodom.export --checkpoint C --onnx F [--pt2 F2] [--release F3]``.
 
 The exported graph is the inference model (BatchNorm folded, fp32), traced
 once with ``torch.export`` (dynamic batch): input ``input`` (B,
@@ -27,7 +27,7 @@ import numpy as np
 import torch
 
 import baselines.scan1d  # noqa: F401  (registers the scan1d models and the bins1d encoder)
-from gridodom.checkpoint import load_checkpoint
+from gridodom.checkpoint import load_checkpoint, release_checkpoint
 from gridodom.cli import run_main
 from gridodom.errors import ConfigError
 from gridodom.io import atomic_write_bytes, atomic_write_json
@@ -106,9 +106,17 @@ def main(argv=None) -> int:
     p.add_argument("--pt2", type=Path, default=None, help="write the torch.export program (.pt2) here")
     p.add_argument("--opset", type=int, default=18, help="ONNX opset")
     p.add_argument("--check", action="store_true", help="run the ONNX file in onnxruntime against PyTorch")
+    p.add_argument("--release", type=Path, default=None,
+                   help="write the checkpoint without its training state here (weights to ship or share)")
+    p.add_argument("--passes", type=int, default=None, help="--release: network passes it is best run with")
+    p.add_argument("--symmetric", action="store_true", help="--release: best run forward and backward")
     args = p.parse_args(argv)
-    if args.onnx is None and args.pt2 is None:
-        raise ConfigError("nothing to do: give --onnx FILE and/or --pt2 FILE")
+    if args.onnx is None and args.pt2 is None and args.release is None:
+        raise ConfigError("nothing to do: give --onnx FILE, --pt2 FILE and/or --release FILE")
+    if args.release is not None:
+        inference = None if args.passes is None else {"passes": args.passes, "symmetric": args.symmetric}
+        out = release_checkpoint(args.checkpoint, args.release, inference)
+        print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB)")
     if args.onnx is not None:
         try:
             import onnx  # noqa: F401

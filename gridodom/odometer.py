@@ -18,6 +18,7 @@ scans it could not use (``Odometer.stats``).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,7 +26,7 @@ import numpy as np
 import torch
 
 from gridodom import se2
-from gridodom.checkpoint import load_checkpoint
+from gridodom.checkpoint import PRETRAINED, load_checkpoint
 from gridodom.encoders import Encoder, check_encoder, encoder_from_dict
 from gridodom.errors import CheckpointError, ValidationError
 from gridodom.evaluation import Estimates
@@ -46,10 +47,26 @@ def bf16_supported(device: str = "cpu") -> bool:
     """Whether bf16 matmuls/convolutions are fast here (CUDA, or a CPU with AVX512-BF16/AMX)."""
     if str(device).startswith("cuda"):
         return torch.cuda.is_available() and torch.cuda.is_bf16_supported()
+    flags = _cpu_flags()
+    if flags is not None:  # oneDNN also "supports" bf16 on plain AVX-512, emulated: 1.7x slower than fp32 (measured)
+        return bool(flags & {"amx_bf16", "avx512_bf16"})
     try:
         return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
     except (AttributeError, RuntimeError):
         return False
+
+
+@functools.cache
+def _cpu_flags() -> frozenset[str] | None:
+    """The CPU's feature flags from /proc/cpuinfo (Linux), else None."""
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return None
+    for line in text.splitlines():
+        if line.startswith("flags"):
+            return frozenset(line.split(":", 1)[1].split())
+    return None
 
 
 def model_from_checkpoint(ckpt: dict) -> tuple[torch.nn.Module, Encoder]:
@@ -111,7 +128,7 @@ class NetworkEstimator:
     def __init__(self, model: torch.nn.Module, encoder: Encoder, target_mean, target_std,
                  cov_scale: float = 1.0, cov_const=None, name: str = "gridnet",
                  device: str = "cpu", precision: str = "fp32", batch_size: int | None = None,
-                 min_returns: int = 10):
+                 min_returns: int = 10, passes: int = 1, symmetric: bool = False):
         if precision == "auto":
             precision = "bf16" if bf16_supported(device) else "fp32"
         if precision not in ("fp32", "bf16"):
@@ -129,21 +146,36 @@ class NetworkEstimator:
         self.cov_const = None if cov_const is None else np.asarray(cov_const, np.float64).reshape(3, 3)
         self.batch_size = int(batch_size or default_batch_size(self.device))
         self.min_returns = int(min_returns)
+        if int(passes) < 1:
+            raise ValidationError(f"passes must be >= 1, got {passes}")
+        self.passes = int(passes)
+        self.symmetric = bool(symmetric)
         self._buf = None
 
     @classmethod
     def from_checkpoint(cls, path, device: str = "cpu", precision: str = "fp32", batch_size: int | None = None,
                         encoder: Encoder | None = None, **kw) -> NetworkEstimator:
-        """Load a checkpoint file or run folder; ``encoder``, if given, must make the trained input."""
+        """Load a checkpoint file, run folder or ``"pretrained"``; ``encoder``, if given, must make the trained input.
+
+        ``passes`` and ``symmetric`` default to the checkpoint's ``inference``
+        record where it has one (the shipped weights say how they are best run).
+        """
         ckpt = load_checkpoint(path)
         model, enc = model_from_checkpoint(ckpt)
         if encoder is not None:
             check_encoder(ckpt["encoder"], encoder, ckpt["path"])
             enc = encoder
         cal = ckpt["calibration"]
+        inference = {k: v for k, v in dict(ckpt.get("inference") or {}).items() if k in ("passes", "symmetric")}
+        kw = {**inference, **kw}
         return cls(model, enc, ckpt["scaling"]["mean"], ckpt["scaling"]["std"],
                    cal.get("cov_scale", 1.0), cal.get("cov_const"), name=kw.pop("name", None) or ckpt["model"]["name"],
                    device=device, precision=precision, batch_size=batch_size, **kw)
+
+    @classmethod
+    def from_pretrained(cls, **kw) -> NetworkEstimator:
+        """The shipped network (``gridodom/weights/gridnet-universal.pt``), nothing to train."""
+        return cls.from_checkpoint(PRETRAINED, **kw)
 
     # ------------------------------------------------------------------ raw network
     @torch.inference_mode()
@@ -172,11 +204,8 @@ class NetworkEstimator:
         return poses, cov
 
     # ------------------------------------------------------------------ pairs
-    def estimate_pairs(self, ranges0, angles0, ranges1, angles1) -> Estimates:
-        """Relative poses of M pairs of scans given as (M, B) ranges / angles (NaN padded)."""
-        r0, a0, r1, a1 = (np.asarray(v, np.float32) for v in (ranges0, angles0, ranges1, angles1))
-        if r0.ndim != 2 or r1.ndim != 2 or len(r0) != len(r1):
-            raise ValidationError(f"estimate_pairs: need (M, B) arrays of equal M, got {r0.shape}, {r1.shape}")
+    def _network_pass(self, r0, a0, r1, a1) -> tuple[np.ndarray, np.ndarray]:
+        """One network call per batch: (M, 3) poses of scans 1 in the frames of scans 0, (M, 3, 3) covariances."""
         m = len(r0)
         poses, covs = np.zeros((m, 3)), np.zeros((m, 3, 3))
         for s in range(0, m, self.batch_size):
@@ -186,6 +215,51 @@ class NetworkEstimator:
                 self._buf = np.empty(shape, self.encoder.input_dtype)
             x = self.encoder.encode(r0[sl], a0[sl], r1[sl], a1[sl], out=self._buf)
             poses[sl], covs[sl] = self.outputs_to_estimates(*self.predict_encoded(x))
+        return poses, covs
+
+    def _refined(self, r0, a0, r1, a1) -> tuple[np.ndarray, np.ndarray]:
+        """``passes`` network passes: each re-draws scan 1 through the estimate so far and adds the residual.
+
+        Pass k sees scan 1's points mapped by the estimate ``T`` into scan 0's
+        frame, i.e. scan 1 as seen from the frame ``T_true * inv(T)``; its
+        answer ``R`` makes the new estimate ``R * T``, with ``R``'s covariance
+        carried through the composition's Jacobian. A network trained on a
+        wide envelope brings a keyframe pair near zero motion, where it is
+        most accurate, and a bias proportional to the motion shrinks with
+        every pass.
+        """
+        poses, covs = self._network_pass(r0, a0, r1, a1)
+        for _ in range(self.passes - 1):
+            r1t, a1t = transform_scans(r1, a1, poses)
+            res, cres = self._network_pass(r0, a0, r1t, a1t)
+            j = _compose_left_jacobian(res, poses)
+            poses = se2.compose(res, poses)
+            covs = j @ cres @ np.swapaxes(j, 1, 2)
+        return poses, covs
+
+    def estimate_pairs(self, ranges0, angles0, ranges1, angles1) -> Estimates:
+        """Relative poses of M pairs of scans given as (M, B) ranges / angles (NaN padded).
+
+        ``symmetric``: also estimate scan 0 in scan 1's frame and average the
+        forward estimate with that one's inverse (a bias that is odd under the
+        swap cancels; the network is trained on swapped pairs too), the
+        covariance the mean of the two.
+        """
+        r0, a0, r1, a1 = (np.asarray(v, np.float32) for v in (ranges0, angles0, ranges1, angles1))
+        if r0.ndim != 2 or r1.ndim != 2 or len(r0) != len(r1):
+            raise ValidationError(f"estimate_pairs: need (M, B) arrays of equal M, got {r0.shape}, {r1.shape}")
+        # raw driver arrays: 0 and inf also mean "no return" (a Scan has cleaned them, and max-range
+        # returns too, which only the scan's own range limits can tell)
+        r0, r1 = (np.where((r > 0) & np.isfinite(r), r, np.float32(np.nan)) for r in (r0, r1))
+        poses, covs = self._refined(r0, a0, r1, a1)
+        if self.symmetric:
+            back, cback = self._refined(r1, a1, r0, a0)
+            inv = se2.inverse(back)
+            ad = np.stack([_adjoint_inverse_jacobian(b) for b in back]) if len(back) else np.zeros((0, 3, 3))
+            cinv = ad @ cback @ np.swapaxes(ad, 1, 2)
+            d = se2.relative(poses, inv)  # half-way between the two along their difference
+            poses = se2.compose(poses, 0.5 * d)
+            covs = 0.5 * (covs + cinv)
         ok = (np.isfinite(r0).sum(1) >= self.min_returns) & (np.isfinite(r1).sum(1) >= self.min_returns)
         return Estimates(poses, covs, ok)
 
@@ -196,6 +270,32 @@ class NetworkEstimator:
 
 
 LOST_STEP_COV = (0.05**2, 0.05**2, float(np.radians(5.0)) ** 2)  # variances of a step the estimator failed
+
+
+def transform_scans(ranges, angles, poses) -> tuple[np.ndarray, np.ndarray]:
+    """Scans (M, B) with their points mapped by ``poses`` (M, 3), back in polar form (NaN stays NaN)."""
+    r, a, p = (np.asarray(v, np.float64) for v in (ranges, angles, poses))
+    c, s = np.cos(p[:, 2:3]), np.sin(p[:, 2:3])
+    x, y = r * np.cos(a), r * np.sin(a)
+    xt, yt = c * x - s * y + p[:, 0:1], s * x + c * y + p[:, 1:2]
+    return np.hypot(xt, yt).astype(np.float32), np.arctan2(yt, xt).astype(np.float32)
+
+
+def _compose_left_jacobian(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """d compose(a, b) / d a for (M, 3) poses: (M, 3, 3), in plain (x, y, theta) coordinates."""
+    c, s = np.cos(a[:, 2]), np.sin(a[:, 2])
+    j = np.zeros((len(a), 3, 3))
+    j[:, 0, 0] = j[:, 1, 1] = j[:, 2, 2] = 1.0
+    j[:, 0, 2] = -s * b[:, 0] - c * b[:, 1]
+    j[:, 1, 2] = c * b[:, 0] - s * b[:, 1]
+    return j
+
+
+def _adjoint_inverse_jacobian(pose: np.ndarray) -> np.ndarray:
+    """d inverse(pose) / d pose in plain (x, y, theta) coordinates."""
+    x, y, th = pose
+    c, s = np.cos(th), np.sin(th)
+    return np.array([[-c, -s, s * x - c * y], [s, -c, c * x + s * y], [0.0, 0.0, -1.0]])
 
 
 def _adjoint(pose: np.ndarray) -> np.ndarray:
@@ -256,7 +356,12 @@ class Odometer:
 
     @classmethod
     def from_checkpoint(cls, path, start=(0.0, 0.0, 0.0), **kw) -> Odometer:
-        return cls(NetworkEstimator.from_checkpoint(Path(path), **kw), start)
+        return cls(NetworkEstimator.from_checkpoint(path, **kw), start)
+
+    @classmethod
+    def from_pretrained(cls, start=(0.0, 0.0, 0.0), **kw) -> Odometer:
+        """Streaming odometry with the shipped network: ``Odometer.from_pretrained().step(scan)``."""
+        return cls(NetworkEstimator.from_pretrained(**kw), start)
 
     def reset(self, start=(0.0, 0.0, 0.0)) -> None:
         self.pose = se2.as_pose(start, "start").reshape(3).copy()

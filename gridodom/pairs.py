@@ -158,6 +158,39 @@ class PairSet:
         self.sequences = list(sequences)
         self.index = np.concatenate(rows) if rows else np.zeros((0, 3), np.int64)
         self.labels = np.concatenate(labels) if labels else np.zeros((0, 3))
+        self.weights: np.ndarray | None = None  # per-pair sampling weight (None: uniform)
+
+    @classmethod
+    def concat(cls, sets: list[PairSet], weights=None) -> PairSet:
+        """One set of the pairs of ``sets``; ``weights[k]``: the total sampling share of ``sets[k]``.
+
+        With ``weights`` each pair of ``sets[k]`` is drawn with probability
+        ``weights[k] / sum(weights) / len(sets[k])`` (a small labelled log can
+        weigh as much as a large simulated set); without, every pair alike.
+        """
+        sets = [s for s in sets]
+        if weights is not None:
+            weights = np.asarray(weights, np.float64).reshape(-1)
+            if len(weights) != len(sets) or not np.all(np.isfinite(weights)) or np.any(weights < 0):
+                raise ValidationError(f"PairSet.concat: need {len(sets)} finite weights >= 0, got {weights}")
+        out = cls([], [])
+        rows, offset, w = [], 0, []
+        for k, s in enumerate(sets):
+            idx = s.index.copy()
+            idx[:, 0] += offset
+            rows.append(idx)
+            offset += len(s.sequences)
+            out.sequences += s.sequences
+            own = s.weights if s.weights is not None else np.ones(len(s))
+            share = 1.0 if weights is None else weights[k] / max(own.sum(), 1e-300)
+            w.append(own * share)
+        out.index = np.concatenate(rows) if rows else np.zeros((0, 3), np.int64)
+        out.labels = np.concatenate([s.labels for s in sets]) if sets else np.zeros((0, 3))
+        if weights is not None or any(s.weights is not None for s in sets):
+            out.weights = np.concatenate(w) if w else np.zeros(0)
+            if len(out) and not out.weights.sum() > 0:
+                raise ValidationError("PairSet.concat: every weight is zero")
+        return out
 
     @classmethod
     def from_sequences(cls, sequences: list[Sequence], max_gap_frames: int = 1,
@@ -211,9 +244,12 @@ class PairSet:
         if len(self) == 0:
             raise ValidationError("PairSet.label_stats: no pairs")
         labels = self.labels
+        rng = np.random.default_rng([seed, 0x5CA1E])
+        if self.weights is not None:  # as the loader draws them
+            labels = labels[rng.choice(len(self), size=max(len(self), 20000), p=self.weights / self.weights.sum())]
         if augment is not None and augment.active:
-            rng = np.random.default_rng([seed, 0x5CA1E])
-            labels = np.concatenate([augment_labels(self.labels, augment, rng)[0] for _ in range(repeats)])
+            base = labels
+            labels = np.concatenate([augment_labels(base, augment, rng)[0] for _ in range(repeats)])
         mean = labels.mean(axis=0)
         std = labels.std(axis=0)
         return mean, np.maximum(std, 1e-6)
@@ -253,6 +289,9 @@ class PairLoader:
         if not self.shuffle:
             return np.arange(self.pairs_per_epoch) % n
         rng = np.random.default_rng([self.seed, epoch])
+        w = self.pairs.weights
+        if w is not None:  # weighted sources: drawn with replacement by weight
+            return rng.choice(n, size=self.pairs_per_epoch, p=w / w.sum())
         reps = -(-self.pairs_per_epoch // n)
         return np.concatenate([rng.permutation(n) for _ in range(reps)])[: self.pairs_per_epoch]
 

@@ -82,7 +82,7 @@ from gridodom.pairs import Augment, PairLoader, PairSet
 from gridodom.scan import Sequence
 from gridodom.threads import ThreadTuner, cpu_cores, set_cpu_threads
 
-__all__ = ["GridConfig", "ModelConfig", "DataConfig", "AugmentConfig", "TrainConfig", "TrainRoot",
+__all__ = ["GridConfig", "ModelConfig", "DataSource", "DataConfig", "AugmentConfig", "TrainConfig", "TrainRoot",
            "TrainResult", "TrainingState", "train", "ensure_default_data", "lr_at", "main", "DEFAULT_DATA_ROOT"]
 
 DEFAULT_DATA_ROOT = "data/sim-default"
@@ -115,6 +115,18 @@ class ModelConfig:
 
 
 @dataclass
+class DataSource:
+    """A further data set whose pairs join the training pairs (``data.mix``)."""
+
+    root: str = ""  # dataset folder (e.g. labels made by gridodom.label, or a second simulated set)
+    splits: list[str] = field(default_factory=lambda: ["train"])  # its splits to train on
+    weight: float = 1.0  # its share of the drawn pairs, against data.root's train pairs at data.weight
+    max_gap_frames: int = 0  # pair limits; 0 = data.max_gap_frames ...
+    max_dist_m: float = 0.0  # ... 0 = data.max_dist_m
+    max_angle_deg: float = 0.0  # ... 0 = data.max_angle_deg
+
+
+@dataclass
 class DataConfig:
     root: str = DEFAULT_DATA_ROOT  # dataset folder with manifest.json (splits come from the manifest)
     build_default: bool = True  # simulate data.root when it is missing and is the default or sim_config is set
@@ -123,6 +135,8 @@ class DataConfig:
     max_dist_m: float = 0.5  # ... and a relative translation of at most this (the first paper: 0.5 m)
     max_angle_deg: float = 10.0  # ... and a relative rotation of at most this (the first paper: 10 deg)
     val_max_steps: int = 400  # per-epoch validation on the first N consecutive steps of each val sequence (0 = all)
+    mix: list[DataSource] = field(default_factory=list)  # further data sets to train on (validation: data.root's)
+    weight: float = 1.0  # data.root's share of the drawn pairs when data.mix is set
 
 
 @dataclass
@@ -546,7 +560,31 @@ def _load_data(cfg: TrainRoot, rt: _Runtime) -> _TrainData:
                                    cfg.data.max_angle_deg)
     log.info(f"data {cfg.data.root}: {len(train_seqs)} train sequences ({len(pairs)} pairs), "
              f"{len(val_seqs)} val, {len(ds.names('test'))} test")
+    if cfg.data.mix:
+        pairs = PairSet.concat([pairs] + [_source_pairs(cfg.data, k, src) for k, src in enumerate(cfg.data.mix)],
+                               [cfg.data.weight] + [src.weight for src in cfg.data.mix])
+        train_seqs = pairs.sequences
     return _TrainData(ds, train_seqs, val_seqs, pairs, Augment(**dataclasses.asdict(cfg.augment)))
+
+
+def _source_pairs(data: DataConfig, k: int, src: DataSource) -> PairSet:
+    """The training pairs of ``data.mix[k]`` (its splits, its pair limits or data's)."""
+    where = f"data.mix[{k}]"
+    if not src.root:
+        raise ConfigError(f"{where}.root: empty")
+    if not src.weight >= 0 or not math.isfinite(src.weight):
+        raise ConfigError(f"{where}.weight must be finite and >= 0, got {src.weight}")
+    ds = load_dataset(src.root)
+    seqs = [s for split in src.splits for s in ds.sequences(split)]
+    if not seqs:
+        raise DataFormatError(f"{where}: {src.root} has no sequence in the splits {src.splits}")
+    pairs = PairSet.from_sequences(seqs, src.max_gap_frames or data.max_gap_frames,
+                                   src.max_dist_m or data.max_dist_m, src.max_angle_deg or data.max_angle_deg)
+    if len(pairs) == 0:
+        raise DataFormatError(f"{where}: {src.root} gives no pair within the limits")
+    log.info(f"data {where} {src.root} ({', '.join(src.splits)}): {len(seqs)} sequences, {len(pairs)} pairs, "
+             f"weight {src.weight}")
+    return pairs
 
 
 def _build_model(cfg: TrainRoot, data: _TrainData, device: str, ckpt: dict | None) -> _ModelBundle:

@@ -161,3 +161,44 @@ def test_small_windows_search_every_second_heading_of_the_full_lattice():
     np.testing.assert_allclose(headings / step, np.round(headings / step), atol=1e-6)  # full-lattice nodes
     with pytest.raises(ValueError, match="angular_step_factor"):
         HybridOdometry(NoisyProposal(), angular_step_factor=1.5)
+
+
+class _Recorder:
+    """A fallback matcher that answers the reference motion and counts its calls."""
+
+    name = "fallback"
+
+    def __init__(self):
+        self.calls = 0
+
+    def estimate(self, seq, prev, cur):
+        self.calls += len(prev)
+        poses = se2.relative(seq.poses[prev], seq.poses[cur])
+        return Estimates(poses, np.tile(np.eye(3) * 1e-4, (len(prev), 1, 1)), np.ones(len(prev), bool))
+
+
+class _OffAt(NoisyProposal):
+    """Accurate but at the pairs ending in ``off``, where it is 0.8 m / 30 deg wrong."""
+
+    def __init__(self, off):
+        super().__init__(err=(0.0, 0.0, 0.0))
+        self.off = set(off)
+
+    def estimate(self, seq, prev, cur):
+        est = super().estimate(seq, prev, cur)
+        bad = np.isin(cur, list(self.off))
+        est.poses[bad] = se2.compose(est.poses[bad], np.array([0.8, 0.3, np.radians(30.0)]))
+        return est
+
+
+def test_escalated_pairs_go_to_the_fallback_matcher():
+    """Proposals far off: the small windows hold a poor optimum, the fallback (a wide matcher) decides."""
+    seq = make_sequence(20, beams=360, seed=5, step_m=0.1, turn_deg=3.0)
+    fallback = _Recorder()
+    off = [15, 18]
+    h = HybridOdometry(_OffAt(off), MatcherConfig(resolution_m=0.03), max_walks=1, fallback=fallback, pipeline=False)
+    out = h.estimate(seq, np.arange(19), np.arange(1, 20))
+    truth = se2.relative(seq.poses[:-1], seq.poses[1:])
+    assert h.escalations == fallback.calls >= len(off)
+    err = np.abs(se2.relative(out.poses, truth))
+    assert err[:, :2].max() < 0.03 and np.degrees(err[:, 2]).max() < 1.0 and out.ok.all()

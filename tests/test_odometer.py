@@ -132,3 +132,77 @@ def test_scan_without_returns_is_flagged(ckpt):
     ok = NetworkEstimator.from_checkpoint(ckpt).estimate_pairs(seq.ranges[:2], seq.angles[:2], seq.ranges[1:],
                                                                seq.angles[1:])
     assert ok.ok.all()
+
+
+def _kabsch_pass(shrink):
+    """A stand-in network pass: the exact motion between index-matched points, times ``shrink`` (a biased net)."""
+    def run(r0, a0, r1, a1):
+        out = np.zeros((len(r0), 3))
+        for k in range(len(r0)):
+            ok = np.isfinite(r0[k]) & np.isfinite(r1[k])
+            p0 = np.column_stack([r0[k] * np.cos(a0[k]), r0[k] * np.sin(a0[k])])[ok]
+            p1 = np.column_stack([r1[k] * np.cos(a1[k]), r1[k] * np.sin(a1[k])])[ok]
+            c0, c1 = p0.mean(0), p1.mean(0)
+            h = (p1 - c1).T @ (p0 - c0)
+            th = np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
+            rot = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+            t = c0 - rot @ c1
+            out[k] = shrink * np.array([t[0], t[1], th])
+        cov = np.broadcast_to(np.diag([1e-4, 1e-4, 1e-5]), (len(r0), 3, 3)).copy()
+        return out, cov
+    return run
+
+
+def test_refinement_passes_shrink_a_proportional_bias(ckpt, monkeypatch):
+    """Each pass re-draws scan 1 through the estimate: a net that finds half the motion converges as 1/2^passes."""
+    rng = np.random.default_rng(3)
+    world = rng.uniform(-6, 6, (200, 2))
+    truth = np.array([[1.2, -0.4, np.radians(50.0)], [-0.5, 0.9, np.radians(-70.0)]])
+    r0 = np.hypot(world[:, 0], world[:, 1])[None].repeat(2, 0)
+    a0 = np.arctan2(world[:, 1], world[:, 0])[None].repeat(2, 0)
+    p1 = np.stack([se2.transform_points(se2.inverse(t), world) for t in truth])
+    r1, a1 = np.hypot(p1[..., 0], p1[..., 1]), np.arctan2(p1[..., 1], p1[..., 0])
+    errors = []
+    for passes in (1, 2, 4):
+        est = NetworkEstimator.from_checkpoint(ckpt, passes=passes)
+        monkeypatch.setattr(est, "_network_pass", _kabsch_pass(0.5))
+        out = est.estimate_pairs(r0, a0, r1, a1)
+        errors.append(np.abs(se2.relative(out.poses, truth)).max())
+    assert errors[0] > 0.3 and errors[1] < 0.6 * errors[0] and errors[2] < 0.2 * errors[0]
+    est = NetworkEstimator.from_checkpoint(ckpt, passes=1, symmetric=True)
+    monkeypatch.setattr(est, "_network_pass", _kabsch_pass(1.0))
+    out = est.estimate_pairs(r0, a0, r1, a1)  # an exact pass: forward and inverted backward agree
+    np.testing.assert_allclose(se2.relative(out.poses, truth), 0.0, atol=1e-5)
+    assert np.all(np.isfinite(out.cov)) and np.all(np.linalg.eigvalsh(out.cov) > 0)
+
+
+def test_compose_jacobians_match_finite_differences():
+    from gridodom.odometer import _adjoint_inverse_jacobian, _compose_left_jacobian
+    a, b = np.array([[0.3, -0.2, 0.7]]), np.array([[1.1, 0.4, -0.3]])
+    eps = 1e-6
+    num = np.zeros((3, 3))
+    num_inv = np.zeros((3, 3))
+    for i in range(3):
+        d = np.zeros(3)
+        d[i] = eps
+        num[:, i] = (se2.compose(a[0] + d, b[0]) - se2.compose(a[0] - d, b[0])) / (2 * eps)
+        num_inv[:, i] = (se2.inverse(a[0] + d) - se2.inverse(a[0] - d)) / (2 * eps)
+    np.testing.assert_allclose(_compose_left_jacobian(a, b)[0], num, atol=1e-6)
+    np.testing.assert_allclose(_adjoint_inverse_jacobian(a[0]), num_inv, atol=1e-6)
+
+
+def test_passes_must_be_positive(ckpt):
+    with pytest.raises(Exception, match="passes"):
+        NetworkEstimator.from_checkpoint(ckpt, passes=0)
+
+
+def test_raw_zero_and_inf_ranges_mean_no_return(ckpt):
+    est = NetworkEstimator.from_checkpoint(ckpt)
+    seq = make_sequence(n=2, beams=180, seed=4)
+    r0, a0, r1, a1 = seq.ranges[:1].copy(), seq.angles[:1], seq.ranges[1:].copy(), seq.angles[1:]
+    clean = est.estimate_pairs(r0, a0, r1, a1).poses
+    r0[0, ::3], r1[0, 1::3] = np.nan, np.nan
+    ref = est.estimate_pairs(r0, a0, r1, a1).poses
+    r0[0, ::3], r1[0, 1::3] = 0.0, np.inf  # what a driver writes for a lost beam
+    np.testing.assert_array_equal(est.estimate_pairs(r0, a0, r1, a1).poses, ref)
+    assert clean.shape == ref.shape

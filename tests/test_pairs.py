@@ -170,3 +170,21 @@ def test_label_stats_standardise_the_augmented_labels():
     m2, s2 = ps.label_stats(Augment(rotate_deg=180.0, swap_prob=0.5))
     assert abs(m2[0]) < 0.3 * mean[0]  # rotation and swap centre dx ...
     assert abs(s2[0] - s2[1]) < 0.2 * s2[0]  # ... and make x and y alike
+
+
+def test_concat_draws_each_source_by_its_weight():
+    big = PairSet.from_sequences([make_sequence(n=200, beams=90, seed=1)], max_gap_frames=1)
+    small = PairSet.from_sequences([make_sequence(n=20, beams=60, seed=2)], max_gap_frames=1)
+    mixed = PairSet.concat([big, small], [1.0, 1.0])
+    assert len(mixed) == len(big) + len(small) and len(mixed.sequences) == 2
+    np.testing.assert_array_equal(mixed.labels[len(big):], small.labels)
+    assert set(mixed.index[len(big):, 0]) == {1}
+    loader = PairLoader(mixed, GridEncoder(32, 15.0, 0.2), batch_size=8, seed=0, pairs_per_epoch=4000)
+    order = loader.order(0)
+    share = np.mean(order >= len(big))  # 19 pairs weigh as much as 199
+    assert 0.45 < share < 0.55
+    r0, a0, r1, a1, labels = mixed.gather(order[:16])
+    assert r0.shape[1] == 90 and np.all(np.isfinite(labels))
+    assert PairSet.concat([big, small]).weights is None  # no weights: every pair alike, the old order
+    with pytest.raises(ValidationError, match="weights"):
+        PairSet.concat([big, small], [1.0, -1.0])

@@ -1,0 +1,62 @@
+"""Released and shipped weights: ``release_checkpoint``, ``"pretrained"`` wherever a checkpoint is taken."""
+
+import numpy as np
+import pytest
+
+import gridodom.checkpoint as checkpoint
+from gridodom.checkpoint import PRETRAINED, load_checkpoint, release_checkpoint, resolve_checkpoint
+from gridodom.errors import CheckpointError
+from gridodom.export import main as export_main
+from gridodom.odometer import NetworkEstimator, Odometer
+from tests.synthetic import make_sequence
+from tests.test_odometer import tiny_checkpoint
+
+
+def _with_training_state(path):
+    ckpt = load_checkpoint(tiny_checkpoint(path))
+    ckpt["train"] = {"step": 7, "epoch": 1, "best_score": 0.5, "optimizer": {"state": {}, "big": list(range(20000))}}
+    del ckpt["path"], ckpt["format"], ckpt["version"]
+    return checkpoint.save_checkpoint(path, ckpt)
+
+
+def test_release_drops_the_training_state_and_records_how_to_run(tmp_path):
+    src = _with_training_state(tmp_path / "last.pt")
+    out = release_checkpoint(src, tmp_path / "rel.pt", {"passes": 3, "symmetric": False})
+    rel = load_checkpoint(out)
+    assert "train" not in rel and rel["release"] == {"step": 7, "epoch": 1, "best_score": 0.5}
+    assert out.stat().st_size < src.stat().st_size
+    est = NetworkEstimator.from_checkpoint(out)
+    assert est.passes == 3 and not est.symmetric
+    assert NetworkEstimator.from_checkpoint(out, passes=1).passes == 1  # an explicit argument wins
+
+
+def test_export_command_releases(tmp_path, capsys):
+    src = _with_training_state(tmp_path / "last.pt")
+    assert export_main(["--checkpoint", str(src), "--release", str(tmp_path / "r.pt"), "--passes", "2"]) == 0
+    assert "MB" in capsys.readouterr().out and load_checkpoint(tmp_path / "r.pt")["inference"]["passes"] == 2
+
+
+def test_pretrained_without_shipped_weights_says_so(tmp_path, monkeypatch):
+    monkeypatch.setattr(checkpoint, "_PRETRAINED_FILE", "no-such-weights.pt")
+    with pytest.raises(CheckpointError, match="no shipped weights"):
+        resolve_checkpoint(PRETRAINED)
+    with pytest.raises(CheckpointError, match="no shipped weights"):
+        NetworkEstimator.from_pretrained()
+
+
+def test_shipped_weights_load_safely_and_run():
+    """The packaged network: weights only, at most 10 MB, and it runs on a 180-beam and a 360-deg scan."""
+    try:
+        path = checkpoint.pretrained_path()
+    except CheckpointError:
+        pytest.skip("no shipped weights in this checkout yet (gridodom/weights/gridnet-universal.pt)")
+    assert path.stat().st_size <= 10 * 2**20
+    ckpt = load_checkpoint(PRETRAINED)  # torch.load(weights_only=True) inside
+    assert "train" not in ckpt and ckpt["encoder"]["name"] == "grid"
+    odo = Odometer.from_pretrained()
+    for beams, fov in ((180, 180.0), (360, 360.0)):
+        seq = make_sequence(n=3, beams=beams, seed=1, fov_deg=fov)
+        odo.reset()
+        for k in range(len(seq)):
+            pose, cov = odo.step(seq.scan(k))
+        assert np.all(np.isfinite(pose)) and np.all(np.isfinite(cov)) and odo.stats.lost_steps == 0
