@@ -100,6 +100,27 @@ methods:
     checkpoint: runs/gridnet-ft-freiburg/best.pt
     train: [gridodom.train, --config, configs/gridnet-finetune-freiburg.yaml]
     benchmarks: [freiburg-079-last30]
+  - name: gridnet-universal
+    description: "the shipped network (checkpoint pretrained, configs/gridnet-universal.yaml): simulated RPLidar, SICK and random scanners in apartments, offices and corridor-loop buildings, plus CSM labels of freiburg-079's first 60 %; it never saw intel, aces or freiburg-079's last 30 %, so every real row here is held out"
+    factory: network
+    args: {precision: auto, name: gridnet-universal}
+    checkpoint: pretrained
+    benchmarks: [sim, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+  - name: hybrid-universal
+    description: "the hybrid with the shipped network as its proposal"
+    factory: hybrid
+    args: {name: hybrid-universal}
+    checkpoint: pretrained
+    benchmarks: [sim, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+  - name: hybrid-universal-wide
+    description: "the hybrid with the shipped network on keyframe logs: pairs whose small window fails, stays on its border or scores poorly go to csm-bnb-wide's coarse-to-fine matcher instead of the 10 Hz window"
+    factory: hybrid
+    args:
+      name: hybrid-universal-wide
+      fallback_coarse: [matcher.linear_window_m=2.0, matcher.angular_window_deg=45.0, matcher.resolution_m=0.1, matcher.angular_step_deg=1.0, matcher.sigma_m=0.3, matcher.covariance_beta=0.3, matcher.refine=false, matcher.covariance_search=neighbourhood]
+      fallback_fine: [matcher.linear_window_m=0.2, matcher.angular_window_deg=5.0, matcher.resolution_m=0.03, matcher.sigma_m=0.1, matcher.covariance_beta=0.3]
+    checkpoint: pretrained
+    benchmarks: [intel, aces]
   - name: csm-bnb
     description: "correlative scan matcher, exact branch and bound, 0.02 m, +-0.4 m / +-20 deg around zero motion, sub-cell refinement (configs/csm.yaml)"
     factory: csm

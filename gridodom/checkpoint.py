@@ -71,7 +71,8 @@ def release_checkpoint(src, dst, inference: dict | None = None) -> Path:
     if inference is not None:
         keep["inference"] = dict(inference)
     state = ckpt.get("train", {})
-    keep["release"] = {k: state[k] for k in ("step", "epoch", "best_score") if k in state}  # no "train": not resumable
+    keep["release"] = {k: state.get(k, ckpt.get(k)) for k in ("step", "epoch", "best_score")
+                       if state.get(k, ckpt.get(k)) is not None}  # no "train": not resumable
     return save_checkpoint(dst, keep)
 
 

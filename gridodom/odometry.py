@@ -6,6 +6,11 @@ reference), a data set folder (``manifest.json``) or a sequence ``.npz``. No
 reference is needed; where the data carry one, the usual metrics are written
 and printed too.
 
+``--method network`` and ``--method hybrid`` use the shipped weights unless
+``--checkpoint`` names others; on a keyframe log the hybrid sends the pairs it
+escalates to the wide coarse-to-fine matcher, and the network runs
+``KEYFRAME_PASSES`` passes.
+
 Steps: read the input into sequences; choose the method (``auto``: the hybrid
 with ``--checkpoint``; else the matcher with the wheel odometry as its window centre and a prior in its score
 where every sequence has odometry; else the wide-window matcher for sparse
@@ -32,6 +37,7 @@ from baselines.hybrid import hybrid_from_checkpoint
 from baselines.methods import csm, csm_coarse_to_fine
 from data_tools.carmen import read_carmen
 from data_tools.rosbag import read_rosbag
+from gridodom.checkpoint import PRETRAINED
 from gridodom.cli import load_sequences, run_main
 from gridodom.errors import ConfigError
 from gridodom.interrupt import graceful_stop
@@ -57,6 +63,10 @@ WIDE_COARSE = ["matcher.linear_window_m=2.0", "matcher.angular_window_deg=45.0",
                "matcher.refine=false", "matcher.covariance_search=neighbourhood"]
 WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "matcher.resolution_m=0.03",
              "matcher.sigma_m=0.1", "matcher.covariance_beta=0.3"]
+# keyframe logs: the network's passes (each re-draws scan 2 through the estimate so far); the shipped 10 Hz
+# network reaches steps of ~1 m / 20-80 deg that way: on intel 97.4 / 61.8 / 29.6 / 24.0 / 23.4 % failed steps
+# at 1 / 2 / 5 / 10 / 20 passes (chosen there; on aces, held out, 96.8 -> 38.3 % at 10)
+KEYFRAME_PASSES = 10
 # fusion weighs the matcher's covariance: beta 0.3 keeps it informative on keyframe logs (at 0.1 it fills the window)
 FUSED_OVERRIDES = [*CSM_OVERRIDES["csm-odom"], "matcher.covariance_beta=0.3"]
 METHODS = ("auto", *CSM_OVERRIDES, "csm-wide", "fused", "network", "hybrid")
@@ -82,31 +92,42 @@ def read_input(path, scan_topic: str | None = None, odom_topic: str | None = Non
     return [read_carmen(p)]
 
 
+def is_sparse(sequences: list[Sequence]) -> bool:
+    """A keyframe log: the median scan interval is above ``SPARSE_INTERVAL_S`` (or the stamps say nothing)."""
+    dts = np.concatenate([np.diff(s.timestamps) for s in sequences]) if sequences else np.zeros(0)
+    interval = float(np.median(dts)) if len(dts) else 0.0
+    return interval > SPARSE_INTERVAL_S or interval <= 0
+
+
 def choose_method(sequences: list[Sequence], checkpoint: str | None) -> str:
     """What ``--method auto`` runs on these sequences (see the module docstring)."""
     if checkpoint:
         return "hybrid"
     if all(s.odometry is not None for s in sequences):
         return "csm-odom-prior"
-    dts = np.concatenate([np.diff(s.timestamps) for s in sequences])
-    interval = float(np.median(dts)) if len(dts) else 0.0
-    return "csm-wide" if interval > SPARSE_INTERVAL_S or interval <= 0 else "csm"
+    return "csm-wide" if is_sparse(sequences) else "csm"
 
 
-def build_method(name: str, checkpoint: str | None = None, csm_config: str = CSM_CONFIG, overrides=()):
-    """The ``PairEstimator`` of ``name`` (one of ``METHODS`` but auto)."""
+def build_method(name: str, checkpoint: str | None = None, csm_config: str = CSM_CONFIG, overrides=(),
+                 sparse: bool = False):
+    """The ``PairEstimator`` of ``name`` (one of ``METHODS`` but auto).
+
+    ``network`` and ``hybrid`` take ``checkpoint`` (default: the shipped weights, ``"pretrained"``);
+    on a ``sparse`` (keyframe) log the hybrid's escalations go to the wide coarse-to-fine matcher.
+    """
     if name in CSM_OVERRIDES:
         return csm(csm_config, [*CSM_OVERRIDES[name], *overrides], name=name)
     if name == "csm-wide":
         return csm_coarse_to_fine(csm_config, [*WIDE_COARSE, *overrides], [*WIDE_FINE, *overrides], name=name)
     if name == "fused":
         return FusedOdometry(csm(csm_config, [*FUSED_OVERRIDES, *overrides], name="csm-odom"), name="fused")
-    if name in ("network", "hybrid") and not checkpoint:
-        raise ConfigError(f"--method {name} needs --checkpoint (a trained network)")
+    checkpoint = checkpoint or PRETRAINED
+    passes = {"passes": KEYFRAME_PASSES} if sparse else {}
     if name == "network":
-        return estimator_from_checkpoint(checkpoint, precision="auto")
+        return estimator_from_checkpoint(checkpoint, precision="auto", **passes)
     if name == "hybrid":
-        return hybrid_from_checkpoint(checkpoint, csm_config, list(overrides))
+        wide = {"fallback_coarse": [*WIDE_COARSE, *overrides], "fallback_fine": [*WIDE_FINE, *overrides]} if sparse else {}
+        return hybrid_from_checkpoint(checkpoint, csm_config, list(overrides), **wide, **passes)
     raise ConfigError(f"unknown method {name!r}; one of {', '.join(METHODS)}")
 
 
@@ -130,7 +151,7 @@ def odometry(sequences: list[Sequence], method: str, out, checkpoint: str | None
              plots: bool = True, progress: bool = True, log=print):
     """Run ``method`` over ``sequences`` and write the trajectory files into ``out``; the Evaluation."""
     name = choose_method(sequences, checkpoint) if method == "auto" else method
-    est = build_method(name, checkpoint, csm_config, overrides)
+    est = build_method(name, checkpoint, csm_config, overrides, sparse=is_sparse(sequences))
     config = {"method": name, "requested": method, "checkpoint": checkpoint, "csm_config": csm_config,
               "overrides": list(overrides)}
     ev = evaluate_and_write(est, sequences, out, config, skip, max_steps, plots=plots, progress=progress, log=log)
@@ -161,7 +182,9 @@ def main(argv=None) -> int:
     p.add_argument("input", help="CARMEN log, ROS bag, data set folder or sequence .npz")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--method", default="auto", choices=METHODS)
-    p.add_argument("--checkpoint", default=None, help="network checkpoint (methods network and hybrid)")
+    p.add_argument("--checkpoint", default=None,
+                   help="network checkpoint or run folder for the methods network and hybrid (default: "
+                        "'pretrained', the shipped weights)")
     p.add_argument("--csm-config", default=CSM_CONFIG, help="the matcher's config")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a matcher config key")
     p.add_argument("--scan-topic", default=None, help="ROS bags: the LaserScan topic")

@@ -46,10 +46,7 @@ def test_pretrained_without_shipped_weights_says_so(tmp_path, monkeypatch):
 
 def test_shipped_weights_load_safely_and_run():
     """The packaged network: weights only, at most 10 MB, and it runs on a 180-beam and a 360-deg scan."""
-    try:
-        path = checkpoint.pretrained_path()
-    except CheckpointError:
-        pytest.skip("no shipped weights in this checkout yet (gridodom/weights/gridnet-universal.pt)")
+    path = checkpoint.pretrained_path()  # part of the package: its absence is a failure
     assert path.stat().st_size <= 10 * 2**20
     ckpt = load_checkpoint(PRETRAINED)  # torch.load(weights_only=True) inside
     assert "train" not in ckpt and ckpt["encoder"]["name"] == "grid"

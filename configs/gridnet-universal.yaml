@@ -1,0 +1,35 @@
+# The shipped network (gridodom/weights/gridnet-universal.pt, loaded by `--checkpoint pretrained` and
+# Odometer.from_pretrained()): gridnet for real robots' 10 Hz streams with any 2D scanner. Trained on the
+# simulator with three kinds of scanner (RPLidar-like 360 deg, SICK 180 deg, and a random scanner per
+# trajectory: 180-360 deg, 180-2000 beams, 5-80 m, in apartments, offices and corridor-loop buildings)
+# and on CSM labels of the first 60 % of freiburg-079 made from its scans alone (gridodom.label: no
+# reference pose of a real log is read). It never saw intel or aces, nor the last 30 % of freiburg-079,
+# so its figures there are held out. Keyframe logs (steps of ~1 m / 20-80 deg) are outside its envelope:
+# there the hybrid sends the pairs whose small window fails or scores poorly to the wide matcher.
+# Data (each in seconds to a few minutes):
+#   python -m data_tools.simulate --config configs/sim.yaml --out data/sim-default
+#   python -m data_tools.simulate --config configs/sim.yaml --out data/sim-sick --set sensor.profile=sick-lms200 \
+#       --set sensor.rate_hz=10 --set sensor.angular_step_deg=0.5
+#   python -m data_tools.simulate --config configs/sim-universal.yaml --out data/sim-universal
+#   python -m data_tools.carmen ../shared/data/carmen/freiburg-079-corrected.log.gz --out data/carmen/freiburg-079-cut \
+#       --name freiburg-079 --cut 0.6,0.1,0.3
+#   python -m gridodom.label data/carmen/freiburg-079-cut --out data/labels/freiburg-079-cut --split train,val
+# then: python -m gridodom.train --config configs/gridnet-universal.yaml
+#       python -m gridodom.export --checkpoint runs/gridnet-universal --release gridodom/weights/gridnet-universal.pt
+grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
+data:
+  root: data/sim-universal  # random scanners; its val split (worlds of their own) validates
+  build_default: false
+  max_gap_frames: 3  # 10 Hz steps: the envelope where the network is accurate ...
+  max_dist_m: 0.5
+  max_angle_deg: 10.0
+  weight: 1.0
+  mix:
+    - {root: data/sim-universal, weight: 0.5, max_gap_frames: 10, max_dist_m: 1.0, max_angle_deg: 30.0}  # ... and wider
+    - {root: data/sim-sick, weight: 1.0}  # SICK 180 deg, 0.5 deg, 10 Hz
+    - {root: data/sim-default, weight: 1.0}  # RPLidar-like 360 deg
+    - {root: data/labels/freiburg-079-cut, weight: 1.0, splits: [train]}  # CSM labels of freiburg-079's first 60 %
+train:
+  name: gridnet-universal
+  epochs: 6
+  pairs_per_epoch: 25000  # 150,000 pairs: ~20 min on 2 idle cores without AMX (fp32, ~130 pairs/s)
