@@ -106,6 +106,12 @@ methods:
     args: {precision: auto, name: gridnet-universal}
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+  - name: gridnet-universal-10pass
+    description: "the shipped network run 10 passes, each on scan 2 re-drawn through the estimate so far (what gridodom.odometry runs on keyframe logs; 10 chosen on intel: 97.4 / 61.8 / 29.6 / 24.0 / 23.4 % failed at 1 / 2 / 5 / 10 / 20)"
+    factory: network
+    args: {precision: auto, name: gridnet-universal-10pass, passes: 10}
+    checkpoint: pretrained
+    benchmarks: [intel, aces]
   - name: hybrid-universal
     description: "the hybrid with the shipped network as its proposal"
     factory: hybrid
@@ -113,10 +119,11 @@ methods:
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: hybrid-universal-wide
-    description: "the hybrid with the shipped network on keyframe logs: pairs whose small window fails, stays on its border or scores poorly go to csm-bnb-wide's coarse-to-fine matcher instead of the 10 Hz window"
+    description: "the hybrid with the shipped network (10 passes) on keyframe logs: pairs whose small window fails, stays on its border or scores poorly go to csm-bnb-wide's coarse-to-fine matcher instead of the 10 Hz window"
     factory: hybrid
     args:
       name: hybrid-universal-wide
+      passes: 10
       fallback_coarse: [matcher.linear_window_m=2.0, matcher.angular_window_deg=45.0, matcher.resolution_m=0.1, matcher.angular_step_deg=1.0, matcher.sigma_m=0.3, matcher.covariance_beta=0.3, matcher.refine=false, matcher.covariance_search=neighbourhood]
       fallback_fine: [matcher.linear_window_m=0.2, matcher.angular_window_deg=5.0, matcher.resolution_m=0.03, matcher.sigma_m=0.1, matcher.covariance_beta=0.3]
     checkpoint: pretrained

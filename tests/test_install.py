@@ -31,3 +31,10 @@ def test_the_wheel_ships_every_yaml_in_configs():
     files = [p.relative_to(REPO / "configs").as_posix() for p in (REPO / "configs").rglob("*.yaml")]
     assert files and all(any(fnmatch(f, pat) for pat in patterns) for f in files), files
     assert sorted(p.relative_to(PACKAGED_CONFIGS).as_posix() for p in PACKAGED_CONFIGS.rglob("*.yaml")) == sorted(files)
+
+
+def test_the_wheel_ships_the_network_weights():
+    patterns = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"][
+        "gridodom.weights"]
+    weights = sorted((REPO / "gridodom" / "weights").glob("*.pt"))
+    assert weights and all(any(fnmatch(p.name, pat) for pat in patterns) for p in weights)
