@@ -67,7 +67,7 @@ from gridodom.evaluate import evaluate_checkpoint
 from gridodom.evaluation import evaluate
 from gridodom.grid import GridSpec
 from gridodom.interrupt import graceful_stop
-from gridodom.io import Dataset, atomic_write_bytes, atomic_write_text, load_dataset
+from gridodom.io import SPLITS, Dataset, atomic_write_bytes, atomic_write_text, load_dataset
 from gridodom.metrics import CHI2_3DOF_95, nees
 from gridodom.models import (
     count_parameters,
@@ -574,6 +574,9 @@ def _source_pairs(data: DataConfig, k: int, src: DataSource) -> PairSet:
         raise ConfigError(f"{where}.root: empty")
     if not src.weight >= 0 or not math.isfinite(src.weight):
         raise ConfigError(f"{where}.weight must be finite and >= 0, got {src.weight}")
+    bad = [x for x in src.splits if x not in SPLITS]
+    if bad or not src.splits:
+        raise ConfigError(f"{where}.splits: {src.splits}; each one of {list(SPLITS)}")
     ds = load_dataset(src.root)
     seqs = [s for split in src.splits for s in ds.sequences(split)]
     if not seqs:

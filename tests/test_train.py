@@ -12,6 +12,7 @@ import pytest
 import torch
 import yaml
 
+from gridodom import errors
 from gridodom.checkpoint import load_checkpoint, save_checkpoint
 from gridodom.config import load_config
 from gridodom.errors import CheckpointError, ConfigError, DataFormatError
@@ -231,3 +232,13 @@ def test_clip_groups_split_off_the_detached_uncertainty_head():
     assert len(clip_groups(shared, torch.zeros(2, 2, 32, 32))) == 2  # the unc head is still apart
     plain = get_model("gridnet", input_shape=(2, 32, 32), channels=[4, 8], head_hidden=[8], uncertainty="none")
     assert len(clip_groups(plain, torch.zeros(2, 2, 32, 32))) == 1
+
+
+def test_mix_trains_on_a_second_data_set_and_names_a_bad_one(tiny_data, tmp_path):
+    mix = f"data.mix=[{{root: {tiny_data}, weight: 2.0, max_gap_frames: 1}}]"
+    res = train(tiny_cfg(tiny_data, tmp_path, mix, "train.epochs=1", "train.eval_test=false"))
+    assert res.best.is_file()
+    with pytest.raises(errors.GridodomError, match=r"data\.mix\[0\]"):
+        train(tiny_cfg(tiny_data, tmp_path, "data.mix=[{root: '', weight: 1.0}]", "train.epochs=1"))
+    with pytest.raises(errors.GridodomError, match=r"data\.mix\[0\].*splits"):
+        train(tiny_cfg(tiny_data, tmp_path, f"data.mix=[{{root: {tiny_data}, splits: [nosuch]}}]", "train.epochs=1"))
