@@ -107,7 +107,7 @@ methods:
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: gridnet-universal-10pass
-    description: "the shipped network run 10 passes, each on scan 2 re-drawn through the estimate so far (what gridodom.odometry runs on keyframe logs; 10 chosen on intel: 97.4 / 61.8 / 29.6 / 24.0 / 23.4 % failed at 1 / 2 / 5 / 10 / 20)"
+    description: "the shipped network run 10 passes, each on scan 2 re-drawn through the estimate so far (what gridodom.odometry runs on keyframe logs; 10 chosen on intel with the first training stage: 97.4 / 61.8 / 29.6 / 24.0 / 23.4 % failed at 1 / 2 / 5 / 10 / 20)"
     factory: network
     args: {precision: auto, name: gridnet-universal-10pass, passes: 10}
     checkpoint: pretrained

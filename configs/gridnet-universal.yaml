@@ -14,8 +14,10 @@
 #   python -m data_tools.carmen ../shared/data/carmen/freiburg-079-corrected.log.gz --out data/carmen/freiburg-079-cut \
 #       --name freiburg-079 --cut 0.6,0.1,0.3
 #   python -m gridodom.label data/carmen/freiburg-079-cut --out data/labels/freiburg-079-cut --split train,val
-# then: python -m gridodom.train --config configs/gridnet-universal.yaml
-#       python -m gridodom.export --checkpoint runs/gridnet-universal --release gridodom/weights/gridnet-universal.pt
+# then (24.7 + 18.4 min on 2 cores in fp32; the second stage trains 100,000 more pairs at a lower learning rate):
+#   python -m gridodom.train --config configs/gridnet-universal.yaml
+#   python -m gridodom.train --config configs/gridnet-universal-more.yaml
+#   python -m gridodom.export --checkpoint runs/gridnet-universal-more --release gridodom/weights/gridnet-universal.pt --passes 1
 grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
 data:
   root: data/sim-universal  # random scanners; its val split (worlds of their own) validates
