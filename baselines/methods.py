@@ -13,7 +13,7 @@ from collections.abc import Callable
 
 import baselines.scan1d  # noqa: F401  (registers the scan1d models and the bins1d encoder)
 from baselines.csm.config import CSMConfig
-from baselines.csm.odometry import CoarseToFineCSM, CSMOdometry
+from baselines.csm.odometry import CoarseToFineCSM, CSMOdometry, SigmaSelectingCSM
 from baselines.fusion import FusedOdometry, OdometryNoise
 from baselines.hybrid import hybrid_from_checkpoint
 from baselines.peers.icp import KissICPConfig, KissICPOdometry, SmallGICPConfig, SmallGICPOdometry
@@ -71,6 +71,11 @@ def csm_coarse_to_fine(config: str = "configs/csm.yaml", coarse_overrides=(), fi
                            name=name or "csm-coarse-to-fine")
 
 
+def csm_sigma_auto(config: str = "configs/csm.yaml", overrides=(), candidates=(0.015, 0.03, 0.05), name: str = ""):
+    """``SigmaSelectingCSM``: the matcher of ``config`` with its likelihood sigma chosen per sequence."""
+    return SigmaSelectingCSM(_config(config, overrides).matcher, tuple(candidates), name=name)
+
+
 # name in a method row's ``factory:`` -> the callable that builds it (``**args`` -> PairEstimator)
 FACTORIES: dict[str, Callable[..., object]] = {
     "network": estimator_from_checkpoint,  # a trained network (gridnet, seed001, scan1d) from its checkpoint
@@ -78,6 +83,7 @@ FACTORIES: dict[str, Callable[..., object]] = {
     "csm": csm,
     "csm_fused": csm_fused,
     "csm_coarse_to_fine": csm_coarse_to_fine,
+    "csm_sigma_auto": csm_sigma_auto,  # the likelihood sigma chosen per sequence by triplet agreement
     "karto": karto,
     "small_gicp": small_gicp,
     "kiss_icp": kiss_icp,

@@ -285,3 +285,21 @@ def test_constant_velocity_prior_is_the_previous_pairs_estimate(seq):
     assert est.prior(seq, 2, 4) is None and est.prior(seq, 3, 4) is None  # another gap, not the next pair
     truth = se2.relative(seq.poses[:2], seq.poses[1:3])
     assert out.ok.all() and np.abs(se2.relative(truth, out.poses)[:, :2]).max() < 0.03
+
+
+def test_sigma_selection_picks_a_candidate_and_then_is_that_matcher():
+    from baselines.csm.odometry import SigmaSelectingCSM
+
+    seq = make_sequence(n=8, beams=180, seed=3, noise_m=0.01)
+    cfg = MatcherConfig(resolution_m=0.03)
+    est = SigmaSelectingCSM(cfg, candidates=(0.02, 0.06), triplets=4)
+    out = est.estimate(seq, np.arange(7), np.arange(1, 8))
+    sigma, scores = est.choices[seq.name]
+    assert sigma in (0.02, 0.06) and set(scores) == {0.02, 0.06} and scores[sigma] == min(scores.values())
+    plain = CSMOdometry(dataclasses.replace(cfg, sigma_m=sigma)).estimate(seq, np.arange(7), np.arange(1, 8))
+    np.testing.assert_array_equal(out.poses, plain.poses)
+    short = make_sequence(n=2, beams=180, seed=3, name="short")
+    est.estimate(short, np.array([0]), np.array([1]))
+    assert est.choices["short"][0] == cfg.sigma_m  # too short for a triplet: the configured sigma
+    with pytest.raises(ValueError, match="candidates"):
+        SigmaSelectingCSM(cfg, candidates=(0.0,))

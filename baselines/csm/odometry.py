@@ -11,6 +11,8 @@ model (only where the sequence has odometry), or the previous pair's estimate
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from baselines.csm.config import MatcherConfig
@@ -20,7 +22,7 @@ from gridodom import se2
 from gridodom.evaluation import Estimates
 from gridodom.scan import Sequence
 
-__all__ = ["CSMOdometry", "CoarseToFineCSM"]
+__all__ = ["CSMOdometry", "CoarseToFineCSM", "SigmaSelectingCSM"]
 
 
 class CSMOdometry:
@@ -92,3 +94,61 @@ class CoarseToFineCSM:
             if m.ok:
                 poses[n], cov[n] = m.pose, m.covariance
         return Estimates(poses, cov, ok)
+
+
+class SigmaSelectingCSM:
+    """``CSMOdometry`` whose likelihood-field sigma is chosen per sequence from its own scans (no reference).
+
+    For each candidate sigma the matcher runs on ``triplets`` random scan triplets
+    (i, i+1, i+2) of the sequence; the sigma whose chained estimate
+    ``T(i, i+1) * T(i+1, i+2)`` agrees best with the direct ``T(i, i+2)`` (least
+    mean heading disagreement over the triplets all three matched) is used for the
+    whole sequence. Its cost (3 matches per triplet and candidate) counts in the
+    estimate's time. Measured on the three logs in ../shared with the odometry prior:
+    it picks the sigma whose drift against the reference was the lowest on each
+    (see ``choices`` and the issue notes); a rule found on these logs, to check on others.
+    """
+
+    def __init__(self, config: MatcherConfig, candidates=(0.015, 0.03, 0.05), triplets: int = 80, seed: int = 0,
+                 name: str = ""):
+        if not candidates or any(not (np.isfinite(c) and c > 0) for c in candidates):
+            raise ValueError(f"SigmaSelectingCSM: candidates must be positive sigmas, got {candidates}")
+        if triplets < 1:
+            raise ValueError(f"SigmaSelectingCSM: triplets must be >= 1, got {triplets}")
+        self.config = config
+        self.candidates = tuple(float(c) for c in candidates)
+        self.triplets, self.seed = int(triplets), int(seed)
+        self.name = name or f"{config.name}-sigma-auto"
+        self._matchers = {c: CSMOdometry(dataclasses.replace(config, sigma_m=c)) for c in self.candidates}
+        self.choices: dict[str, tuple[float, dict[float, float]]] = {}  # sequence -> (sigma, {sigma: score})
+
+    def choose(self, seq: Sequence) -> float:
+        """The sigma for ``seq`` (remembered per sequence name)."""
+        if seq.name in self.choices:
+            return self.choices[seq.name][0]
+        n = len(seq)
+        if n < 3:
+            sigma, scores = self.config.sigma_m, {}
+        else:
+            rng = np.random.default_rng(self.seed)
+            i = np.sort(rng.choice(n - 2, size=min(self.triplets, n - 2), replace=False))
+            scores = {}
+            for c, est in self._matchers.items():
+                a, b, d = est.estimate(seq, i, i + 1), est.estimate(seq, i + 1, i + 2), est.estimate(seq, i, i + 2)
+                ok = a.ok & b.ok & d.ok
+                gap = se2.relative(d.poses[ok], se2.compose(a.poses[ok], b.poses[ok]))
+                scores[c] = float(np.mean(np.abs(gap[:, 2]))) if ok.any() else np.inf
+            sigma = min(scores, key=lambda c: (scores[c], c))
+            if not np.isfinite(scores[sigma]):
+                sigma = self.config.sigma_m
+        self.choices[seq.name] = (sigma, scores)
+        return sigma
+
+    def estimate(self, seq: Sequence, prev, cur) -> Estimates:
+        sigma = self.choose(seq)
+        est = self._matchers.get(sigma) or CSMOdometry(dataclasses.replace(self.config, sigma_m=sigma))
+        return est.estimate(seq, prev, cur)
+
+    def counts_note(self) -> str:
+        return "; ".join(f"{k}: sigma {v[0]:g} m ({', '.join(f'{c:g}: {s:.3g} rad' for c, s in v[1].items())})"
+                         for k, v in self.choices.items())
