@@ -193,7 +193,9 @@ class HybridOdometry:
                 walks += 1
             self.walks += walks
             self.walked_pairs += walks > 0
-            if self.escalate and (border or self._poor(m.score) if m.ok else self.fallback is not None):
+            # escalate: a best on the border or a poor score; with a fallback also a failed small window
+            escalate = (border or self._poor(m.score)) if m.ok else self.fallback is not None
+            if self.escalate and escalate:
                 self.escalations += 1
                 self.score_escalations += m.ok and not border
                 if self.fallback is not None:

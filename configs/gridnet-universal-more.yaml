@@ -20,6 +20,6 @@ train:
   name: gridnet-universal-more
   init_from: runs/gridnet-universal  # its best.pt: weights and target scaling
   epochs: 4
-  pairs_per_epoch: 25000  # 100,000 more pairs: ~15 min on 2 idle cores without AMX
+  pairs_per_epoch: 25000  # 100,000 more pairs (its training time: results/universal-network)
   lr: 0.0003
   warmup_steps: 100

@@ -9,7 +9,7 @@
 #       --set sensor.rate_hz=10 --set sensor.angular_step_deg=0.5
 #   python -m gridodom.label data/carmen/intel --out data/labels/intel --to-split train
 #   python -m gridodom.label data/carmen/freiburg-079-cut --out data/labels/freiburg-079-cut --split train,val
-# then: python -m gridodom.train --config configs/gridnet-universal-noaces.yaml   (22.7 min here, fp32)
+# then: python -m gridodom.train --config configs/gridnet-universal-noaces.yaml
 grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
 data:
   root: data/sim-sick  # SICK 180 deg at 10 Hz in the simulator's worlds; its val split validates
@@ -27,4 +27,4 @@ data:
 train:
   name: gridnet-universal-noaces
   epochs: 5
-  pairs_per_epoch: 24000  # 5 x 24,000 pairs: ~15 min on 2 cores without AMX (fp32, ~130 pairs/s)
+  pairs_per_epoch: 24000  # 120,000 pairs

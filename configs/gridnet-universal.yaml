@@ -14,7 +14,7 @@
 #   python -m data_tools.carmen ../shared/data/carmen/freiburg-079-corrected.log.gz --out data/carmen/freiburg-079-cut \
 #       --name freiburg-079 --cut 0.6,0.1,0.3
 #   python -m gridodom.label data/carmen/freiburg-079-cut --out data/labels/freiburg-079-cut --split train,val
-# then (24.7 + 18.4 min on 2 cores in fp32; the second stage trains 100,000 more pairs at a lower learning rate):
+# then (the second stage trains 100,000 more pairs at a lower learning rate; times in results/universal-network):
 #   python -m gridodom.train --config configs/gridnet-universal.yaml
 #   python -m gridodom.train --config configs/gridnet-universal-more.yaml
 #   python -m gridodom.export --checkpoint runs/gridnet-universal-more --release gridodom/weights/gridnet-universal.pt --passes 1
@@ -34,4 +34,4 @@ data:
 train:
   name: gridnet-universal
   epochs: 6
-  pairs_per_epoch: 25000  # 150,000 pairs: ~20 min on 2 idle cores without AMX (fp32, ~130 pairs/s)
+  pairs_per_epoch: 25000  # 150,000 pairs

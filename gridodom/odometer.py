@@ -48,7 +48,7 @@ def bf16_supported(device: str = "cpu") -> bool:
     if str(device).startswith("cuda"):
         return torch.cuda.is_available() and torch.cuda.is_bf16_supported()
     flags = _cpu_flags()
-    if flags is not None:  # oneDNN also "supports" bf16 on plain AVX-512, emulated: 1.7x slower than fp32 (measured)
+    if flags is not None:  # oneDNN also "supports" bf16 on plain AVX-512, emulated there: slower than fp32
         return bool(flags & {"amx_bf16", "avx512_bf16"})
     try:
         return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
@@ -223,10 +223,10 @@ class NetworkEstimator:
         Pass k sees scan 1's points mapped by the estimate ``T`` into scan 0's
         frame, i.e. scan 1 as seen from the frame ``T_true * inv(T)``; its
         answer ``R`` makes the new estimate ``R * T``, with ``R``'s covariance
-        carried through the composition's Jacobian. A network trained on a
-        wide envelope brings a keyframe pair near zero motion, where it is
-        most accurate, and a bias proportional to the motion shrinks with
-        every pass.
+        carried through the composition's Jacobian. Each pass moves the pair
+        towards zero motion, where the network is most accurate, so a step
+        larger than its training envelope is covered in several moves and a
+        bias proportional to the motion shrinks with every pass.
         """
         poses, covs = self._network_pass(r0, a0, r1, a1)
         for _ in range(self.passes - 1):
@@ -255,8 +255,8 @@ class NetworkEstimator:
         if self.symmetric:
             back, cback = self._refined(r1, a1, r0, a0)
             inv = se2.inverse(back)
-            ad = np.stack([_adjoint_inverse_jacobian(b) for b in back]) if len(back) else np.zeros((0, 3, 3))
-            cinv = ad @ cback @ np.swapaxes(ad, 1, 2)
+            j = _inverse_jacobian(back)
+            cinv = j @ cback @ np.swapaxes(j, 1, 2)
             d = se2.relative(poses, inv)  # half-way between the two along their difference
             poses = se2.compose(poses, 0.5 * d)
             covs = 0.5 * (covs + cinv)
@@ -274,11 +274,10 @@ LOST_STEP_COV = (0.05**2, 0.05**2, float(np.radians(5.0)) ** 2)  # variances of 
 
 def transform_scans(ranges, angles, poses) -> tuple[np.ndarray, np.ndarray]:
     """Scans (M, B) with their points mapped by ``poses`` (M, 3), back in polar form (NaN stays NaN)."""
-    r, a, p = (np.asarray(v, np.float64) for v in (ranges, angles, poses))
-    c, s = np.cos(p[:, 2:3]), np.sin(p[:, 2:3])
-    x, y = r * np.cos(a), r * np.sin(a)
-    xt, yt = c * x - s * y + p[:, 0:1], s * x + c * y + p[:, 1:2]
-    return np.hypot(xt, yt).astype(np.float32), np.arctan2(yt, xt).astype(np.float32)
+    r, a = np.asarray(ranges, np.float64), np.asarray(angles, np.float64)
+    pts = se2.transform_points(np.asarray(poses, np.float64), np.stack([r * np.cos(a), r * np.sin(a)], axis=-1))
+    return (np.hypot(pts[..., 0], pts[..., 1]).astype(np.float32),
+            np.arctan2(pts[..., 1], pts[..., 0]).astype(np.float32))
 
 
 def _compose_left_jacobian(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -291,11 +290,15 @@ def _compose_left_jacobian(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return j
 
 
-def _adjoint_inverse_jacobian(pose: np.ndarray) -> np.ndarray:
-    """d inverse(pose) / d pose in plain (x, y, theta) coordinates."""
-    x, y, th = pose
+def _inverse_jacobian(poses: np.ndarray) -> np.ndarray:
+    """d inverse(pose) / d pose for (M, 3) poses: (M, 3, 3), in plain (x, y, theta) coordinates."""
+    x, y, th = np.asarray(poses, np.float64).reshape(-1, 3).T
     c, s = np.cos(th), np.sin(th)
-    return np.array([[-c, -s, s * x - c * y], [s, -c, c * x + s * y], [0.0, 0.0, -1.0]])
+    j = np.zeros((len(th), 3, 3))
+    j[:, 0, 0], j[:, 0, 1], j[:, 0, 2] = -c, -s, s * x - c * y
+    j[:, 1, 0], j[:, 1, 1], j[:, 1, 2] = s, -c, c * x + s * y
+    j[:, 2, 2] = -1.0
+    return j
 
 
 def _adjoint(pose: np.ndarray) -> np.ndarray:

@@ -63,10 +63,8 @@ WIDE_COARSE = ["matcher.linear_window_m=2.0", "matcher.angular_window_deg=45.0",
                "matcher.refine=false", "matcher.covariance_search=neighbourhood"]
 WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "matcher.resolution_m=0.03",
              "matcher.sigma_m=0.1", "matcher.covariance_beta=0.3"]
-# keyframe logs: the network's passes (each re-draws scan 2 through the estimate so far); the shipped 10 Hz
-# network reaches steps of ~1 m / 20-80 deg that way: its first training stage failed 97.4 / 61.8 / 29.6 / 24.0 /
-# 23.4 % of intel's steps at 1 / 2 / 5 / 10 / 20 passes (chosen there; aces, held out: 96.8 -> 38.3 % at 10;
-# the shipped weights: 20.2 / 34.4 % at 10, results/universal-network)
+# keyframe logs: the network's passes (each re-draws scan 2 through the estimate so far), by which the shipped
+# 10 Hz network reaches steps of ~1 m / 20-80 deg; chosen on intel over 1-20 passes (results/universal-network)
 KEYFRAME_PASSES = 10
 # fusion weighs the matcher's covariance: beta 0.3 keeps it informative on keyframe logs (at 0.1 it fills the window)
 FUSED_OVERRIDES = [*CSM_OVERRIDES["csm-odom"], "matcher.covariance_beta=0.3"]

@@ -177,7 +177,7 @@ def test_refinement_passes_shrink_a_proportional_bias(ckpt, monkeypatch):
 
 
 def test_compose_jacobians_match_finite_differences():
-    from gridodom.odometer import _adjoint_inverse_jacobian, _compose_left_jacobian
+    from gridodom.odometer import _compose_left_jacobian, _inverse_jacobian
     a, b = np.array([[0.3, -0.2, 0.7]]), np.array([[1.1, 0.4, -0.3]])
     eps = 1e-6
     num = np.zeros((3, 3))
@@ -188,7 +188,7 @@ def test_compose_jacobians_match_finite_differences():
         num[:, i] = (se2.compose(a[0] + d, b[0]) - se2.compose(a[0] - d, b[0])) / (2 * eps)
         num_inv[:, i] = (se2.inverse(a[0] + d) - se2.inverse(a[0] - d)) / (2 * eps)
     np.testing.assert_allclose(_compose_left_jacobian(a, b)[0], num, atol=1e-6)
-    np.testing.assert_allclose(_adjoint_inverse_jacobian(a[0]), num_inv, atol=1e-6)
+    np.testing.assert_allclose(_inverse_jacobian(a)[0], num_inv, atol=1e-6)
 
 
 def test_passes_must_be_positive(ckpt):

@@ -104,9 +104,8 @@ class SigmaSelectingCSM:
     ``T(i, i+1) * T(i+1, i+2)`` agrees best with the direct ``T(i, i+2)`` (least
     mean heading disagreement over the triplets all three matched) is used for the
     whole sequence. Its cost (3 matches per triplet and candidate) counts in the
-    estimate's time. Measured on the three logs in ../shared with the odometry prior:
-    it picks the sigma whose drift against the reference was the lowest on each
-    (see ``choices`` and the issue notes); a rule found on these logs, to check on others.
+    estimate's time. ``choices`` records each sequence's scores. The criterion was
+    chosen on the three logs in ../shared (results/sigma-auto): check it on others.
     """
 
     def __init__(self, config: MatcherConfig, candidates=(0.015, 0.03, 0.05), triplets: int = 80, seed: int = 0,
