@@ -125,7 +125,7 @@ methods:
       name: hybrid-universal-wide
       passes: 10
       fallback_coarse: [matcher.linear_window_m=2.0, matcher.angular_window_deg=45.0, matcher.resolution_m=0.1, matcher.angular_step_deg=1.0, matcher.sigma_m=0.3, matcher.covariance_beta=0.3, matcher.refine=false, matcher.covariance_search=neighbourhood]
-      fallback_fine: [matcher.linear_window_m=0.2, matcher.angular_window_deg=5.0, matcher.resolution_m=0.03, matcher.sigma_m=0.1, matcher.covariance_beta=0.3]
+      fallback_fine: [matcher.linear_window_m=0.2, matcher.angular_window_deg=5.0, matcher.resolution_m=0.05, matcher.sigma_m=0.1, matcher.covariance_beta=0.3]
     checkpoint: pretrained
     benchmarks: [intel, aces]
   - name: csm-bnb
@@ -140,12 +140,12 @@ methods:
     benchmarks: [sim]
     max_steps: 100
   - name: csm-bnb-wide
-    description: "the CSM for keyframe logs without odometry, coarse to fine: +-2 m / +-45 deg at 0.1 m and 1 deg on a field blurred by 0.3 m (pose-only branch and bound, the covariance from the optimum's basin), centring +-0.2 m / +-5 deg at 0.03 m on a 0.1 m field; covariance_beta 0.3; chosen on intel (aces was looked at too: its failures are corridors, where the sharp 0.015 m field slides)"
+    description: "the CSM for keyframe logs without odometry, coarse to fine: +-2 m / +-45 deg at 0.1 m and 1 deg on a field blurred by 0.3 m (pose-only branch and bound, the covariance from the optimum's basin), centring +-0.2 m / +-5 deg at 0.05 m on a 0.1 m field; covariance_beta 0.3; chosen on intel (aces was looked at too: its failures are corridors, where the sharp 0.015 m field slides); the fine lattice of 0.05 m (was 0.03) chosen on intel (10.4 against 14.6 ms per pair, 2.09 against 1.98 % failed) and checked on aces, held out (13.6 against 21.3 ms, 1.59 against 1.82 % failed)"
     factory: csm_coarse_to_fine
     args:
       config: configs/csm.yaml
       coarse_overrides: [matcher.linear_window_m=2.0, matcher.angular_window_deg=45.0, matcher.resolution_m=0.1, matcher.angular_step_deg=1.0, matcher.sigma_m=0.3, matcher.covariance_beta=0.3, matcher.refine=false, matcher.covariance_search=neighbourhood]
-      fine_overrides: [matcher.linear_window_m=0.2, matcher.angular_window_deg=5.0, matcher.resolution_m=0.03, matcher.sigma_m=0.1, matcher.covariance_beta=0.3]
+      fine_overrides: [matcher.linear_window_m=0.2, matcher.angular_window_deg=5.0, matcher.resolution_m=0.05, matcher.sigma_m=0.1, matcher.covariance_beta=0.3]
       name: csm-bnb-wide
     benchmarks: [intel, aces]
   - name: csm-bnb-odom
@@ -177,7 +177,7 @@ methods:
     description: "the Karto peer at its best with odometry: +-0.5 m / +-20 deg centred on the odometry increment, 0.02 m, smear_deviation 0.15 m, distance penalty on (the lowest mean failure rate over intel and aces of smear 0.03-0.2, 0.01 / 0.02 m, penalty on / off)"
     factory: karto
     args: {config: configs/csm.yaml, overrides: [karto.use_odometry_prior=true, karto.search_size_m=1.0, karto.coarse_angle_offset_deg=20.0, karto.resolution_m=0.02, karto.smear_deviation_m=0.15, karto.penalize=true], name: karto-odom}
-    benchmarks: [intel, aces]
+    benchmarks: [freiburg-079, intel, aces]
   - name: csm-bnb-odom-fused
     description: "csm-bnb-odom (covariance_beta 0.3, whose covariance stays informative on keyframe logs) fused with the wheel-odometry increment by their covariances (baselines.fusion, default OdometryNoise)"
     factory: csm_fused
@@ -187,27 +187,27 @@ methods:
     description: "small_gicp 1.0 point-to-point ICP from the odometry increment, 0.1 m downsampling, 0.25 m correspondences, 1 thread (the best of 22 settings on intel; GICP on points stacked at z = -0.5/0/0.5 m did worse there)"
     factory: small_gicp
     args: {name: small-gicp-icp-odom, registration_type: ICP, downsampling_resolution_m: 0.1, max_correspondence_distance_m: 0.25, use_odometry_prior: true}
-    benchmarks: [freiburg-079, intel, aces]
+    benchmarks: [freiburg-079, freiburg-079-last30, intel, aces]
   - name: small-gicp-gicp-odom
     description: "small_gicp 1.0 GICP on the scan stacked at z = -0.5/0/0.5 m, from the odometry increment, 0.05 m downsampling, 0.5 m correspondences, 1 thread (the best GICP setting on intel)"
     factory: small_gicp
     args: {name: small-gicp-gicp-odom, registration_type: GICP, downsampling_resolution_m: 0.05, max_correspondence_distance_m: 0.5, use_odometry_prior: true}
-    benchmarks: [freiburg-079, intel, aces]
+    benchmarks: [freiburg-079, freiburg-079-last30, intel, aces]
   - name: small-gicp-icp
     description: "small_gicp point-to-point ICP as small-gicp-icp-odom but started from zero motion (no wheel odometry)"
     factory: small_gicp
     args: {name: small-gicp-icp, registration_type: ICP, downsampling_resolution_m: 0.1, max_correspondence_distance_m: 0.25}
-    benchmarks: [freiburg-079, intel, aces]
+    benchmarks: [freiburg-079, freiburg-079-last30, intel, aces]
   - name: kiss-icp
     description: "KISS-ICP 1.3 (scan to local map, points at z = 0) with its own constant-velocity prediction, 0.25 m voxels, 1 thread"
     factory: kiss_icp
     args: {name: kiss-icp, voxel_size_m: 0.25}
-    benchmarks: [freiburg-079, intel, aces]
+    benchmarks: [freiburg-079, freiburg-079-last30, intel, aces]
   - name: kiss-icp-odom
     description: "KISS-ICP 1.3 as kiss-icp with the odometry increment as its prediction (0.25 m voxels: the best of 0.1-1.0 m on intel)"
     factory: kiss_icp
     args: {name: kiss-icp-odom, voxel_size_m: 0.25, use_odometry_prior: true}
-    benchmarks: [freiburg-079, intel, aces]
+    benchmarks: [freiburg-079, freiburg-079-last30, intel, aces]
   - name: zero-motion
     factory: zero_motion
   - name: raw-odometry

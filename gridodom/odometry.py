@@ -61,7 +61,7 @@ CSM_OVERRIDES["csm-odom-prior"] = [*CSM_OVERRIDES["csm-odom"], "matcher.score_pr
 WIDE_COARSE = ["matcher.linear_window_m=2.0", "matcher.angular_window_deg=45.0", "matcher.resolution_m=0.1",
                "matcher.angular_step_deg=1.0", "matcher.sigma_m=0.3", "matcher.covariance_beta=0.3",
                "matcher.refine=false", "matcher.covariance_search=neighbourhood"]
-WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "matcher.resolution_m=0.03",
+WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "matcher.resolution_m=0.05",
              "matcher.sigma_m=0.1", "matcher.covariance_beta=0.3"]
 # keyframe logs: the network's passes (each re-draws scan 2 through the estimate so far), by which the shipped
 # 10 Hz network reaches steps of ~1 m / 20-80 deg; chosen on intel over 1-20 passes (results/universal-network)
