@@ -284,6 +284,87 @@ methods:
   - freiburg-079-last30
   description: the hybrid with the fine-tuned gridnet as its proposal
   max_steps: null
+- name: gridnet-universal
+  factory: network
+  args:
+    precision: auto
+    name: gridnet-universal
+  checkpoint: pretrained
+  train: []
+  benchmarks:
+  - sim
+  - freiburg-079-last30
+  - intel
+  - aces
+  - hard-corridor
+  - hard-fastturn
+  - hard-people
+  - hard-fov180
+  description: 'the shipped network (checkpoint pretrained, configs/gridnet-universal.yaml):
+    simulated RPLidar, SICK and random scanners in apartments, offices and corridor-loop
+    buildings, plus CSM labels of freiburg-079''s first 60 %; it never saw intel,
+    aces or freiburg-079''s last 30 %, so every real row here is held out'
+  max_steps: null
+- name: gridnet-universal-10pass
+  factory: network
+  args:
+    precision: auto
+    name: gridnet-universal-10pass
+    passes: 10
+  checkpoint: pretrained
+  train: []
+  benchmarks:
+  - intel
+  - aces
+  description: 'the shipped network run 10 passes, each on scan 2 re-drawn through
+    the estimate so far (what gridodom.odometry runs on keyframe logs; 10 chosen on
+    intel with the first training stage: 97.4 / 61.8 / 29.6 / 24.0 / 23.4 % failed
+    at 1 / 2 / 5 / 10 / 20)'
+  max_steps: null
+- name: hybrid-universal
+  factory: hybrid
+  args:
+    name: hybrid-universal
+  checkpoint: pretrained
+  train: []
+  benchmarks:
+  - sim
+  - freiburg-079-last30
+  - hard-corridor
+  - hard-fastturn
+  - hard-people
+  - hard-fov180
+  description: the hybrid with the shipped network as its proposal
+  max_steps: null
+- name: hybrid-universal-wide
+  factory: hybrid
+  args:
+    name: hybrid-universal-wide
+    passes: 10
+    fallback_coarse:
+    - matcher.linear_window_m=2.0
+    - matcher.angular_window_deg=45.0
+    - matcher.resolution_m=0.1
+    - matcher.angular_step_deg=1.0
+    - matcher.sigma_m=0.3
+    - matcher.covariance_beta=0.3
+    - matcher.refine=false
+    - matcher.covariance_search=neighbourhood
+    fallback_fine:
+    - matcher.linear_window_m=0.2
+    - matcher.angular_window_deg=5.0
+    - matcher.resolution_m=0.05
+    - matcher.sigma_m=0.1
+    - matcher.covariance_beta=0.3
+  checkpoint: pretrained
+  train: []
+  benchmarks:
+  - intel
+  - aces
+  description: 'the hybrid with the shipped network (10 passes) on keyframe logs:
+    pairs whose small window fails, stays on its border or scores poorly go to csm-bnb-wide''s
+    coarse-to-fine matcher instead of the 10 Hz window'
+  max_steps: null
 - name: csm-bnb
   factory: csm
   args:
@@ -331,7 +412,7 @@ methods:
     fine_overrides:
     - matcher.linear_window_m=0.2
     - matcher.angular_window_deg=5.0
-    - matcher.resolution_m=0.03
+    - matcher.resolution_m=0.05
     - matcher.sigma_m=0.1
     - matcher.covariance_beta=0.3
     name: csm-bnb-wide
@@ -343,8 +424,11 @@ methods:
   description: 'the CSM for keyframe logs without odometry, coarse to fine: +-2 m
     / +-45 deg at 0.1 m and 1 deg on a field blurred by 0.3 m (pose-only branch and
     bound, the covariance from the optimum''s basin), centring +-0.2 m / +-5 deg at
-    0.03 m on a 0.1 m field; covariance_beta 0.3; chosen on intel (aces was looked
-    at too: its failures are corridors, where the sharp 0.015 m field slides)'
+    0.05 m on a 0.1 m field; covariance_beta 0.3; chosen on intel (aces was looked
+    at too: its failures are corridors, where the sharp 0.015 m field slides); the
+    fine lattice of 0.05 m (was 0.03) chosen on intel (10.4 against 14.6 ms per pair,
+    2.09 against 1.98 % failed) and checked on aces, held out (13.6 against 21.3 ms,
+    1.59 against 1.82 % failed)'
   max_steps: null
 - name: csm-bnb-odom
   factory: csm
@@ -388,6 +472,31 @@ methods:
     axis; covariance_beta 0.3): the estimate is the posterior''s optimum and its covariance
     the posterior''s; beta, the flat share and sigma chosen on intel and freiburg-079'
   max_steps: null
+- name: csm-bnb-odom-prior-sigma-auto
+  factory: csm_sigma_auto
+  args:
+    config: configs/csm.yaml
+    overrides:
+    - matcher.use_odometry_prior=true
+    - matcher.linear_window_m=0.5
+    - matcher.angular_window_deg=20.0
+    - matcher.score_prior=odometry
+    - matcher.covariance_beta=0.3
+    - matcher.prior_outlier_weight=0.3
+    name: csm-bnb-odom-prior-sigma-auto
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - freiburg-079
+  - intel
+  - aces
+  description: 'csm-bnb-odom-prior with its likelihood sigma chosen per log from the
+    log''s own scans: of 0.015 / 0.03 / 0.05 m, the one whose chained estimates of
+    80 random scan triplets agree best in heading with the direct ones (baselines.csm.SigmaSelectingCSM;
+    the selection''s matches count in its time). The criterion was picked after looking
+    at these three logs (the mean heading disagreement chose each log''s lowest-drift
+    sigma, the translation ones did not): check it on others'
+  max_steps: null
 - name: karto
   factory: karto
   args:
@@ -421,10 +530,9 @@ methods:
   - intel
   - aces
   description: 'the Karto peer at its best for the keyframe logs: +-1.6 m / +-45 deg
-    at 0.02 m, smear_deviation 0.2 m (Karto''s largest), distance penalty off (of
-    smear 0.05-0.2, +-1.6 / +-2 m, penalty on / off, the lowest mean failure rate
-    over intel and aces; +-2 m found the same at 1.7x the time; at 0.03 m karto-scanmatcher
-    1.0.0 throws index errors)'
+    at 0.02 m, smear_deviation 0.2 m (Karto''s largest), distance penalty off (the
+    lowest mean failure rate over intel and aces of smear 0.05-0.2, +-1.6 / +-2 m,
+    penalty on / off; at 0.03 m karto-scanmatcher 1.0.0 throws index errors)'
   max_steps: null
 - name: karto-odom
   factory: karto
@@ -441,12 +549,13 @@ methods:
   checkpoint: ''
   train: []
   benchmarks:
+  - freiburg-079
   - intel
   - aces
   description: 'the Karto peer at its best with odometry: +-0.5 m / +-20 deg centred
     on the odometry increment, 0.02 m, smear_deviation 0.15 m, distance penalty on
-    (of smear 0.03-0.2, 0.01 / 0.02 m, penalty on / off, the lowest mean failure rate
-    over intel and aces; the top five lie within 0.8-1.0 %)'
+    (the lowest mean failure rate over intel and aces of smear 0.03-0.2, 0.01 / 0.02
+    m, penalty on / off)'
   max_steps: null
 - name: csm-bnb-odom-fused
   factory: csm_fused
@@ -480,6 +589,7 @@ methods:
   train: []
   benchmarks:
   - freiburg-079
+  - freiburg-079-last30
   - intel
   - aces
   description: small_gicp 1.0 point-to-point ICP from the odometry increment, 0.1
@@ -498,6 +608,7 @@ methods:
   train: []
   benchmarks:
   - freiburg-079
+  - freiburg-079-last30
   - intel
   - aces
   description: small_gicp 1.0 GICP on the scan stacked at z = -0.5/0/0.5 m, from the
@@ -515,6 +626,7 @@ methods:
   train: []
   benchmarks:
   - freiburg-079
+  - freiburg-079-last30
   - intel
   - aces
   description: small_gicp point-to-point ICP as small-gicp-icp-odom but started from
@@ -529,6 +641,7 @@ methods:
   train: []
   benchmarks:
   - freiburg-079
+  - freiburg-079-last30
   - intel
   - aces
   description: KISS-ICP 1.3 (scan to local map, points at z = 0) with its own constant-velocity
@@ -544,6 +657,7 @@ methods:
   train: []
   benchmarks:
   - freiburg-079
+  - freiburg-079-last30
   - intel
   - aces
   description: 'KISS-ICP 1.3 as kiss-icp with the odometry increment as its prediction
