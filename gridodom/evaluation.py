@@ -23,6 +23,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from gridodom.errors import DataFormatError, ValidationError
+from gridodom import interrupt
 from gridodom.interrupt import Interrupted
 from gridodom.io import atomic_write_bytes
 from gridodom.metrics import StepResult, sequence_row, summary_row
@@ -105,6 +106,7 @@ def run_sequence(est: PairEstimator, seq: Sequence, skip: int = 1, max_steps: in
         p, c = prev[s : s + batch_size], cur[s : s + batch_size]
         t0, c0 = time.perf_counter(), time.process_time()
         out = _estimate_safely(est, seq, p, c, log)
+        interrupt.check()  # a stop whose raise a numba kernel dropped
         seconds += time.perf_counter() - t0
         cpu += time.process_time() - c0  # of every thread of the process
         poses.append(out.poses)

@@ -13,6 +13,13 @@ Two ways to stop, for two kinds of loop:
 ``Interrupted`` derives from ``KeyboardInterrupt`` so that the ``except
 Exception`` of an evaluation that counts failed steps never swallows it;
 ``gridodom.cli.run_main`` turns it into its message and exit code 128 + signal.
+
+A raise can still be lost: Python runs the handler wherever the main thread
+next executes Python code, and when that is inside a numba kernel's call back
+into Python (``numba.core.serialize._numba_unpickle``, e.g. from the CSM's
+branch and bound) numba drops the exception. So the handler also records the
+signal, and loops that run such kernels call ``check()`` between their steps
+(the evaluation does, after each batch and each sequence).
 """
 
 from __future__ import annotations
@@ -21,9 +28,10 @@ import signal
 import threading
 from contextlib import contextmanager
 
-__all__ = ["Interrupted", "StopRequest", "graceful_stop"]
+__all__ = ["Interrupted", "StopRequest", "check", "graceful_stop"]
 
 SIGNALS = (signal.SIGTERM, signal.SIGINT)
+_ACTIVE: list[StopRequest] = []  # the graceful_stop blocks entered, innermost last
 
 
 class Interrupted(KeyboardInterrupt):
@@ -54,9 +62,11 @@ class StopRequest:
         return bool(self.requested)
 
     def handle(self, signum, frame) -> None:
-        if self.mode == "raise" or self.requested:
+        first = not self.requested
+        if first:
+            self.requested = signum  # kept even if the raise below is lost (see the module's note)
+        if self.mode == "raise" or not first:
             raise Interrupted(signum)
-        self.requested = signum
 
     def raise_if_requested(self, message: str = "") -> None:
         if self.requested:
@@ -75,8 +85,19 @@ def graceful_stop(mode: str = "raise"):
     previous = {s: signal.getsignal(s) for s in SIGNALS}
     for s in SIGNALS:
         signal.signal(s, stop.handle)
+    _ACTIVE.append(stop)
     try:
         yield stop
     finally:
+        _ACTIVE.remove(stop)
         for s, h in previous.items():
             signal.signal(s, h)
+
+
+def check(message: str = "") -> None:
+    """Raise ``Interrupted`` if a ``graceful_stop("raise")`` block has seen a signal whose raise was lost.
+
+    (A ``"flag"`` block's request is left to its own loop, which stops at a whole step.)"""
+    for stop in _ACTIVE:
+        if stop.mode == "raise":
+            stop.raise_if_requested(message)

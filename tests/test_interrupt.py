@@ -129,3 +129,36 @@ def test_a_stopped_comparison_reuses_its_finished_evaluations_and_ends_as_an_uni
     assert any("slow-0: reused the saved estimates" in line for line in logs)
     assert _figures_of(tmp_path / "cut" / "results" / "summary.json") == \
         _figures_of(tmp_path / "whole" / "results" / "summary.json")
+
+
+class _SwallowsTheRaise:
+    """Stands for a numba kernel that calls back into Python (``_numba_unpickle``) just as the signal's handler
+    runs there: the handler's ``Interrupted`` is dropped, as numba drops it."""
+
+    name = "swallower"
+
+    def __init__(self):
+        self.batches = 0
+
+    def estimate(self, seq, prev, cur):
+        self.batches += 1
+        if self.batches == 1:
+            try:
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(0.05)  # the handler runs here and its raise is lost
+            except KeyboardInterrupt:
+                pass
+        from gridodom import se2
+        from gridodom.evaluation import Estimates
+        return Estimates(se2.relative(seq.poses[prev], seq.poses[cur]), None)
+
+
+def test_a_stop_whose_raise_was_dropped_still_stops_the_evaluation_after_the_batch():
+    from gridodom.evaluation import evaluate
+
+    seqs = [make_sequence(n=12, beams=90, seed=k, name=f"s{k}") for k in range(3)]
+    est = _SwallowsTheRaise()
+    with graceful_stop("raise"), pytest.raises(Interrupted) as e:
+        evaluate(est, seqs, batch_size=4, progress=False, log=lambda *a: None)
+    assert e.value.signum == signal.SIGTERM and est.batches == 1  # not one batch more
+    assert e.value.partial.results == []  # the interrupted sequence is not scored as finished

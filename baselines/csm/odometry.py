@@ -18,7 +18,7 @@ import numpy as np
 from baselines.csm.config import MatcherConfig
 from baselines.csm.matcher import Match, PosePrior, match
 from baselines.fusion import odometry_covariance
-from gridodom import se2
+from gridodom import interrupt, se2
 from gridodom.evaluation import Estimates
 from gridodom.scan import Sequence
 
@@ -65,6 +65,7 @@ class CSMOdometry:
         for n, (i, j) in enumerate(zip(prev, cur)):
             i, j = int(i), int(j)
             m = match(seq.scan(i), seq.scan(j), self.initial_guess(seq, i, j), self.config, self.prior(seq, i, j))
+            interrupt.check()  # a stop whose raise the match's numba kernels dropped: stop within a pair
             self._remember(seq, i, j, m)
             poses[n], cov[n], ok[n] = m.pose, m.covariance, m.ok
             self.last_matches.append(m)
