@@ -303,3 +303,24 @@ def test_sigma_selection_picks_a_candidate_and_then_is_that_matcher():
     assert est.choices["short"][0] == cfg.sigma_m  # too short for a triplet: the configured sigma
     with pytest.raises(ValueError, match="candidates"):
         SigmaSelectingCSM(cfg, candidates=(0.0,))
+
+
+def test_refinement_with_the_prior_follows_a_prior_sharper_than_a_cell(seq):
+    """A prior of 2 mm, 1.5 cm off the scans' optimum: the likelihood-only refinement ignores it (the lattice
+    cannot express it), the prior-weighing one moves toward it; with no prior the flag changes nothing."""
+    from baselines.csm.matcher import PosePrior
+
+    T = se2.relative_steps(seq.poses)
+    cfg = dataclasses.replace(FAST, prior_outlier_weight=0.0)
+    with_prior = dataclasses.replace(cfg, refine_with_prior=True)
+    gaps_plain, gaps_weighed = [], []
+    for i in range(1, 6):
+        wheels = PosePrior(T[i - 1] + [0.015, 0.0, 0.0], 0.002, np.radians(0.05))
+        plain = match(seq.scan(i - 1), seq.scan(i), wheels.mean, cfg, wheels)
+        weighed = match(seq.scan(i - 1), seq.scan(i), wheels.mean, with_prior, wheels)
+        assert plain.ok and weighed.ok
+        gaps_plain.append(abs(plain.pose[0] - wheels.mean[0]))
+        gaps_weighed.append(abs(weighed.pose[0] - wheels.mean[0]))
+        alone = [match(seq.scan(i - 1), seq.scan(i), None, c).pose for c in (cfg, with_prior)]
+        np.testing.assert_array_equal(alone[0], alone[1])
+    assert np.mean(gaps_weighed) < 0.5 * np.mean(gaps_plain), (gaps_plain, gaps_weighed)

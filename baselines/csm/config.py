@@ -71,6 +71,7 @@ class MatcherConfig:
     velocity_noise: OdometryNoise = field(default_factory=lambda: OdometryNoise(
         trans_floor_m=0.3, trans_per_m=0.3, rot_floor_deg=10.0, rot_per_deg=0.3, rot_deg_per_m=0.0))
     prior_outlier_weight: float = 0.0  # per axis, prior = (1 - w) Gaussian + w flat: bounds what a slip costs
+    refine_with_prior: bool = False  # the sub-cell refinement also weighs the score prior (else likelihood only)
 
     def __post_init__(self):
         def need(cond, what):

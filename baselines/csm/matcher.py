@@ -211,8 +211,13 @@ def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherCon
 
     pose, refined = lattice, False
     if cfg.refine:
+        rp = None
+        if prior is not None and cfg.refine_with_prior:
+            # minimising sum (1 - f)^2, a score point is worth about 2 (1 - f) of cost near the optimum
+            weight = 2.0 * max(1.0 - ratio, 0.05) * cfg.points_per_nat
+            rp = (prior.mean, prior.std_m, prior.std_rad, weight, cfg.prior_outlier_weight)
         pose, refined = refine_pose(fld, qry, lattice, 1.5 * window.resolution_m,
-                                    1.5 * window.angular_step_rad)
+                                    1.5 * window.angular_step_rad, prior=rp)
     pose = pose.copy()
     pose[2] = float(se2.wrap_angle(pose[2]))
     cov = cv.calibrate(cv.to_local_frame(cov, pose[2]), cfg.covariance_scale, cfg.covariance_floor_m,

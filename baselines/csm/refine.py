@@ -68,9 +68,46 @@ def _cost_grad(table, affine, pts, pose, qinv, want_j):
 
 
 @nb.njit(cache=True, nogil=True)
-def _lm(table, affine, pts, pose0, iters, qinv):
-    pose = pose0.copy()
+def _prior_terms(pose, prior):
+    """The prior's share of the cost and its Gauss-Newton terms; ``prior`` = (mean x, y, theta, std_m, std_rad,
+    weight, outlier), weight 0 for none. Per axis the cost is ``weight * nats`` of the (1 - w) N + w mixture, whose
+    curvature is the Gaussian's times the Gaussian's responsibility (a slip far from the mean pulls nothing)."""
+    cost = 0.0
+    jtj = np.zeros((3, 3))
+    jtr = np.zeros(3)
+    weight, outlier = prior[5], prior[6]
+    if weight <= 0.0:
+        return cost, jtj, jtr
+    for a in range(3):
+        d = pose[a] - prior[a]
+        std = prior[3]
+        if a == 2:
+            d = (d + np.pi) % (2.0 * np.pi) - np.pi
+            std = prior[4]
+        q = 0.5 * (d / std) ** 2
+        if outlier > 0.0:
+            g = (1.0 - outlier) * np.exp(-q)
+            nats = -np.log(g + outlier)
+            resp = g / (g + outlier)
+        else:
+            nats, resp = q, 1.0
+        cost += weight * nats
+        jtj[a, a] += weight * resp / (std * std)
+        jtr[a] += weight * resp * d / (std * std)
+    return cost, jtj, jtr
+
+
+@nb.njit(cache=True, nogil=True)
+def _total(table, affine, pts, pose, qinv, prior):
     cost, jtj, jtr = _cost_grad(table, affine, pts, pose, qinv, True)
+    pc, pj, pr = _prior_terms(pose, prior)
+    return cost + pc, jtj + pj, jtr + pr
+
+
+@nb.njit(cache=True, nogil=True)
+def _lm(table, affine, pts, pose0, iters, qinv, prior):
+    pose = pose0.copy()
+    cost, jtj, jtr = _total(table, affine, pts, pose, qinv, prior)
     lam = 1e-3
     for _ in range(iters):
         a = jtj.copy()
@@ -78,7 +115,7 @@ def _lm(table, affine, pts, pose0, iters, qinv):
             a[i, i] += lam * (jtj[i, i] + 1e-9)
         step = np.linalg.solve(a, -jtr)
         cand = pose + step
-        c2, j2, r2 = _cost_grad(table, affine, pts, cand, qinv, True)
+        c2, j2, r2 = _total(table, affine, pts, cand, qinv, prior)
         if c2 < cost:
             rel = (cost - c2) / max(cost, 1e-12)
             pose, cost, jtj, jtr = cand, c2, j2, r2
@@ -99,13 +136,25 @@ def interpolated_cost(field: LikelihoodField, points, pose) -> float:
     return float(cost)
 
 
+NO_PRIOR = np.zeros(7)
+
+
 def refine_pose(field: LikelihoodField, points, pose0, box_m: float, box_rad: float,
-                iterations: int = 20) -> tuple[np.ndarray, bool]:
-    """Refined pose (3,) and whether the refinement was kept."""
+                iterations: int = 20, prior=None) -> tuple[np.ndarray, bool]:
+    """Refined pose (3,) and whether the refinement was kept.
+
+    ``prior``: (mean (3,), std_m, std_rad, weight, outlier) adds ``weight`` x the prior's nats (per axis a
+    ``(1 - outlier) N + outlier`` mixture, as the search's ``score_prior``) to the cost, so that the refinement
+    keeps maximising likelihood x prior instead of the likelihood alone.
+    """
     pts = np.ascontiguousarray(np.asarray(points, np.float64).reshape(-1, 2))
     pose0 = np.asarray(pose0, np.float64).reshape(3)
-    pose, cost = _lm(field.table, field.affine, pts, pose0, iterations, 1.0 / QMAX)
-    start = interpolated_cost(field, pts, pose0)
+    pr = NO_PRIOR
+    if prior is not None:
+        mean, std_m, std_rad, weight, outlier = prior
+        pr = np.array([*np.asarray(mean, np.float64).reshape(3), std_m, std_rad, weight, outlier], np.float64)
+    pose, cost = _lm(field.table, field.affine, pts, pose0, iterations, 1.0 / QMAX, pr)
+    start = interpolated_cost(field, pts, pose0) + _prior_terms(pose0, pr)[0]
     d = pose - pose0
     ok = (np.all(np.isfinite(pose)) and cost <= start and abs(d[0]) <= box_m and abs(d[1]) <= box_m
           and abs(d[2]) <= box_rad)
