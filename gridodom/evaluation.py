@@ -22,8 +22,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from gridodom.errors import DataFormatError, ValidationError
 from gridodom import interrupt
+from gridodom.errors import DataFormatError, ValidationError
 from gridodom.interrupt import Interrupted
 from gridodom.io import atomic_write_bytes
 from gridodom.metrics import StepResult, sequence_row, summary_row
