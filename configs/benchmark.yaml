@@ -140,7 +140,7 @@ methods:
     benchmarks: [sim]
     max_steps: 100
   - name: csm-bnb-wide
-    description: "the CSM for keyframe logs without odometry, coarse to fine: +-2 m / +-45 deg at 0.1 m and 1 deg on a field blurred by 0.3 m (pose-only branch and bound, the covariance from the optimum's basin), centring +-0.2 m / +-5 deg at 0.05 m on a 0.1 m field; covariance_beta 0.3; chosen on intel (aces was looked at too: its failures are corridors, where the sharp 0.015 m field slides); the fine lattice of 0.05 m (was 0.03) chosen on intel (2.09 against 1.98 % failed, seg10 4.02 against 4.08 %, faster) and checked on aces, held out (1.59 against 1.82 % failed, seg10 3.32 against 3.61 %); idle, 0.03 m took 12.3 / 17.1 ms per pair on intel / aces on the machine of the 2026-12-17 run"
+    description: "the CSM for keyframe logs without odometry, coarse to fine: +-2 m / +-45 deg at 0.1 m and 1 deg on a field blurred by 0.3 m (pose-only branch and bound, the covariance from the optimum's basin), centring +-0.2 m / +-5 deg at 0.05 m on a 0.1 m field; covariance_beta 0.3; chosen on intel (aces was looked at too: its failures are corridors, where the sharp 0.015 m field slides); the fine lattice of 0.05 m (was 0.03) chosen on intel (2.09 against 1.98 % failed, seg10 4.02 against 4.08 %, faster) and checked on aces, held out (1.59 against 1.82 % failed, seg10 3.32 against 3.61 %)"
     factory: csm_coarse_to_fine
     args:
       config: configs/csm.yaml
