@@ -25,7 +25,8 @@ from gridodom.evaluation import Estimates
 from gridodom.metrics import degenerate_covariances
 from gridodom.scan import Sequence
 
-__all__ = ["OdometryNoise", "odometry_covariance", "fuse", "FusedOdometry", "fit_odometry_noise"]
+__all__ = ["OdometryNoise", "odometry_covariance", "fuse", "FusedOdometry", "fit_odometry_noise",
+           "odometry_slip_share"]
 
 
 @dataclass
@@ -108,10 +109,8 @@ class FusedOdometry:
         return getattr(self.inner, key)
 
 
-def fit_odometry_noise(sequences: list[Sequence]) -> OdometryNoise:
-    """The ``OdometryNoise`` that maximises the Gaussian likelihood of the odometry errors against the
-    reference poses of ``sequences`` (a coarse grid over each coefficient; for choosing defaults on
-    data held out from the evaluation)."""
+def _odometry_errors(sequences: list[Sequence], who: str) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 3) errors of the odometry increments against the reference and the (N, 3) increments."""
     errs, incs = [], []
     for s in sequences:
         if s.odometry is None or s.poses is None:
@@ -121,8 +120,25 @@ def fit_odometry_noise(sequences: list[Sequence]) -> OdometryNoise:
         errs.append(se2.relative(ref, u))
         incs.append(u)
     if not errs:
-        raise ValueError("fit_odometry_noise: no sequence with both odometry and reference poses")
-    e, u = np.concatenate(errs), np.concatenate(incs)
+        raise ValueError(f"{who}: no sequence with both odometry and reference poses")
+    return np.concatenate(errs), np.concatenate(incs)
+
+
+def odometry_slip_share(sequences: list[Sequence], noise: OdometryNoise, sigmas: float = 5.0) -> float:
+    """The share of steps whose odometry error exceeds ``sigmas`` standard deviations of ``noise`` in
+    translation or heading: slips, which a Gaussian prior does not expect (``prior_outlier_weight``)."""
+    e, u = _odometry_errors(sequences, "odometry_slip_share")
+    sd = np.sqrt(odometry_covariance(u, noise)[:, [0, 2], [0, 2]])
+    e_t = np.hypot(e[:, 0], e[:, 1]) / np.sqrt(2.0)  # per axis
+    e_r = np.abs(se2.wrap_angle(e[:, 2]))
+    return float(np.mean((e_t > sigmas * sd[:, 0]) | (e_r > sigmas * sd[:, 1])))
+
+
+def fit_odometry_noise(sequences: list[Sequence]) -> OdometryNoise:
+    """The ``OdometryNoise`` that maximises the Gaussian likelihood of the odometry errors against the
+    reference poses of ``sequences`` (a coarse grid over each coefficient; for choosing defaults on
+    data held out from the evaluation)."""
+    e, u = _odometry_errors(sequences, "fit_odometry_noise")
     dist, turn = np.hypot(u[:, 0], u[:, 1]), np.degrees(np.abs(u[:, 2]))
     et2, er2 = np.sum(e[:, :2] ** 2, axis=1), np.degrees(e[:, 2]) ** 2
 
@@ -130,9 +146,9 @@ def fit_odometry_noise(sequences: list[Sequence]) -> OdometryNoise:
         return float(np.sum(dof * np.log(sigma) + sq / (2 * sigma**2)))
 
     grid = np.concatenate([[0.0], np.geomspace(1e-3, 3.0, 40)])
-    floors = np.geomspace(1e-3, 0.5, 40)
+    floors = np.geomspace(1e-4, 0.5, 48)  # down to 0.1 mm: simulated odometry has no floor
     best_t = min(((f, a) for f in floors for a in grid), key=lambda p: nll(p[0] + p[1] * dist, et2, 2))
-    floors_deg = np.geomspace(0.01, 10.0, 40)
+    floors_deg = np.geomspace(1e-3, 10.0, 48)
     best_r = min(((f, a, b) for f in floors_deg for a in grid[:25] for b in np.concatenate([[0.0], np.geomspace(0.01, 30, 25)])),
                  key=lambda p: nll(p[0] + p[1] * turn + p[2] * dist, er2, 1))
     return OdometryNoise(float(best_t[0]), float(best_t[1]), float(best_r[0]), float(best_r[1]), float(best_r[2]))

@@ -157,12 +157,17 @@ methods:
     description: "csm-bnb-odom with the odometry increment as a prior in the score (Olson's p(z | x) p(x | u); the default OdometryNoise, Gaussian plus a 0.3 flat share per axis; covariance_beta 0.3): the estimate is the posterior's optimum and its covariance the posterior's; beta, the flat share and sigma chosen on intel and freiburg-079"
     factory: csm
     args: {config: configs/csm.yaml, overrides: [matcher.use_odometry_prior=true, matcher.linear_window_m=0.5, matcher.angular_window_deg=20.0, matcher.score_prior=odometry, matcher.covariance_beta=0.3, matcher.prior_outlier_weight=0.3], name: csm-bnb-odom-prior}
-    benchmarks: [freiburg-079, intel, aces]
+    benchmarks: [freiburg-079, freiburg-079-last30, intel, aces]
   - name: csm-bnb-odom-prior-sigma-auto
     description: "csm-bnb-odom-prior with its likelihood sigma chosen per log from the log's own scans: of 0.015 / 0.03 / 0.05 m, the one whose chained estimates of 80 random scan triplets agree best in heading with the direct ones (baselines.csm.SigmaSelectingCSM; the selection's matches count in its time). The criterion was picked after looking at these three logs (the mean heading disagreement chose each log's lowest-drift sigma, the translation ones did not): check it on others"
     factory: csm_sigma_auto
     args: {config: configs/csm.yaml, overrides: [matcher.use_odometry_prior=true, matcher.linear_window_m=0.5, matcher.angular_window_deg=20.0, matcher.score_prior=odometry, matcher.covariance_beta=0.3, matcher.prior_outlier_weight=0.3], name: csm-bnb-odom-prior-sigma-auto}
-    benchmarks: [freiburg-079, intel, aces]
+    benchmarks: [freiburg-079, freiburg-079-last30, intel, aces]
+  - name: csm-bnb-odom-prior-sim
+    description: "csm-bnb-odom-prior with the simulated robot's own odometry noise, as a user fits their robot's: configs/csm-sim.yaml, written by `python -m baselines.csm fit-noise --data data/sim-default --split val --config configs/csm.yaml --out configs/csm-sim.yaml` (0.1 mm + 1.2 % per m, 0.001 deg + 1.8 % of the turn + 0.55 deg/m; the default noise is ~30x looser and lets the likelihood pull the estimate off wheels that do not slip); no flat share (the fit found no step beyond 5 sigma) and the sub-cell refinement weighing the prior (matcher.refine_with_prior). Chosen on 8 newly simulated val trajectories (seed 7, no test world), seg10 against raw odometry's 0.629 %: flat share 0.3 / 0.05 / 0 gave 0.64 / 0.59 / 0.59 %, the prior weighed 10x more 0.62 %; without refine_with_prior (prior weighed 10x, the default val split) 1.00 against 0.69 % with it"
+    factory: csm
+    args: {config: configs/csm-sim.yaml, overrides: [matcher.use_odometry_prior=true, matcher.linear_window_m=0.5, matcher.angular_window_deg=20.0, matcher.score_prior=odometry, matcher.covariance_beta=0.3, matcher.prior_outlier_weight=0.0, matcher.refine_with_prior=true], name: csm-bnb-odom-prior-sim}
+    benchmarks: [sim, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: karto
     description: "the Karto peer (karto-scanmatcher, OpenKarto's matcher used by slam_toolbox), +-0.4 m / +-20 deg, 0.01 m"
     factory: karto

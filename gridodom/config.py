@@ -214,6 +214,7 @@ def load_config(cls: type[T], path=None, overrides: list[str] | None = None) -> 
     return from_dict(cls, data, where)
 
 
-def save_config(path, cfg) -> Path:
-    """Write the resolved config as YAML, atomically."""
-    return atomic_write_text(path, yaml.safe_dump(to_dict(cfg), sort_keys=False))
+def save_config(path, cfg, header: str = "") -> Path:
+    """Write the resolved config as YAML, atomically; ``header`` lines go first as comments."""
+    head = "".join(f"# {line}\n" for line in header.splitlines())
+    return atomic_write_text(path, head + yaml.safe_dump(to_dict(cfg), sort_keys=False))

@@ -111,3 +111,31 @@ def test_evaluate_calibrates_the_covariance_on_another_split(tmp_path, capsys):
     assert cal["summary"]["nees_mean"] == pytest.approx(raw["summary"]["nees_mean"] / c["scale"], rel=1e-9)
     assert run_main(main, [*base, "--out", str(tmp_path / "x"), "--calibrate-split", "test"]) == 2
     assert "evaluated split itself" in capsys.readouterr().err
+
+
+def test_fit_noise_writes_a_config_with_the_fitted_noise(tmp_path, capsys):
+    from baselines.fusion import OdometryNoise, odometry_covariance
+    from gridodom import se2
+    rng = np.random.default_rng(3)
+    seq = make_sequence(n=400, beams=8, seed=4, step_m=0.2, turn_deg=3.0, name="val-a")
+    steps = se2.relative_steps(seq.poses)
+    truth = OdometryNoise(trans_floor_m=0.01, trans_per_m=0.0, rot_floor_deg=0.3, rot_per_deg=0.0,
+                          rot_deg_per_m=0.0)
+    sd = np.sqrt(odometry_covariance(steps, truth)[:, [0, 1, 2], [0, 1, 2]])
+    odo = se2.accumulate(seq.poses[0], np.array([se2.compose(t, e) for t, e in zip(steps, rng.normal(0.0, sd))]))
+    with_odo = type(seq)(seq.name, seq.ranges, seq.angles, seq.timestamps, seq.sensor, seq.poses, odo)
+    root = tmp_path / "data"
+    write_dataset(root, [(with_odo, "val"), (make_sequence(n=5, beams=8, seed=5, name="test-a"), "test")], "fit")
+    out = tmp_path / "csm-robot.yaml"
+    assert run_main(main, ["fit-noise", "--data", str(root), "--config", str(ROOT / "configs/csm.yaml"),
+                           "--out", str(out)]) == 0
+    assert "fitted on 399 steps" in capsys.readouterr().out
+    fit = load_config(CSMConfig, out).matcher.odometry_noise
+    assert fit.trans_floor_m + 0.2 * fit.trans_per_m == pytest.approx(0.01, rel=0.15)
+    assert load_config(CSMConfig, out).matcher.sigma_m == load_config(CSMConfig, ROOT / "configs/csm.yaml").matcher.sigma_m
+    # the test split has no odometry: a clean error naming the data, nothing written
+    bad = tmp_path / "bad.yaml"
+    assert run_main(main, ["fit-noise", "--data", str(root), "--split", "test", "--out", str(bad)]) != 0
+    err = capsys.readouterr().err
+    assert str(root) in err and "no sequence with both odometry and reference poses" in err
+    assert not bad.exists()

@@ -9,6 +9,7 @@ from baselines.fusion import (
     fit_odometry_noise,
     fuse,
     odometry_covariance,
+    odometry_slip_share,
 )
 from gridodom import se2
 from gridodom.evaluation import Estimates
@@ -84,3 +85,16 @@ def test_fit_recovers_the_noise_it_was_simulated_with():
     total = lambda n: n.trans_floor_m + n.trans_per_m * 0.3  # noqa: E731 - sigma at the simulated step
     assert total(fit) == pytest.approx(total(truth), rel=0.1)
     assert fit.rot_floor_deg + fit.rot_per_deg * 5 + fit.rot_deg_per_m * 0.3 == pytest.approx(0.5, rel=0.15)
+
+
+def test_slip_share_counts_the_steps_far_beyond_the_noise():
+    rng = np.random.default_rng(2)
+    seq = make_sequence(n=1001, beams=8, seed=3, step_m=0.2, turn_deg=2.0)
+    steps = se2.relative_steps(seq.poses)
+    noise = OdometryNoise(trans_floor_m=0.01, trans_per_m=0.0, rot_floor_deg=0.5, rot_per_deg=0.0, rot_deg_per_m=0.0)
+    err = rng.normal(0.0, [0.01, 0.01, np.radians(0.5)], size=(len(steps), 3))
+    err[::50, 0] += 0.3  # 20 slips of 30 sigma along x
+    odo = se2.accumulate(seq.poses[0], np.array([se2.compose(t, e) for t, e in zip(steps, err)]))
+    seq = type(seq)(seq.name, seq.ranges, seq.angles, seq.timestamps, seq.sensor, seq.poses, odo)
+    assert odometry_slip_share([seq], noise) == pytest.approx(20 / 1000, abs=0.003)
+    assert odometry_slip_share([seq], OdometryNoise(trans_floor_m=1.0, rot_floor_deg=30.0)) == 0.0

@@ -5,6 +5,7 @@
         [--linear-window-m W] [--angular-window-deg A] [--no-refine]
         [--config configs/csm.yaml] [--set matcher.k=v] [--karto] [--calibrate-split val]
     python -m baselines.csm bench --data DIR [--pairs N] [--exhaustive-pairs N] [--no-karto]
+    python -m baselines.csm fit-noise --data DIR [--split val] [--config C] [--set k=v] [--out C2.yaml]
 
 ``evaluate`` writes the DESIGN.md evaluation files into OUT (default
 runs/eval/csm-<method>) and, with ``--karto``, the Karto peer's on the same
@@ -12,18 +13,24 @@ steps into OUT/karto/. With ``--calibrate-split`` each method is first run on
 that split of the same data folders and its covariance scaled so that its mean
 NEES there is 3 (``gridodom.calibration``: the covariance constants of
 configs/csm.yaml were fitted on one SICK log; another sensor needs its own
-scale). ``bench`` prints the speed table of ``bench.py``.
+scale). ``bench`` prints the speed table of ``bench.py``. ``fit-noise`` fits the
+wheel odometry's noise model (``baselines.fusion.fit_odometry_noise``) on the
+reference poses of a split that is not evaluated (the robot's own, for the
+odometry prior and the fusion), prints it as ``--set`` overrides and, with
+``--out``, writes the config with it.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from baselines.csm.bench import bench_table, run_bench
 from baselines.csm.config import METHODS, CSMConfig
 from baselines.csm.odometry import CSMOdometry
+from baselines.fusion import fit_odometry_noise, odometry_slip_share
 from baselines.peers.karto import KartoOdometry, karto_available
 from gridodom.calibration import calibrate
 from gridodom.cli import add_eval_args, load_sequences, run_main
@@ -119,6 +126,33 @@ def _bench_cmd(args) -> int:
     return 0
 
 
+def _fit_noise_cmd(args) -> int:
+    cfg = load_config(CSMConfig, args.config, args.set)
+    seqs = load_sequences(args.data, args.split, args.sequence)
+    try:
+        noise = fit_odometry_noise(seqs)
+    except ValueError as e:
+        raise GridodomError(f"{', '.join(map(str, args.data))} split {args.split}: {e}") from None
+    steps = sum(len(s) - 1 for s in seqs if s.odometry is not None and s.poses is not None)
+    print(f"odometry noise fitted on {steps} steps of {', '.join(map(str, args.data))} split {args.split}:")
+    for k, v in to_dict(noise).items():
+        print(f"  --set matcher.odometry_noise.{k}={v:.4g}")
+    slips = odometry_slip_share(seqs, noise)
+    print(f"steps beyond 5 sigma of it (slips): {100 * slips:.2f} %; the prior's flat share per axis "
+          f"(matcher.prior_outlier_weight, now {cfg.matcher.prior_outlier_weight}) bounds what one costs"
+          + ("; with none, 0 lets the wheels decide" if slips == 0 else ""))
+    if args.out:
+        data = " ".join(f"--data {d}" for d in args.data)
+        sets = "".join(f" --set {kv}" for kv in args.set or [])
+        header = (f"Written by python -m baselines.csm fit-noise {data} --split {args.split}"
+                  f"{f' --config {args.config}' if args.config else ''}{sets} --out {args.out}\n"
+                  f"matcher.odometry_noise: fitted on the reference poses of {steps} steps of that split; "
+                  "the rest as the config given")
+        save_config(args.out, replace(cfg, matcher=replace(cfg.matcher, odometry_noise=noise)), header)
+        print(f"wrote {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m baselines.csm", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -146,6 +180,13 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--exhaustive-pairs", type=int, default=5, help="pairs timed for the exhaustive search")
     b.add_argument("--skip", type=int, default=1, help="pair scan i with scan i + skip")
     b.add_argument("--no-karto", action="store_true")
+    f = sub.add_parser("fit-noise", help="fit the odometry noise model on reference poses (a split not evaluated)")
+    f.add_argument("--data", required=True, action="append", help="dataset folder or sequence .npz")
+    f.add_argument("--split", default="val")
+    f.add_argument("--sequence", action="append", default=None)
+    f.add_argument("--config", type=Path, default=None, help="the config to write with the fitted noise")
+    f.add_argument("--set", action="append", default=None, metavar="KEY=VALUE")
+    f.add_argument("--out", type=Path, default=None, help="write the config with the fitted noise here (YAML)")
     return p
 
 
@@ -153,6 +194,8 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     if args.command == "evaluate":
         return _evaluate_cmd(args)
+    if args.command == "fit-noise":
+        return _fit_noise_cmd(args)
     return _bench_cmd(args)
 
 
