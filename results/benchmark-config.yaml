@@ -426,9 +426,9 @@ methods:
     bound, the covariance from the optimum''s basin), centring +-0.2 m / +-5 deg at
     0.05 m on a 0.1 m field; covariance_beta 0.3; chosen on intel (aces was looked
     at too: its failures are corridors, where the sharp 0.015 m field slides); the
-    fine lattice of 0.05 m (was 0.03) chosen on intel (10.4 against 14.6 ms per pair,
-    2.09 against 1.98 % failed) and checked on aces, held out (13.6 against 21.3 ms,
-    1.59 against 1.82 % failed)'
+    fine lattice of 0.05 m (was 0.03) chosen on intel (2.09 against 1.98 % failed,
+    seg10 4.02 against 4.08 %, faster) and checked on aces, held out (1.59 against
+    1.82 % failed, seg10 3.32 against 3.61 %)'
   max_steps: null
 - name: csm-bnb-odom
   factory: csm
@@ -465,6 +465,7 @@ methods:
   train: []
   benchmarks:
   - freiburg-079
+  - freiburg-079-last30
   - intel
   - aces
   description: 'csm-bnb-odom with the odometry increment as a prior in the score (Olson''s
@@ -488,6 +489,7 @@ methods:
   train: []
   benchmarks:
   - freiburg-079
+  - freiburg-079-last30
   - intel
   - aces
   description: 'csm-bnb-odom-prior with its likelihood sigma chosen per log from the
@@ -496,6 +498,39 @@ methods:
     the selection''s matches count in its time). The criterion was picked after looking
     at these three logs (the mean heading disagreement chose each log''s lowest-drift
     sigma, the translation ones did not): check it on others'
+  max_steps: null
+- name: csm-bnb-odom-prior-sim
+  factory: csm
+  args:
+    config: configs/csm-sim.yaml
+    overrides:
+    - matcher.use_odometry_prior=true
+    - matcher.linear_window_m=0.5
+    - matcher.angular_window_deg=20.0
+    - matcher.score_prior=odometry
+    - matcher.covariance_beta=0.3
+    - matcher.prior_outlier_weight=0.0
+    - matcher.refine_with_prior=true
+    name: csm-bnb-odom-prior-sim
+  checkpoint: ''
+  train: []
+  benchmarks:
+  - sim
+  - hard-corridor
+  - hard-fastturn
+  - hard-people
+  - hard-fov180
+  description: 'csm-bnb-odom-prior with the simulated robot''s own odometry noise,
+    as a user fits their robot''s: configs/csm-sim.yaml, written by `python -m baselines.csm
+    fit-noise --data data/sim-default --split val --config configs/csm.yaml --out
+    configs/csm-sim.yaml` (0.1 mm + 1.2 % per m, 0.001 deg + 1.8 % of the turn + 0.55
+    deg/m; the default noise is ~30x looser and lets the likelihood pull the estimate
+    off wheels that do not slip); no flat share (the fit found no step beyond 5 sigma)
+    and the sub-cell refinement weighing the prior (matcher.refine_with_prior). Chosen
+    on 8 newly simulated val trajectories (seed 7, no test world), seg10 against raw
+    odometry''s 0.629 %: flat share 0.3 / 0.05 / 0 gave 0.64 / 0.59 / 0.59 %, the
+    prior weighed 10x more 0.62 %; without refine_with_prior (prior weighed 10x, the
+    default val split) 1.00 against 0.69 % with it'
   max_steps: null
 - name: karto
   factory: karto
