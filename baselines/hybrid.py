@@ -29,7 +29,14 @@ Steps, per pair of scans:
    likelihood is far below that of the sequence's recent pairs
    (``escalate_score_factor`` of their running median): the window then holds
    only a poor local optimum (measured on freiburg-079: the two worst steps of
-   the hybrid were such pairs, ratio 0.23 against a median of 0.73);
+   the hybrid were such pairs, ratio 0.23 against a median of 0.73); and, with
+   ``escalate_short_factor`` (keyframe logs), when the step is shorter than that
+   factor x the median of the sequence's recent steps in translation and in
+   heading alike: a keyframe log stores a scan only after a metre or some tens
+   of degrees, and along a corridor the network and the small window both
+   settle on the corridor's alias near zero motion (measured on aces: the
+   hybrid's failed steps with turns under 10 deg had estimated 9 % of their
+   ~1 m true length, median);
 5. when the matcher fails (too few points, no overlap) the network's
    estimate and covariance are kept, so a step is only lost if both fail.
 
@@ -58,6 +65,7 @@ import numpy as np
 from baselines.csm.config import CSMConfig, MatcherConfig
 from baselines.csm.matcher import lattice_step, match_points, scan_points
 from baselines.csm.odometry import CoarseToFineCSM
+from gridodom import se2
 from gridodom.config import load_config
 from gridodom.evaluation import Estimates
 from gridodom.odometer import NetworkEstimator
@@ -74,7 +82,8 @@ class HybridOdometry:
                  min_window_deg: float = 1.5, max_window_deg: float = 8.0, name: str = "hybrid",
                  escalate: bool = True, small_method: str = "exhaustive",
                  escalate_score_factor: float = 0.6, score_history: int = 50, max_walks: int = 2,
-                 pipeline: bool = True, chunk: int = 64, angular_step_factor: int = 2, fallback=None):
+                 pipeline: bool = True, chunk: int = 64, angular_step_factor: int = 2, fallback=None,
+                 escalate_short_factor: float = 0.0):
         if not (sigmas > 0 and 0 < min_window_m <= max_window_m and 0 < min_window_deg <= max_window_deg):
             raise ValueError("HybridOdometry: need sigmas > 0 and 0 < min <= max for both windows")
         self.network = network
@@ -92,6 +101,10 @@ class HybridOdometry:
             raise ValueError("HybridOdometry: need 0 <= escalate_score_factor < 1 and score_history >= 1")
         self.escalate_score_factor = float(escalate_score_factor)
         self._scores: deque = deque(maxlen=int(score_history))  # recent accepted small-window scores
+        if not 0 <= escalate_short_factor < 1:
+            raise ValueError(f"HybridOdometry: escalate_short_factor must be in [0, 1), got {escalate_short_factor}")
+        self.escalate_short_factor = float(escalate_short_factor)
+        self._steps: deque = deque(maxlen=int(score_history))  # recent estimated steps: (metres, radians)
         self._sequence = None  # the sequence the scores belong to
         if max_walks < 0:
             raise ValueError(f"HybridOdometry: max_walks must be >= 0, got {max_walks}")
@@ -154,6 +167,7 @@ class HybridOdometry:
         if seq.name != self._sequence:
             self._sequence = seq.name
             self._scores.clear()
+            self._steps.clear()
         points = _PreparedScans(seq, self.matcher)  # consecutive pairs share scans: each is prepared once
         if not self.pipeline or len(prev) <= self.chunk:
             return self._refine(self.network.estimate(seq, prev, cur), prev, cur, points)
@@ -194,35 +208,41 @@ class HybridOdometry:
             self.walks += walks
             self.walked_pairs += walks > 0
             # escalate: a best on the border or a poor score; with a fallback also a failed small window
-            escalate = (border or self._poor(m.score)) if m.ok else self.fallback is not None
+            short = m.ok and not border and self._short(m.pose)
+            escalate = (border or self._poor(m.score) or short) if m.ok else self.fallback is not None
             if self.escalate and escalate:
                 self.escalations += 1
-                self.score_escalations += m.ok and not border
+                self.score_escalations += m.ok and not border and not short
+                self.short_escalations += short
                 if self.fallback is not None:
                     wide = self.fallback.estimate(points.seq, [int(i)], [int(j)])
                     if wide.ok[0]:
                         poses[n], cov[n], ok[n] = wide.poses[0], wide.cov[0], True
+                        self._steps.append(_step_size(wide.poses[0]))
                         continue
                 m = match_points(ref, qry, None, self.matcher)  # the full CSM window, around zero motion
             elif m.ok:
                 self._scores.append(m.score)
             if m.ok:
                 poses[n], cov[n], ok[n] = m.pose, m.covariance, True
+                self._steps.append(_step_size(m.pose))
             else:
                 self.fallbacks += 1
         return Estimates(poses, cov, ok)
 
     def reset_counts(self) -> None:
         """Zero the counters (``gridodom.compare`` does before each benchmark)."""
-        self.pairs = self.fallbacks = self.escalations = self.score_escalations = 0
+        self.pairs = self.fallbacks = self.escalations = self.score_escalations = self.short_escalations = 0
         self.walks = self.walked_pairs = 0
 
     def counts_note(self) -> str:
         """The counters in words, for the comparison tables."""
         return (f"{self.walked_pairs} of {self.pairs} pairs moved their small window ({self.walks} moves), "
                 f"{self.escalations} re-matched with the full window "
-                f"({self.escalations - self.score_escalations} best still on the small window's border, "
-                f"{self.score_escalations} poor score), {self.fallbacks} kept the network's estimate")
+                f"({self.escalations - self.score_escalations - self.short_escalations} best still on the small "
+                f"window's border, {self.score_escalations} poor score"
+                + (f", {self.short_escalations} short step" if self.escalate_short_factor > 0 else "")
+                + f"), {self.fallbacks} kept the network's estimate")
 
     def _poor(self, score: float) -> bool:
         """A best mean likelihood below ``escalate_score_factor`` x the median of the recent pairs'."""
@@ -230,6 +250,24 @@ class HybridOdometry:
             return False
         # statistics.median: the same value as np.median, without turning the deque into an array
         return score < self.escalate_score_factor * float(statistics.median(self._scores))
+
+    def _short(self, pose: np.ndarray) -> bool:
+        """A step below ``escalate_short_factor`` x the median of the recent steps, in translation and heading
+        (heading: at least ``SHORT_TURN_FLOOR_RAD``, so that straight runs, whose median turn is ~0, count)."""
+        if self.escalate_short_factor <= 0 or len(self._steps) < min(10, self._steps.maxlen):
+            return False
+        dist, turn = _step_size(pose)
+        f = self.escalate_short_factor
+        return (dist < f * statistics.median(s[0] for s in self._steps)
+                and turn < max(f * statistics.median(s[1] for s in self._steps), SHORT_TURN_FLOOR_RAD))
+
+
+SHORT_TURN_FLOOR_RAD = float(np.radians(1.0))  # a step turning less than this counts as not turning
+
+
+def _step_size(pose: np.ndarray) -> tuple[float, float]:
+    """(metres, radians) of a relative pose."""
+    return float(np.hypot(pose[0], pose[1])), float(abs(se2.wrap_angle(pose[2])))
 
 
 class _PreparedScans:

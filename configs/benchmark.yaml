@@ -119,11 +119,12 @@ methods:
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: hybrid-universal-wide
-    description: "the hybrid with the shipped network (10 passes) on keyframe logs: pairs whose small window fails, stays on its border or scores poorly go to csm-bnb-wide's coarse-to-fine matcher instead of the 10 Hz window"
+    description: "the hybrid with the shipped network (10 passes) on keyframe logs: pairs whose small window fails, stays on its border, scores poorly or steps shorter than 0.85 x the recent median in translation and heading (the corridor alias near zero motion; escalate_short_factor chosen on intel, 0.5 / 0.7 / 0.85: 5.1 / 4.5 / 4.2 % failed, 6.2 % without; aces, held out: 21.6 -> 5.9 %) go to csm-bnb-wide's coarse-to-fine matcher instead of the 10 Hz window"
     factory: hybrid
     args:
       name: hybrid-universal-wide
       passes: 10
+      escalate_short_factor: 0.85
       fallback_coarse: [matcher.linear_window_m=2.0, matcher.angular_window_deg=45.0, matcher.resolution_m=0.1, matcher.angular_step_deg=1.0, matcher.sigma_m=0.3, matcher.covariance_beta=0.3, matcher.refine=false, matcher.covariance_search=neighbourhood]
       fallback_fine: [matcher.linear_window_m=0.2, matcher.angular_window_deg=5.0, matcher.resolution_m=0.05, matcher.sigma_m=0.1, matcher.covariance_beta=0.3]
     checkpoint: pretrained

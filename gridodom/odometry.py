@@ -66,6 +66,10 @@ WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "m
 # keyframe logs: the network's passes (each re-draws scan 2 through the estimate so far), by which the shipped
 # 10 Hz network reaches steps of ~1 m / 20-80 deg; chosen on intel over 1-20 passes (results/universal-network)
 KEYFRAME_PASSES = 10
+# keyframe logs: the hybrid also re-matches with the wide matcher a step shorter than this x the recent median in
+# translation and heading (the corridor alias near zero motion); chosen on intel (0.5 / 0.7 / 0.85: 5.1 / 4.5 /
+# 4.2 % failed steps, 6.2 % without), checked on aces, held out (21.6 -> 5.9 %)
+KEYFRAME_SHORT_FACTOR = 0.85
 # fusion weighs the matcher's covariance: beta 0.3 keeps it informative on keyframe logs (at 0.1 it fills the window)
 FUSED_OVERRIDES = [*CSM_OVERRIDES["csm-odom"], "matcher.covariance_beta=0.3"]
 METHODS = ("auto", *CSM_OVERRIDES, "csm-wide", "fused", "network", "hybrid")
@@ -125,7 +129,8 @@ def build_method(name: str, checkpoint: str | None = None, csm_config: str = CSM
     if name == "network":
         return estimator_from_checkpoint(checkpoint, precision="auto", **passes)
     if name == "hybrid":
-        wide = {"fallback_coarse": [*WIDE_COARSE, *overrides], "fallback_fine": [*WIDE_FINE, *overrides]} if sparse else {}
+        wide = {"fallback_coarse": [*WIDE_COARSE, *overrides], "fallback_fine": [*WIDE_FINE, *overrides],
+                "escalate_short_factor": KEYFRAME_SHORT_FACTOR} if sparse else {}
         return hybrid_from_checkpoint(checkpoint, csm_config, list(overrides), **wide, **passes)
     raise ConfigError(f"unknown method {name!r}; one of {', '.join(METHODS)}")
 

@@ -202,3 +202,35 @@ def test_escalated_pairs_go_to_the_fallback_matcher():
     assert h.escalations == fallback.calls >= len(off)
     err = np.abs(se2.relative(out.poses, truth))
     assert err[:, :2].max() < 0.03 and np.degrees(err[:, 2]).max() < 1.0 and out.ok.all()
+
+
+class _Stalls(NoisyProposal):
+    """Accurate but at the pairs ending in ``stall``, where it says a tenth of the motion (the corridor alias)."""
+
+    def __init__(self, stall):
+        super().__init__(err=(0.0, 0.0, 0.0))
+        self.stall = set(stall)
+
+    def estimate(self, seq, prev, cur):
+        est = super().estimate(seq, prev, cur)
+        est.poses[np.isin(cur, list(self.stall))] *= 0.1
+        return est
+
+
+def test_a_step_much_shorter_than_the_recent_ones_goes_to_the_fallback():
+    """Along a corridor the small window around a stalled proposal holds the alias; the short-step rule escalates."""
+    seq = make_sequence(30, beams=360, seed=5, step_m=0.3, turn_deg=0.0, width=40.0, height=2.4, max_range=8.0)
+    stall = np.array([14, 20, 26])
+    truth = se2.relative(seq.poses[:-1], seq.poses[1:])
+    errs = {}
+    for factor in (0.0, 0.7):
+        h = HybridOdometry(_Stalls(stall), MatcherConfig(resolution_m=0.03), fallback=_Recorder(), pipeline=False,
+                           escalate_short_factor=factor)
+        out = h.estimate(seq, np.arange(29), np.arange(1, 30))
+        errs[factor] = np.hypot(*se2.relative(out.poses, truth)[stall - 1, :2].T)
+        assert (h.short_escalations > 0) == (factor > 0)
+    assert errs[0.0].min() > 0.2  # without the rule the alias stands
+    assert errs[0.7].max() < 1e-9  # with it the fallback (here: the reference motion) decides
+    assert "short step" in h.counts_note()
+    with pytest.raises(ValueError, match="escalate_short_factor"):
+        HybridOdometry(NoisyProposal(), escalate_short_factor=1.0)

@@ -76,3 +76,11 @@ def test_a_ros2_bag_gives_the_same_trajectory_as_its_scans_in_a_data_set(tmp_pat
     assert main([str(tmp_path / "ds"), "--out", str(tmp_path / "b"), *args]) == 0
     (a,), (b,) = (list((tmp_path / k / "trajectories").glob("*[!f].tum")) for k in "ab")
     assert a.read_text() == b.read_text() and len(a.read_text().splitlines()) == 4
+
+
+def test_the_keyframe_hybrid_escalates_short_steps_to_the_wide_matcher():
+    from gridodom.odometry import KEYFRAME_SHORT_FACTOR, build_method
+    keyframe = build_method("hybrid", "pretrained", sparse=True)
+    assert keyframe.fallback is not None and keyframe.escalate_short_factor == KEYFRAME_SHORT_FACTOR > 0
+    stream = build_method("hybrid", "pretrained", sparse=False)
+    assert stream.fallback is None and stream.escalate_short_factor == 0.0
