@@ -49,9 +49,10 @@ def karto(config: str = "configs/csm.yaml", overrides=(), name: str = ""):
 
 
 def csm_fused(config: str = "configs/csm.yaml", overrides=(), name: str = "", noise: dict | None = None):
-    """The CSM fused with the wheel odometry by their covariances (``baselines.fusion``)."""
+    """The CSM fused with the wheel odometry by their covariances (``baselines.fusion``); ``noise``: the
+    odometry's ``OdometryNoise`` fields (default: the config's ``matcher.odometry_noise``)."""
     inner = csm(config, overrides, name=f"{name or 'csm'}-inner")
-    return FusedOdometry(inner, OdometryNoise(**(noise or {})), name=name)
+    return FusedOdometry(inner, OdometryNoise(**noise) if noise else inner.config.odometry_noise, name=name)
 
 
 def small_gicp(name: str = "", **options):

@@ -123,7 +123,8 @@ def build_method(name: str, checkpoint: str | None = None, csm_config: str = CSM
     if name == "csm-wide":
         return csm_coarse_to_fine(csm_config, [*WIDE_COARSE, *overrides], [*WIDE_FINE, *overrides], name=name)
     if name == "fused":
-        return FusedOdometry(csm(csm_config, [*FUSED_OVERRIDES, *overrides], name="csm-odom"), name="fused")
+        inner = csm(csm_config, [*FUSED_OVERRIDES, *overrides], name="csm-odom")
+        return FusedOdometry(inner, inner.config.odometry_noise, name="fused")  # the config's robot noise
     checkpoint = checkpoint or PRETRAINED
     passes = {"passes": KEYFRAME_PASSES} if sparse else {}
     if name == "network":

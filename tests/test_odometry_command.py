@@ -84,3 +84,17 @@ def test_the_keyframe_hybrid_escalates_short_steps_to_the_wide_matcher():
     assert keyframe.fallback is not None and keyframe.escalate_short_factor == KEYFRAME_SHORT_FACTOR > 0
     stream = build_method("hybrid", "pretrained", sparse=False)
     assert stream.fallback is None and stream.escalate_short_factor == 0.0
+
+
+def test_fused_takes_the_robot_noise_of_the_matcher_config(tmp_path):
+    from baselines.csm.config import CSMConfig
+    from baselines.fusion import OdometryNoise
+    from gridodom.config import save_config
+    from gridodom.odometry import build_method
+    robot = OdometryNoise(trans_floor_m=0.002, trans_per_m=0.01, rot_floor_deg=0.05, rot_per_deg=0.02,
+                          rot_deg_per_m=0.5)
+    cfg = CSMConfig()
+    path = save_config(tmp_path / "robot.yaml", type(cfg)(**{**vars(cfg), "matcher": type(cfg.matcher)(
+        **{**vars(cfg.matcher), "odometry_noise": robot})}))
+    assert build_method("fused", csm_config=str(path)).noise == robot
+    assert build_method("fused").noise == OdometryNoise()
