@@ -34,9 +34,7 @@ Steps, per pair of scans:
    factor x the median of the sequence's recent steps in translation and in
    heading alike: a keyframe log stores a scan only after a metre or some tens
    of degrees, and along a corridor the network and the small window both
-   settle on the corridor's alias near zero motion (measured on aces: the
-   hybrid's failed steps with turns under 10 deg had estimated 9 % of their
-   ~1 m true length, median);
+   settle on the corridor's alias near zero motion (results/hybrid-short-steps);
 5. when the matcher fails (too few points, no overlap) the network's
    estimate and covariance are kept, so a step is only lost if both fail.
 

@@ -67,8 +67,8 @@ WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "m
 # 10 Hz network reaches steps of ~1 m / 20-80 deg; chosen on intel over 1-20 passes (results/universal-network)
 KEYFRAME_PASSES = 10
 # keyframe logs: the hybrid also re-matches with the wide matcher a step shorter than this x the recent median in
-# translation and heading (the corridor alias near zero motion); chosen on intel (0.5 / 0.7 / 0.85: 5.1 / 4.5 /
-# 4.2 % failed steps, 6.2 % without), checked on aces, held out (21.6 -> 5.9 %)
+# translation and heading (the corridor alias near zero motion); chosen on intel, checked on aces, held out
+# (results/hybrid-short-steps)
 KEYFRAME_SHORT_FACTOR = 0.85
 # fusion weighs the matcher's covariance: beta 0.3 keeps it informative on keyframe logs (at 0.1 it fills the window)
 FUSED_OVERRIDES = [*CSM_OVERRIDES["csm-odom"], "matcher.covariance_beta=0.3"]

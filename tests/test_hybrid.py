@@ -178,16 +178,16 @@ class _Recorder:
 
 
 class _OffAt(NoisyProposal):
-    """Accurate but at the pairs ending in ``off``, where it is 0.8 m / 30 deg wrong."""
+    """Accurate but at the pairs ending in ``off``, whose poses ``wrong`` changes (default: 0.8 m / 30 deg off)."""
 
-    def __init__(self, off):
+    def __init__(self, off, wrong=lambda p: se2.compose(p, np.array([0.8, 0.3, np.radians(30.0)]))):
         super().__init__(err=(0.0, 0.0, 0.0))
-        self.off = set(off)
+        self.off, self.wrong = set(off), wrong
 
     def estimate(self, seq, prev, cur):
         est = super().estimate(seq, prev, cur)
         bad = np.isin(cur, list(self.off))
-        est.poses[bad] = se2.compose(est.poses[bad], np.array([0.8, 0.3, np.radians(30.0)]))
+        est.poses[bad] = self.wrong(est.poses[bad])
         return est
 
 
@@ -204,19 +204,6 @@ def test_escalated_pairs_go_to_the_fallback_matcher():
     assert err[:, :2].max() < 0.03 and np.degrees(err[:, 2]).max() < 1.0 and out.ok.all()
 
 
-class _Stalls(NoisyProposal):
-    """Accurate but at the pairs ending in ``stall``, where it says a tenth of the motion (the corridor alias)."""
-
-    def __init__(self, stall):
-        super().__init__(err=(0.0, 0.0, 0.0))
-        self.stall = set(stall)
-
-    def estimate(self, seq, prev, cur):
-        est = super().estimate(seq, prev, cur)
-        est.poses[np.isin(cur, list(self.stall))] *= 0.1
-        return est
-
-
 def test_a_step_much_shorter_than_the_recent_ones_goes_to_the_fallback():
     """Along a corridor the small window around a stalled proposal holds the alias; the short-step rule escalates."""
     seq = make_sequence(30, beams=360, seed=5, step_m=0.3, turn_deg=0.0, width=40.0, height=2.4, max_range=8.0)
@@ -224,7 +211,8 @@ def test_a_step_much_shorter_than_the_recent_ones_goes_to_the_fallback():
     truth = se2.relative(seq.poses[:-1], seq.poses[1:])
     errs = {}
     for factor in (0.0, 0.7):
-        h = HybridOdometry(_Stalls(stall), MatcherConfig(resolution_m=0.03), fallback=_Recorder(), pipeline=False,
+        stalls = _OffAt(stall, wrong=lambda p: 0.1 * p)  # a tenth of the motion: the corridor alias
+        h = HybridOdometry(stalls, MatcherConfig(resolution_m=0.03), fallback=_Recorder(), pipeline=False,
                            escalate_short_factor=factor)
         out = h.estimate(seq, np.arange(29), np.arange(1, 30))
         errs[factor] = np.hypot(*se2.relative(out.poses, truth)[stall - 1, :2].T)
