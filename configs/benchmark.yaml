@@ -101,15 +101,20 @@ methods:
     train: [gridodom.train, --config, configs/gridnet-finetune-freiburg.yaml]
     benchmarks: [freiburg-079-last30]
   - name: gridnet-universal
-    description: "the shipped network (checkpoint pretrained, configs/gridnet-universal.yaml): simulated RPLidar, SICK and random scanners in apartments, offices and corridor-loop buildings, plus CSM labels of freiburg-079's first 60 %; it never saw intel, aces or freiburg-079's last 30 %, so every real row here is held out"
+    description: "the shipped network (checkpoint pretrained, configs/gridnet-universal*.yaml; 2 passes, its own setting): simulated RPLidar, SICK and random scanners in apartments, offices and corridor-loop buildings, plus CSM labels of freiburg-079's first 60 %; it never saw intel, aces or freiburg-079's last 30 %, so every real row here is held out"
     factory: network
     args: {precision: auto, name: gridnet-universal}
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
-  - name: gridnet-universal-10pass
-    description: "the shipped network run 10 passes, each on scan 2 re-drawn through the estimate so far (what gridodom.odometry runs on keyframe logs; 10 chosen on intel with the first training stage: 97.4 / 61.8 / 29.6 / 24.0 / 23.4 % failed at 1 / 2 / 5 / 10 / 20)"
+  - name: gridnet-universal-search
+    description: "the shipped network on keyframe logs as gridodom.odometry runs it there (KEYFRAME_SEARCH): 4 passes from each of 6 starts (no motion, 0.7 m ahead, each turned by 0 / -35 / +35 deg), each answer checked by 2 backward passes, the most consistent one kept (chosen on intel and the simulator's val split at keyframe spacing)"
     factory: network
-    args: {precision: auto, name: gridnet-universal-10pass, passes: 10}
+    args:
+      precision: auto
+      name: gridnet-universal-search
+      passes: 4
+      check_passes: 2
+      starts: [[0.0, 0.0, 0.0], [0.7, 0.0, 0.0], [0.7, 0.0, -0.610865], [0.7, 0.0, 0.610865], [0.0, 0.0, -0.610865], [0.0, 0.0, 0.610865]]
     checkpoint: pretrained
     benchmarks: [intel, aces]
   - name: hybrid-universal
@@ -119,11 +124,13 @@ methods:
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: hybrid-universal-wide
-    description: "the hybrid with the shipped network (10 passes) on keyframe logs: pairs whose small window fails, stays on its border, scores poorly or steps shorter than 0.85 x the recent median in translation and heading (the corridor alias near zero motion; escalate_short_factor chosen on intel, 0.5 / 0.7 / 0.85: 5.1 / 4.5 / 4.2 % failed, 6.2 % without; aces, held out: 21.6 -> 5.9 %) go to csm-bnb-wide's coarse-to-fine matcher instead of the 10 Hz window"
+    description: "the hybrid with the shipped network searching as gridnet-universal-search does, on keyframe logs: pairs whose small window fails, stays on its border, scores poorly or steps shorter than 0.85 x the recent median in translation and heading (the corridor alias near zero motion; escalate_short_factor chosen on intel, 0.5 / 0.7 / 0.85: 5.1 / 4.5 / 4.2 % failed, 6.2 % without; aces, held out: 21.6 -> 5.9 %) go to csm-bnb-wide's coarse-to-fine matcher instead of the 10 Hz window"
     factory: hybrid
     args:
       name: hybrid-universal-wide
-      passes: 10
+      passes: 4
+      check_passes: 2
+      starts: [[0.0, 0.0, 0.0], [0.7, 0.0, 0.0], [0.7, 0.0, -0.610865], [0.7, 0.0, 0.610865], [0.0, 0.0, -0.610865], [0.0, 0.0, 0.610865]]
       escalate_short_factor: 0.85
       fallback_coarse: [matcher.linear_window_m=2.0, matcher.angular_window_deg=45.0, matcher.resolution_m=0.1, matcher.angular_step_deg=1.0, matcher.sigma_m=0.3, matcher.covariance_beta=0.3, matcher.refine=false, matcher.covariance_search=neighbourhood]
       fallback_fine: [matcher.linear_window_m=0.2, matcher.angular_window_deg=5.0, matcher.resolution_m=0.05, matcher.sigma_m=0.1, matcher.covariance_beta=0.3]

@@ -37,6 +37,7 @@ from gridodom.models import (
     prepare_for_inference,
     split_output,
 )
+from gridodom.pairs import transform_scans
 from gridodom.scan import Scan, Sequence
 
 __all__ = ["model_from_checkpoint", "bf16_supported", "default_batch_size", "NetworkEstimator", "Odometer", "covariance_from_params",
@@ -122,13 +123,19 @@ class NetworkEstimator:
 
     ``precision``: "fp32", "bf16" (weights and activations; faster on CPUs
     with AMX) or "auto" (bf16 where ``bf16_supported``). ``batch_size``:
-    pairs per network call (None: ``default_batch_size``).
+    pairs per network call (None: ``default_batch_size``). ``passes``:
+    refinement passes (``_refined``); ``starts``: (K, 3) starting estimates
+    (dx m, dy m, dtheta rad) searched from, each answer checked by
+    ``check_passes`` backward passes (``_searched``), for steps beyond the
+    training envelope (keyframe logs); None: zero motion only. ``symmetric``:
+    the forward-backward average (``estimate_pairs``).
     """
 
     def __init__(self, model: torch.nn.Module, encoder: Encoder, target_mean, target_std,
                  cov_scale: float = 1.0, cov_const=None, name: str = "gridnet",
                  device: str = "cpu", precision: str = "fp32", batch_size: int | None = None,
-                 min_returns: int = 10, passes: int = 1, symmetric: bool = False):
+                 min_returns: int = 10, passes: int = 1, symmetric: bool = False, starts=None,
+                 check_passes: int = 2):
         if precision == "auto":
             precision = "bf16" if bf16_supported(device) else "fp32"
         if precision not in ("fp32", "bf16"):
@@ -150,6 +157,10 @@ class NetworkEstimator:
             raise ValidationError(f"passes must be >= 1, got {passes}")
         self.passes = int(passes)
         self.symmetric = bool(symmetric)
+        self.starts = None if starts is None else as_starts(starts)
+        if int(check_passes) < 1:
+            raise ValidationError(f"check_passes must be >= 1, got {check_passes}")
+        self.check_passes = int(check_passes)
         self._buf = None
 
     @classmethod
@@ -166,7 +177,8 @@ class NetworkEstimator:
             check_encoder(ckpt["encoder"], encoder, ckpt["path"])
             enc = encoder
         cal = ckpt["calibration"]
-        inference = {k: v for k, v in dict(ckpt.get("inference") or {}).items() if k in ("passes", "symmetric")}
+        inference = {k: v for k, v in dict(ckpt.get("inference") or {}).items()
+                     if k in ("passes", "symmetric", "starts", "check_passes")}
         kw = {**inference, **kw}
         return cls(model, enc, ckpt["scaling"]["mean"], ckpt["scaling"]["std"],
                    cal.get("cov_scale", 1.0), cal.get("cov_const"), name=kw.pop("name", None) or ckpt["model"]["name"],
@@ -217,7 +229,7 @@ class NetworkEstimator:
             poses[sl], covs[sl] = self.outputs_to_estimates(*self.predict_encoded(x))
         return poses, covs
 
-    def _refined(self, r0, a0, r1, a1) -> tuple[np.ndarray, np.ndarray]:
+    def _refined(self, r0, a0, r1, a1, start=None) -> tuple[np.ndarray, np.ndarray]:
         """``passes`` network passes: each re-draws scan 1 through the estimate so far and adds the residual.
 
         Pass k sees scan 1's points mapped by the estimate ``T`` into scan 0's
@@ -226,16 +238,49 @@ class NetworkEstimator:
         carried through the composition's Jacobian. Each pass moves the pair
         towards zero motion, where the network is most accurate, so a step
         larger than its training envelope is covered in several moves and a
-        bias proportional to the motion shrinks with every pass.
+        bias proportional to the motion shrinks with every pass. ``start``
+        (M, 3): the estimate before the first pass (None: zero motion, the
+        plain pair).
         """
-        poses, covs = self._network_pass(r0, a0, r1, a1)
-        for _ in range(self.passes - 1):
+        if start is None:
+            poses, covs = self._network_pass(r0, a0, r1, a1)
+            todo = self.passes - 1
+        else:
+            poses, covs, todo = np.array(start, np.float64), None, self.passes
+        for _ in range(todo):
             r1t, a1t = transform_scans(r1, a1, poses)
             res, cres = self._network_pass(r0, a0, r1t, a1t)
             j = _compose_left_jacobian(res, poses)
             poses = se2.compose(res, poses)
             covs = j @ cres @ np.swapaxes(j, 1, 2)
         return poses, covs
+
+    def _searched(self, r0, a0, r1, a1) -> tuple[np.ndarray, np.ndarray]:
+        """Passes from every one of ``starts``; per pair the answer the network itself finds most consistent.
+
+        A start's answer ``T`` is checked backwards: ``check_passes`` passes on
+        the swapped pair, started at ``inv(T)``. Where the scans really agree
+        under ``T`` the backward answer stays at ``inv(T)``; a wrong basin (a
+        turn mistaken for another) rarely holds both ways. Score: the
+        forward-backward disagreement (per 5 cm and per degree) plus half the
+        log-determinants of both covariances; the lowest wins.
+        """
+        m, k = len(r0), len(self.starts)
+        poses, covs, score = np.zeros((k, m, 3)), np.zeros((k, m, 3, 3)), np.full((k, m), np.inf)
+        for i, start in enumerate(self.starts):
+            init = None if not np.any(start) else np.broadcast_to(start, (m, 3))
+            poses[i], covs[i] = self._refined(r0, a0, r1, a1, init)
+            back, cback = np.array(se2.inverse(poses[i])), None
+            for _ in range(self.check_passes):
+                r0t, a0t = transform_scans(r0, a0, back)
+                res, cback = self._network_pass(r1, a1, r0t, a0t)
+                back = se2.compose(res, back)
+            d = se2.relative(poses[i], se2.inverse(back))
+            sc = (np.hypot(d[:, 0], d[:, 1]) / START_CHECK_M + np.degrees(np.abs(se2.wrap_angle(d[:, 2])))
+                  + 0.5 * (_logdet(covs[i]) + _logdet(cback)))
+            score[i] = np.where(np.isfinite(sc), sc, np.inf)
+        win, cols = np.argmin(score, axis=0), np.arange(m)  # the first start where none scores
+        return poses[win, cols], covs[win, cols]
 
     def estimate_pairs(self, ranges0, angles0, ranges1, angles1) -> Estimates:
         """Relative poses of M pairs of scans given as (M, B) ranges / angles (NaN padded).
@@ -251,7 +296,7 @@ class NetworkEstimator:
         # raw driver arrays: 0 and inf also mean "no return" (a Scan has cleaned them, and max-range
         # returns too, which only the scan's own range limits can tell)
         r0, r1 = (np.where((r > 0) & np.isfinite(r), r, np.float32(np.nan)) for r in (r0, r1))
-        poses, covs = self._refined(r0, a0, r1, a1)
+        poses, covs = self._refined(r0, a0, r1, a1) if self.starts is None else self._searched(r0, a0, r1, a1)
         if self.symmetric:
             back, cback = self._refined(r1, a1, r0, a0)
             inv = se2.inverse(back)
@@ -269,15 +314,26 @@ class NetworkEstimator:
         return self.estimate_pairs(seq.ranges[prev], seq.angles[prev], seq.ranges[cur], seq.angles[cur])
 
 
+START_CHECK_M = 0.05  # forward-backward disagreement of a start's answer: per this many metres ... (and per degree)
+
+
+def as_starts(starts) -> np.ndarray:
+    """(K, 3) starting estimates (dx m, dy m, dtheta rad) from a sequence of triples; ValidationError otherwise."""
+    try:
+        out = np.asarray(starts, np.float64).reshape(-1, 3)
+    except (TypeError, ValueError) as e:
+        raise ValidationError(f"starts: need (dx, dy, dtheta) triples, got {starts!r}") from e
+    if not len(out) or not np.all(np.isfinite(out)):
+        raise ValidationError(f"starts: need at least one finite (dx, dy, dtheta) triple, got {starts!r}")
+    return out
+
+
+def _logdet(cov: np.ndarray) -> np.ndarray:
+    sign, val = np.linalg.slogdet(cov)
+    return np.where(sign > 0, val, np.inf)
+
+
 LOST_STEP_COV = (0.05**2, 0.05**2, float(np.radians(5.0)) ** 2)  # variances of a step the estimator failed
-
-
-def transform_scans(ranges, angles, poses) -> tuple[np.ndarray, np.ndarray]:
-    """Scans (M, B) with their points mapped by ``poses`` (M, 3), back in polar form (NaN stays NaN)."""
-    r, a = np.asarray(ranges, np.float64), np.asarray(angles, np.float64)
-    pts = se2.transform_points(np.asarray(poses, np.float64), np.stack([r * np.cos(a), r * np.sin(a)], axis=-1))
-    return (np.hypot(pts[..., 0], pts[..., 1]).astype(np.float32),
-            np.arctan2(pts[..., 1], pts[..., 0]).astype(np.float32))
 
 
 def _compose_left_jacobian(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -8,8 +8,9 @@ and printed too.
 
 ``--method network`` and ``--method hybrid`` use the shipped weights unless
 ``--checkpoint`` names others; on a keyframe log the hybrid sends the pairs it
-escalates to the wide coarse-to-fine matcher, and the network runs
-``KEYFRAME_PASSES`` passes.
+escalates to the wide coarse-to-fine matcher, and the network (the hybrid's
+too) searches from the starts of ``KEYFRAME_SEARCH``, each answer checked
+backwards.
 
 Steps: read the input into sequences; choose the method (``auto``: the hybrid
 with ``--checkpoint``; else the matcher with the wheel odometry as its window centre and a prior in its score
@@ -63,9 +64,14 @@ WIDE_COARSE = ["matcher.linear_window_m=2.0", "matcher.angular_window_deg=45.0",
                "matcher.refine=false", "matcher.covariance_search=neighbourhood"]
 WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "matcher.resolution_m=0.05",
              "matcher.sigma_m=0.1", "matcher.covariance_beta=0.3"]
-# keyframe logs: the network's passes (each re-draws scan 2 through the estimate so far), by which the shipped
-# 10 Hz network reaches steps of ~1 m / 20-80 deg; chosen on intel over 1-20 passes (results/universal-network)
-KEYFRAME_PASSES = 10
+# keyframe logs (steps of ~1 m / 20-80 deg, beyond the 10 Hz envelope): the network searches from these starting
+# estimates (dx m, dy m, dtheta deg; a robot that drives forwards), 4 passes each (each re-draws scan 2 through the
+# estimate so far) and 2 backward passes that check the answer; chosen on intel and the simulator's val split at
+# keyframe spacing, aces held out (results/universal-network)
+KEYFRAME_STARTS_DEG = ((0.0, 0.0, 0.0), (0.7, 0.0, 0.0), (0.7, 0.0, -35.0), (0.7, 0.0, 35.0), (0.0, 0.0, -35.0),
+                       (0.0, 0.0, 35.0))
+KEYFRAME_SEARCH = {"passes": 4, "check_passes": 2,
+                   "starts": [(x, y, float(np.radians(t))) for x, y, t in KEYFRAME_STARTS_DEG]}
 # keyframe logs: the hybrid also re-matches with the wide matcher a step shorter than this x the recent median in
 # translation and heading (the corridor alias near zero motion); chosen on intel, checked on aces, held out
 # (results/hybrid-short-steps)
@@ -126,7 +132,7 @@ def build_method(name: str, checkpoint: str | None = None, csm_config: str = CSM
         inner = csm(csm_config, [*FUSED_OVERRIDES, *overrides], name="csm-odom")
         return FusedOdometry(inner, inner.config.odometry_noise, name="fused")  # the config's robot noise
     checkpoint = checkpoint or PRETRAINED
-    passes = {"passes": KEYFRAME_PASSES} if sparse else {}
+    passes = KEYFRAME_SEARCH if sparse else {}
     if name == "network":
         return estimator_from_checkpoint(checkpoint, precision="auto", **passes)
     if name == "hybrid":

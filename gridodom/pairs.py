@@ -13,7 +13,14 @@ Augmentations keep the label exact:
   ``(0, 0, phi) * T * (0, 0, -phi) = (R(phi) t, theta)``;
 - swapped order: ``(j, i)`` with label ``inv(T)``;
 - beam dropout (each beam of a scan lost with a probability drawn per scan)
-  and Gaussian range noise, which do not move any pose.
+  and Gaussian range noise, which do not move any pose;
+- re-drawn pairs: scan 1's points mapped by an estimate ``T0`` that misses
+  the label ``T`` by a drawn residual ``R`` (``T0 = inv(R) * T``), label
+  ``R``. This is the pair a refinement pass of the network sees (scan 1
+  re-drawn through the estimate so far; ``NetworkEstimator.passes``), so the
+  network learns to answer zero where the scans already agree, and pairs
+  far apart (keyframes) can be trained on with targets inside the envelope.
+  Applied first, before swap and rotation.
 
 Everything random is drawn from ``numpy.random.default_rng([seed, epoch,
 step])`` over the whole global batch, so an epoch is reproducible from the
@@ -32,8 +39,8 @@ from gridodom.encoders import Encoder
 from gridodom.errors import ValidationError
 from gridodom.scan import Sequence
 
-__all__ = ["Augment", "select_pairs", "consecutive_pairs", "augment_labels", "augment_scans",
-           "PairSet", "PairLoader"]
+__all__ = ["Augment", "select_pairs", "consecutive_pairs", "transform_scans", "redraw_residuals",
+           "augment_labels", "augment_scans", "PairSet", "PairLoader"]
 
 
 @dataclass(frozen=True)
@@ -44,19 +51,26 @@ class Augment:
     swap_prob: float = 0.0  # probability of swapping the scans (label inverted)
     beam_dropout: float = 0.0  # each scan loses each beam with probability U(0, this)
     range_noise_m: float = 0.0  # sigma of Gaussian noise added to every return (m)
+    redraw_prob: float = 0.0  # probability of re-drawing scan 1 through an estimate off by a residual
+    redraw_m: float = 0.0  # the residual: dx, dy each s * U(-this, this) m, with s ~ U(0, 1) per pair ...
+    redraw_deg: float = 0.0  # ... and dtheta s * U(-this, this) deg (small residuals are the common ones)
 
     def __post_init__(self):
         if not 0 <= self.rotate_deg <= 180:
             raise ValidationError(f"Augment.rotate_deg must be in [0, 180], got {self.rotate_deg}")
-        for k in ("swap_prob", "beam_dropout"):
+        for k in ("swap_prob", "beam_dropout", "redraw_prob"):
             if not 0 <= getattr(self, k) <= 1:
                 raise ValidationError(f"Augment.{k} must be in [0, 1], got {getattr(self, k)}")
         if not self.range_noise_m >= 0:
             raise ValidationError(f"Augment.range_noise_m must be >= 0, got {self.range_noise_m}")
+        for k in ("redraw_m", "redraw_deg"):
+            if not 0 <= getattr(self, k) < np.inf:
+                raise ValidationError(f"Augment.{k} must be finite and >= 0, got {getattr(self, k)}")
 
     @property
     def active(self) -> bool:
-        return bool(self.rotate_deg or self.swap_prob or self.beam_dropout or self.range_noise_m)
+        return bool(self.rotate_deg or self.swap_prob or self.beam_dropout or self.range_noise_m
+                    or self.redraw_prob)
 
 
 def select_pairs(poses, max_gap_frames: int = 1, max_dist_m: float = np.inf,
@@ -87,6 +101,35 @@ def consecutive_pairs(n: int) -> np.ndarray:
     return np.stack([i, i + 1], axis=1).astype(np.int64)
 
 
+def transform_scans(ranges, angles, poses) -> tuple[np.ndarray, np.ndarray]:
+    """Scans (M, B) with their points mapped by ``poses`` (M, 3), back in polar form (NaN stays NaN)."""
+    r, a = np.asarray(ranges, np.float64), np.asarray(angles, np.float64)
+    pts = se2.transform_points(np.asarray(poses, np.float64), np.stack([r * np.cos(a), r * np.sin(a)], axis=-1))
+    return (np.hypot(pts[..., 0], pts[..., 1]).astype(np.float32),
+            np.arctan2(pts[..., 1], pts[..., 0]).astype(np.float32))
+
+
+def redraw_residuals(labels: np.ndarray, aug: Augment, rng: np.random.Generator, prob=None):
+    """Draw the re-drawing of (M, 3) labels: returns (new labels, redraw (M,) bool, estimates ``T0`` (M, 3)).
+
+    ``prob``: per-pair probabilities (M,) instead of ``aug.redraw_prob``. A
+    re-drawn pair's new label is its residual ``R``; ``T0 = inv(R) * T`` is
+    the estimate scan 1 is re-drawn through (rows not re-drawn: identity).
+    """
+    labels = np.asarray(labels, np.float64).reshape(-1, 3)
+    m = len(labels)
+    p = aug.redraw_prob if prob is None else np.asarray(prob, np.float64).reshape(-1)
+    redraw = rng.random(m) < p
+    scale = rng.random(m)[:, None] * rng.uniform(-1.0, 1.0, (m, 3))
+    res = scale * np.array([aug.redraw_m, aug.redraw_m, np.radians(aug.redraw_deg)])
+    est = np.zeros((m, 3))
+    out = labels.copy()
+    if redraw.any():
+        est[redraw] = se2.compose(se2.inverse(res[redraw]), labels[redraw])
+        out[redraw] = res[redraw]
+    return out, redraw, est
+
+
 def augment_labels(labels: np.ndarray, aug: Augment, rng: np.random.Generator):
     """Draw swap and rotation for (M, 3) labels: returns (new labels, swap (M,) bool, phi (M,) rad).
 
@@ -106,10 +149,17 @@ def augment_labels(labels: np.ndarray, aug: Augment, rng: np.random.Generator):
     return out, swap, phi
 
 
-def augment_scans(r0, a0, r1, a1, labels, aug: Augment, rng: np.random.Generator):
-    """Augment M pairs of (M, B) scans with their (M, 3) labels; returns new arrays (inputs untouched)."""
-    labels, swap, phi = augment_labels(labels, aug, rng)
+def augment_scans(r0, a0, r1, a1, labels, aug: Augment, rng: np.random.Generator, redraw_prob=None):
+    """Augment M pairs of (M, B) scans with their (M, 3) labels; returns new arrays (inputs untouched).
+
+    ``redraw_prob``: per-pair probabilities (M,) of re-drawing instead of ``aug.redraw_prob``.
+    """
     r0, a0, r1, a1 = (np.array(v, np.float32, copy=True) for v in (r0, a0, r1, a1))
+    if aug.redraw_prob or redraw_prob is not None:
+        labels, redraw, est = redraw_residuals(labels, aug, rng, redraw_prob)
+        if redraw.any():
+            r1[redraw], a1[redraw] = transform_scans(r1[redraw], a1[redraw], est[redraw])
+    labels, swap, phi = augment_labels(labels, aug, rng)
     if swap.any():
         # the two scans may have different padding widths: swap through a common width
         b = max(r0.shape[1], r1.shape[1])
@@ -159,6 +209,7 @@ class PairSet:
         self.index = np.concatenate(rows) if rows else np.zeros((0, 3), np.int64)
         self.labels = np.concatenate(labels) if labels else np.zeros((0, 3))
         self.weights: np.ndarray | None = None  # per-pair sampling weight (None: uniform)
+        self.redraw: np.ndarray | None = None  # per-pair re-draw probability (None or < 0: the Augment's)
 
     @classmethod
     def concat(cls, sets: list[PairSet], weights=None) -> PairSet:
@@ -186,6 +237,9 @@ class PairSet:
             w.append(own * share)
         out.index = np.concatenate(rows) if rows else np.zeros((0, 3), np.int64)
         out.labels = np.concatenate([s.labels for s in sets]) if sets else np.zeros((0, 3))
+        if any(s.redraw is not None for s in sets):
+            out.redraw = np.concatenate([s.redraw if s.redraw is not None else np.full(len(s), -1.0)
+                                         for s in sets])
         if weights is not None or any(s.weights is not None for s in sets):
             out.weights = np.concatenate(w) if w else np.zeros(0)
             if len(out) and not out.weights.sum() > 0:
@@ -224,14 +278,28 @@ class PairSet:
             a1[sel, :nb] = seq.angles[rows[sel, 2]]
         return r0, a0, r1, a1, self.labels[idx].copy()
 
+    def redraw_prob(self, idx, augment: Augment) -> np.ndarray | None:
+        """Re-draw probabilities (M,) of pairs ``idx`` (None: ``augment.redraw_prob`` for all)."""
+        if self.redraw is None:
+            return None
+        p = self.redraw[np.asarray(idx, np.int64).reshape(-1)]
+        return np.where(p < 0, augment.redraw_prob, p)
+
+    def augmented(self, idx, augment: Augment | None, rng: np.random.Generator | None):
+        """Scans and labels of pairs ``idx`` (``gather``) through ``augment`` (and the per-pair re-draw)."""
+        r0, a0, r1, a1, labels = self.gather(idx)
+        augment = augment if augment is not None else Augment()
+        if augment.active or self.redraw is not None:
+            if rng is None:
+                raise ValidationError("PairSet: augmentation needs an rng")
+            r0, a0, r1, a1, labels = augment_scans(r0, a0, r1, a1, labels, augment, rng,
+                                                   self.redraw_prob(idx, augment))
+        return r0, a0, r1, a1, labels
+
     def batch(self, idx, encoder: Encoder, augment: Augment | None = None,
               rng: np.random.Generator | None = None, out=None) -> tuple[np.ndarray, np.ndarray]:
         """Encoded inputs (M, *encoder.input_shape) and (M, 3) float64 labels of pairs ``idx``."""
-        r0, a0, r1, a1, labels = self.gather(idx)
-        if augment is not None and augment.active:
-            if rng is None:
-                raise ValidationError("PairSet.batch: augmentation needs an rng")
-            r0, a0, r1, a1, labels = augment_scans(r0, a0, r1, a1, labels, augment, rng)
+        r0, a0, r1, a1, labels = self.augmented(idx, augment, rng)
         return encoder.encode(r0, a0, r1, a1, out=out), labels
 
     def label_stats(self, augment: Augment | None = None, seed: int = 0,
@@ -245,11 +313,16 @@ class PairSet:
             raise ValidationError("PairSet.label_stats: no pairs")
         labels = self.labels
         rng = np.random.default_rng([seed, 0x5CA1E])
+        idx = np.arange(len(self))
         if self.weights is not None:  # as the loader draws them
-            labels = labels[rng.choice(len(self), size=max(len(self), 20000), p=self.weights / self.weights.sum())]
-        if augment is not None and augment.active:
-            base = labels
-            labels = np.concatenate([augment_labels(base, augment, rng)[0] for _ in range(repeats)])
+            idx = rng.choice(len(self), size=max(len(self), 20000), p=self.weights / self.weights.sum())
+            labels = labels[idx]
+        if augment is not None and (augment.active or self.redraw is not None):
+            base, prob = labels, self.redraw_prob(idx, augment)
+            redrawn = augment.redraw_prob or prob is not None
+            labels = np.concatenate([
+                augment_labels(redraw_residuals(base, augment, rng, prob)[0] if redrawn else base, augment, rng)[0]
+                for _ in range(repeats)])
         mean = labels.mean(axis=0)
         std = labels.std(axis=0)
         return mean, np.maximum(std, 1e-6)
@@ -307,11 +380,9 @@ class PairLoader:
         order = self.order(epoch)
         for step in range(start_step, self.steps_per_epoch):
             idx = self.batch_indices(epoch, step, order)
+            # drawn over the global batch so that every world size sees the same pairs
             rng = np.random.default_rng([self.seed, epoch, step])
-            r0, a0, r1, a1, labels = self.pairs.gather(idx)
-            if self.augment is not None and self.augment.active:
-                # drawn over the global batch so that every world size sees the same pairs
-                r0, a0, r1, a1, labels = augment_scans(r0, a0, r1, a1, labels, self.augment, rng)
+            r0, a0, r1, a1, labels = self.pairs.augmented(idx, self.augment, rng)
             mine = slice(self.rank, None, self.world_size)
             shape = (len(idx[mine]), *self.encoder.input_shape)
             if self._buf is None or self._buf.shape != shape:

@@ -124,6 +124,7 @@ class DataSource:
     max_gap_frames: int = 0  # pair limits; 0 = data.max_gap_frames ...
     max_dist_m: float = 0.0  # ... 0 = data.max_dist_m
     max_angle_deg: float = 0.0  # ... 0 = data.max_angle_deg
+    redraw_prob: float = -1.0  # its pairs' re-draw probability (< 0: augment.redraw_prob; 1: as passes see them)
 
 
 @dataclass
@@ -145,6 +146,9 @@ class AugmentConfig:
     swap_prob: float = 0.5  # swap the two scans, label inverted
     beam_dropout: float = 0.1  # each scan drops each beam with probability U(0, this)
     range_noise_m: float = 0.0  # sigma of Gaussian noise added to every range
+    redraw_prob: float = 0.0  # re-draw scan 1 through an estimate off the label by a residual (label: the residual) ...
+    redraw_m: float = 0.0  # ... of s * U(-this, this) m in dx and dy (s ~ U(0, 1) per pair) ...
+    redraw_deg: float = 0.0  # ... and s * U(-this, this) deg: the pairs a refinement pass sees (gridodom.pairs)
 
 
 @dataclass
@@ -574,6 +578,8 @@ def _source_pairs(data: DataConfig, k: int, src: DataSource) -> PairSet:
         raise ConfigError(f"{where}.root: empty")
     if not src.weight >= 0 or not math.isfinite(src.weight):
         raise ConfigError(f"{where}.weight must be finite and >= 0, got {src.weight}")
+    if not src.redraw_prob <= 1:
+        raise ConfigError(f"{where}.redraw_prob must be <= 1 (< 0: augment.redraw_prob's), got {src.redraw_prob}")
     bad = [x for x in src.splits if x not in SPLITS]
     if bad or not src.splits:
         raise ConfigError(f"{where}.splits: {src.splits}; each one of {list(SPLITS)}")
@@ -585,6 +591,8 @@ def _source_pairs(data: DataConfig, k: int, src: DataSource) -> PairSet:
                                    src.max_dist_m or data.max_dist_m, src.max_angle_deg or data.max_angle_deg)
     if len(pairs) == 0:
         raise DataFormatError(f"{where}: {src.root} gives no pair within the limits")
+    if src.redraw_prob >= 0:
+        pairs.redraw = np.full(len(pairs), float(src.redraw_prob))
     log.info(f"data {where} {src.root} ({', '.join(src.splits)}): {len(seqs)} sequences, {len(pairs)} pairs, "
              f"weight {src.weight}")
     return pairs

@@ -7,7 +7,7 @@ import torch
 from gridodom import se2
 from gridodom.checkpoint import save_checkpoint
 from gridodom.encoders import GridEncoder
-from gridodom.errors import CheckpointError
+from gridodom.errors import CheckpointError, ValidationError
 from gridodom.evaluation import Estimates, PairEstimator
 from gridodom.models import get_model
 from gridodom.odometer import NetworkEstimator, Odometer, covariance_from_params
@@ -174,6 +174,43 @@ def test_refinement_passes_shrink_a_proportional_bias(ckpt, monkeypatch):
     out = est.estimate_pairs(r0, a0, r1, a1)  # an exact pass: forward and inverted backward agree
     np.testing.assert_allclose(se2.relative(out.poses, truth), 0.0, atol=1e-5)
     assert np.all(np.isfinite(out.cov)) and np.all(np.linalg.eigvalsh(out.cov) > 0)
+
+
+def _short_sighted_pass(reach_m=0.4, reach_deg=20.0):
+    """An exact pass (``_kabsch_pass(1)``) for residuals within reach; beyond it, a confident wrong answer."""
+    exact = _kabsch_pass(1.0)
+
+    def run(r0, a0, r1, a1):
+        out, cov = exact(r0, a0, r1, a1)
+        far = (np.hypot(out[:, 0], out[:, 1]) > reach_m) | (np.abs(out[:, 2]) > np.radians(reach_deg))
+        out[far] = 0.0  # "no motion", where the scans do not overlap ...
+        cov[far] = np.diag([1e-2, 1e-2, 1e-3])  # ... and less sure of it
+        return out, cov
+    return run
+
+
+def test_search_from_starts_finds_a_step_beyond_the_reach_of_zero_motion(ckpt, monkeypatch):
+    rng = np.random.default_rng(4)
+    world = rng.uniform(-6, 6, (200, 2))
+    truth = np.array([[1.0, 0.1, np.radians(40.0)], [0.9, -0.1, np.radians(-45.0)], [0.1, 0.0, np.radians(5.0)]])
+    r0 = np.hypot(world[:, 0], world[:, 1])[None].repeat(3, 0)
+    a0 = np.arctan2(world[:, 1], world[:, 0])[None].repeat(3, 0)
+    p1 = np.stack([se2.transform_points(se2.inverse(t), world) for t in truth])
+    r1, a1 = np.hypot(p1[..., 0], p1[..., 1]), np.arctan2(p1[..., 1], p1[..., 0])
+    plain = NetworkEstimator.from_checkpoint(ckpt, passes=4)
+    monkeypatch.setattr(plain, "_network_pass", _short_sighted_pass())
+    lost = plain.estimate_pairs(r0, a0, r1, a1).poses
+    assert np.abs(se2.relative(lost[:2], truth[:2])).max() > 0.5  # zero motion alone never reaches the turns
+    starts = [(0, 0, 0), (0.7, 0, np.radians(35.0)), (0.7, 0, np.radians(-35.0))]
+    est = NetworkEstimator.from_checkpoint(ckpt, passes=4, starts=starts, check_passes=2)
+    monkeypatch.setattr(est, "_network_pass", _short_sighted_pass())
+    out = est.estimate_pairs(r0, a0, r1, a1)
+    np.testing.assert_allclose(se2.relative(out.poses, truth), 0.0, atol=1e-4)  # the small step too
+    assert np.all(np.linalg.eigvalsh(out.cov) > 0)
+    with pytest.raises(ValidationError, match="starts"):
+        NetworkEstimator.from_checkpoint(ckpt, starts=[(0.0, np.nan, 0.0)])
+    with pytest.raises(ValidationError, match="starts"):
+        NetworkEstimator.from_checkpoint(ckpt, starts=[(0.0, 1.0)])
 
 
 def test_compose_jacobians_match_finite_differences():

@@ -79,11 +79,13 @@ def test_a_ros2_bag_gives_the_same_trajectory_as_its_scans_in_a_data_set(tmp_pat
 
 
 def test_the_keyframe_hybrid_escalates_short_steps_to_the_wide_matcher():
-    from gridodom.odometry import KEYFRAME_SHORT_FACTOR, build_method
+    from gridodom.odometry import KEYFRAME_SEARCH, KEYFRAME_SHORT_FACTOR, build_method
     keyframe = build_method("hybrid", "pretrained", sparse=True)
     assert keyframe.fallback is not None and keyframe.escalate_short_factor == KEYFRAME_SHORT_FACTOR > 0
+    assert len(keyframe.network.starts) == len(KEYFRAME_SEARCH["starts"]) > 1  # its network searches too
+    assert len(build_method("network", "pretrained", sparse=True).starts) > 1
     stream = build_method("hybrid", "pretrained", sparse=False)
-    assert stream.fallback is None and stream.escalate_short_factor == 0.0
+    assert stream.fallback is None and stream.escalate_short_factor == 0.0 and stream.network.starts is None
 
 
 def test_fused_takes_the_robot_noise_of_the_matcher_config(tmp_path):

@@ -109,6 +109,38 @@ def test_augmented_pair_still_overlaps_under_its_label():
     np.testing.assert_allclose(after, before, atol=0.08)  # cell rounding differs, geometry does not
 
 
+def test_redrawn_pair_keeps_the_label_exact():
+    # scan 1 re-drawn through an estimate off by the residual: mapped by the new label (the
+    # residual) its points land where the old label put the original ones, for any residual
+    seq = make_sequence(n=12, beams=90, seed=4)
+    ps = PairSet.from_sequences([seq], max_gap_frames=6)
+    r0, a0, r1, a1, lab = ps.gather(np.arange(len(ps)))
+    aug = Augment(redraw_prob=0.6, redraw_m=0.3, redraw_deg=10.0)
+    q0, b0, q1, b1, lab2 = augment_scans(r0, a0, r1, a1, lab, aug, np.random.default_rng(5))
+    np.testing.assert_array_equal(q0, r0)
+    redrawn = np.any(np.abs(lab2 - lab) > 1e-9, axis=1)
+    assert 0.3 < redrawn.mean() < 0.9
+    assert np.abs(lab2[redrawn, :2]).max() <= 0.3 and np.abs(lab2[redrawn, 2]).max() <= np.radians(10.0)
+    for k in range(len(lab)):
+        np.testing.assert_allclose(se2.transform_points(lab2[k], _points(q1[k], b1[k])),
+                                   se2.transform_points(lab[k], _points(r1[k], a1[k])), atol=1e-4)
+
+
+def test_a_source_redraws_by_its_own_probability():
+    seqs = [make_sequence(n=10, beams=60, seed=s, name=f"s{s}") for s in range(2)]
+    a, b = PairSet.from_sequences(seqs[:1], 3), PairSet.from_sequences(seqs[1:], 3)
+    b.redraw = np.ones(len(b))  # every pair of b re-drawn, a's by the Augment's probability (0)
+    ps = PairSet.concat([a, b], [1.0, 1.0])
+    aug = Augment(redraw_m=0.2, redraw_deg=5.0)
+    _, _, _, _, lab = ps.augmented(np.arange(len(ps)), aug, np.random.default_rng(0))
+    moved = np.any(np.abs(lab - ps.labels) > 1e-9, axis=1)
+    assert not moved[: len(a)].any() and moved[len(a):].all()
+    # the target statistics see the residuals too: tiny ones for b's pairs
+    mean, std = b.label_stats(Augment(redraw_m=0.001, redraw_deg=0.01))
+    assert np.all(np.abs(mean) < 0.001) and np.all(std < 0.001)
+    assert np.abs(b.labels[:, :2]).max() > 0.01  # against labels that do move
+
+
 def test_dropout_and_noise_touch_only_ranges():
     seq = make_sequence(n=4, beams=100, seed=0)
     ps = PairSet.consecutive([seq])

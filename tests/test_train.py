@@ -235,9 +235,12 @@ def test_clip_groups_split_off_the_detached_uncertainty_head():
 
 
 def test_mix_trains_on_a_second_data_set_and_names_a_bad_one(tiny_data, tmp_path):
-    mix = f"data.mix=[{{root: {tiny_data}, weight: 2.0, max_gap_frames: 1}}]"
-    res = train(tiny_cfg(tiny_data, tmp_path, mix, "train.epochs=1", "train.eval_test=false"))
+    mix = f"data.mix=[{{root: {tiny_data}, weight: 2.0, max_gap_frames: 1, redraw_prob: 1.0}}]"
+    redraw = ("augment.redraw_prob=0.5", "augment.redraw_m=0.05", "augment.redraw_deg=2.0")
+    res = train(tiny_cfg(tiny_data, tmp_path, mix, "train.epochs=1", "train.eval_test=false", *redraw))
     assert res.best.is_file()
+    with pytest.raises(errors.GridodomError, match=r"data\.mix\[0\]\.redraw_prob"):
+        train(tiny_cfg(tiny_data, tmp_path, f"data.mix=[{{root: {tiny_data}, redraw_prob: 2.0}}]", "train.epochs=1"))
     with pytest.raises(errors.GridodomError, match=r"data\.mix\[0\]"):
         train(tiny_cfg(tiny_data, tmp_path, "data.mix=[{root: '', weight: 1.0}]", "train.epochs=1"))
     with pytest.raises(errors.GridodomError, match=r"data\.mix\[0\].*splits"):
