@@ -2,7 +2,7 @@
 # same data at a lower peak learning rate (its validation error was still falling at the end of the first
 # stage: 0.027, 0.018, 0.017 m over its last three epochs). Run after the first stage:
 #   python -m gridodom.train --config configs/gridnet-universal-more.yaml
-#   python -m gridodom.export --checkpoint runs/gridnet-universal-more --release gridodom/weights/gridnet-universal.pt --passes 1
+# then the third stage, configs/gridnet-universal-redraw.yaml, whose weights ship.
 grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
 data:
   root: data/sim-universal  # random scanners; its val split (worlds of their own) validates
