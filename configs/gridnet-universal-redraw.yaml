@@ -13,7 +13,7 @@ grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
 data:
   root: data/sim-universal  # random scanners; its val split (worlds of their own) validates
   build_default: false
-  max_gap_frames: 3  # 10 Hz steps, half of them re-drawn (train.augment.redraw_prob)
+  max_gap_frames: 3  # 10 Hz steps, half of them re-drawn (augment.redraw_prob)
   max_dist_m: 0.5
   max_angle_deg: 10.0
   weight: 1.0

@@ -109,10 +109,12 @@ def transform_scans(ranges, angles, poses) -> tuple[np.ndarray, np.ndarray]:
             np.arctan2(pts[..., 1], pts[..., 0]).astype(np.float32))
 
 
-def redraw_residuals(labels: np.ndarray, aug: Augment, rng: np.random.Generator, prob=None):
+def redraw_residuals(labels: np.ndarray, aug: Augment, rng: np.random.Generator, prob=None, scale=None):
     """Draw the re-drawing of (M, 3) labels: returns (new labels, redraw (M,) bool, estimates ``T0`` (M, 3)).
 
-    ``prob``: per-pair probabilities (M,) instead of ``aug.redraw_prob``. A
+    ``prob``: per-pair probabilities (M,) instead of ``aug.redraw_prob``;
+    ``scale``: per-pair residual bounds (M, 2), metres and degrees, instead of
+    ``aug.redraw_m`` / ``aug.redraw_deg`` (NaN: the Augment's). A
     re-drawn pair's new label is its residual ``R``; ``T0 = inv(R) * T`` is
     the estimate scan 1 is re-drawn through (rows not re-drawn: identity).
     """
@@ -120,8 +122,12 @@ def redraw_residuals(labels: np.ndarray, aug: Augment, rng: np.random.Generator,
     m = len(labels)
     p = aug.redraw_prob if prob is None else np.asarray(prob, np.float64).reshape(-1)
     redraw = rng.random(m) < p
-    scale = rng.random(m)[:, None] * rng.uniform(-1.0, 1.0, (m, 3))
-    res = scale * np.array([aug.redraw_m, aug.redraw_m, np.radians(aug.redraw_deg)])
+    draw = rng.random(m)[:, None] * rng.uniform(-1.0, 1.0, (m, 3))
+    bound = np.broadcast_to([aug.redraw_m, aug.redraw_deg], (m, 2))
+    if scale is not None:
+        scale_in = np.asarray(scale, np.float64).reshape(m, 2)
+        bound = np.where(np.isnan(scale_in), bound, scale_in)
+    res = draw * np.column_stack([bound[:, 0], bound[:, 0], np.radians(bound[:, 1])])
     est = np.zeros((m, 3))
     out = labels.copy()
     if redraw.any():
@@ -149,14 +155,16 @@ def augment_labels(labels: np.ndarray, aug: Augment, rng: np.random.Generator):
     return out, swap, phi
 
 
-def augment_scans(r0, a0, r1, a1, labels, aug: Augment, rng: np.random.Generator, redraw_prob=None):
+def augment_scans(r0, a0, r1, a1, labels, aug: Augment, rng: np.random.Generator, redraw_prob=None,
+                  redraw_scale=None):
     """Augment M pairs of (M, B) scans with their (M, 3) labels; returns new arrays (inputs untouched).
 
-    ``redraw_prob``: per-pair probabilities (M,) of re-drawing instead of ``aug.redraw_prob``.
+    ``redraw_prob`` / ``redraw_scale``: per-pair re-draw probabilities (M,) and residual bounds (M, 2)
+    instead of the Augment's (``redraw_residuals``).
     """
     r0, a0, r1, a1 = (np.array(v, np.float32, copy=True) for v in (r0, a0, r1, a1))
     if aug.redraw_prob or redraw_prob is not None:
-        labels, redraw, est = redraw_residuals(labels, aug, rng, redraw_prob)
+        labels, redraw, est = redraw_residuals(labels, aug, rng, redraw_prob, redraw_scale)
         if redraw.any():
             r1[redraw], a1[redraw] = transform_scans(r1[redraw], a1[redraw], est[redraw])
     labels, swap, phi = augment_labels(labels, aug, rng)
@@ -210,6 +218,7 @@ class PairSet:
         self.labels = np.concatenate(labels) if labels else np.zeros((0, 3))
         self.weights: np.ndarray | None = None  # per-pair sampling weight (None: uniform)
         self.redraw: np.ndarray | None = None  # per-pair re-draw probability (None or < 0: the Augment's)
+        self.redraw_scale: np.ndarray | None = None  # per-pair residual bounds (K, 2) m, deg (None or NaN: Augment's)
 
     @classmethod
     def concat(cls, sets: list[PairSet], weights=None) -> PairSet:
@@ -240,6 +249,9 @@ class PairSet:
         if any(s.redraw is not None for s in sets):
             out.redraw = np.concatenate([s.redraw if s.redraw is not None else np.full(len(s), -1.0)
                                          for s in sets])
+        if any(s.redraw_scale is not None for s in sets):
+            out.redraw_scale = np.concatenate([s.redraw_scale if s.redraw_scale is not None
+                                               else np.full((len(s), 2), np.nan) for s in sets])
         if weights is not None or any(s.weights is not None for s in sets):
             out.weights = np.concatenate(w) if w else np.zeros(0)
             if len(out) and not out.weights.sum() > 0:
@@ -285,6 +297,9 @@ class PairSet:
         p = self.redraw[np.asarray(idx, np.int64).reshape(-1)]
         return np.where(p < 0, augment.redraw_prob, p)
 
+    def _scale(self, idx) -> np.ndarray | None:
+        return None if self.redraw_scale is None else self.redraw_scale[np.asarray(idx, np.int64).reshape(-1)]
+
     def augmented(self, idx, augment: Augment | None, rng: np.random.Generator | None):
         """Scans and labels of pairs ``idx`` (``gather``) through ``augment`` (and the per-pair re-draw)."""
         r0, a0, r1, a1, labels = self.gather(idx)
@@ -293,7 +308,7 @@ class PairSet:
             if rng is None:
                 raise ValidationError("PairSet: augmentation needs an rng")
             r0, a0, r1, a1, labels = augment_scans(r0, a0, r1, a1, labels, augment, rng,
-                                                   self.redraw_prob(idx, augment))
+                                                   self.redraw_prob(idx, augment), self._scale(idx))
         return r0, a0, r1, a1, labels
 
     def batch(self, idx, encoder: Encoder, augment: Augment | None = None,
@@ -320,8 +335,10 @@ class PairSet:
         if augment is not None and (augment.active or self.redraw is not None):
             base, prob = labels, self.redraw_prob(idx, augment)
             redrawn = augment.redraw_prob or prob is not None
+            scale = self._scale(idx)
             labels = np.concatenate([
-                augment_labels(redraw_residuals(base, augment, rng, prob)[0] if redrawn else base, augment, rng)[0]
+                augment_labels(redraw_residuals(base, augment, rng, prob, scale)[0] if redrawn else base,
+                               augment, rng)[0]
                 for _ in range(repeats)])
         mean = labels.mean(axis=0)
         std = labels.std(axis=0)

@@ -125,6 +125,8 @@ class DataSource:
     max_dist_m: float = 0.0  # ... 0 = data.max_dist_m
     max_angle_deg: float = 0.0  # ... 0 = data.max_angle_deg
     redraw_prob: float = -1.0  # its pairs' re-draw probability (< 0: augment.redraw_prob; 1: as passes see them)
+    redraw_m: float = 0.0  # its pairs' residual bounds (0: augment.redraw_m ...
+    redraw_deg: float = 0.0  # ... and augment.redraw_deg)
 
 
 @dataclass
@@ -593,6 +595,12 @@ def _source_pairs(data: DataConfig, k: int, src: DataSource) -> PairSet:
         raise DataFormatError(f"{where}: {src.root} gives no pair within the limits")
     if src.redraw_prob >= 0:
         pairs.redraw = np.full(len(pairs), float(src.redraw_prob))
+    for name, v in (("redraw_m", src.redraw_m), ("redraw_deg", src.redraw_deg)):
+        if not 0 <= v < math.inf:
+            raise ConfigError(f"{where}.{name} must be finite and >= 0 (0: augment's), got {v}")
+    if src.redraw_m or src.redraw_deg:
+        pairs.redraw_scale = np.column_stack([np.full(len(pairs), src.redraw_m or np.nan),
+                                              np.full(len(pairs), src.redraw_deg or np.nan)])
     log.info(f"data {where} {src.root} ({', '.join(src.splits)}): {len(seqs)} sequences, {len(pairs)} pairs, "
              f"weight {src.weight}")
     return pairs

@@ -139,6 +139,10 @@ def test_a_source_redraws_by_its_own_probability():
     mean, std = b.label_stats(Augment(redraw_m=0.001, redraw_deg=0.01))
     assert np.all(np.abs(mean) < 0.001) and np.all(std < 0.001)
     assert np.abs(b.labels[:, :2]).max() > 0.01  # against labels that do move
+    b.redraw_scale = np.tile([0.002, 0.05], (len(b), 1))  # b's own residual bounds: 2 mm, 0.05 deg
+    ps = PairSet.concat([a, b], [1.0, 1.0])
+    _, _, _, _, lab = ps.augmented(np.arange(len(ps)), Augment(redraw_m=0.2, redraw_deg=5.0), np.random.default_rng(1))
+    assert np.abs(lab[len(a):, :2]).max() <= 0.002 and np.abs(lab[len(a):, 2]).max() <= np.radians(0.05)
 
 
 def test_dropout_and_noise_touch_only_ranges():
