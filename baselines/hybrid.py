@@ -28,8 +28,8 @@ Steps, per pair of scans:
    best mean
    likelihood is far below that of the sequence's recent pairs
    (``escalate_score_factor`` of their running median): the window then holds
-   only a poor local optimum (measured on freiburg-079: the two worst steps of
-   the hybrid were such pairs, ratio 0.23 against a median of 0.73); and, with
+   only a poor local optimum (on freiburg-079 the hybrid's two worst steps were
+   such pairs); and, with
    ``escalate_short_factor`` (keyframe logs), when the step is shorter than that
    factor x the median of the sequence's recent steps in translation and in
    heading alike: a keyframe log stores a scan only after a metre or some tens

@@ -124,7 +124,7 @@ methods:
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: hybrid-universal-wide
-    description: "the hybrid with the shipped network searching as gridnet-universal-search does, on keyframe logs: pairs whose small window fails, stays on its border, scores poorly or steps shorter than 0.85 x the recent median in translation and heading (the corridor alias near zero motion; escalate_short_factor chosen on intel, 0.5 / 0.7 / 0.85: 5.1 / 4.5 / 4.2 % failed, 6.2 % without; aces, held out: 21.6 -> 5.9 %) go to csm-bnb-wide's coarse-to-fine matcher instead of the 10 Hz window"
+    description: "the hybrid with the shipped network searching as gridnet-universal-search does, on keyframe logs: pairs whose small window fails, stays on its border, scores poorly or steps shorter than 0.85 x the recent median in translation and heading (the corridor alias near zero motion; escalate_short_factor chosen on intel, aces held out: results/hybrid-short-steps) go to csm-bnb-wide's coarse-to-fine matcher instead of the 10 Hz window"
     factory: hybrid
     args:
       name: hybrid-universal-wide

@@ -20,7 +20,7 @@ data:
     - {root: data/labels/freiburg-079-cut, weight: 0.75, splits: [train], max_gap_frames: 40, max_dist_m: 2.0, max_angle_deg: 90.0, redraw_prob: 1.0, redraw_m: 0.7, redraw_deg: 30.0}
 augment:
   redraw_prob: 0.5
-  redraw_m: 0.3  # residuals s * U(-0.3, 0.3) m, s * U(-12, 12) deg, s ~ U(0, 1): median 5.7 cm / 2.3 deg
+  redraw_m: 0.3  # residuals s * U(-0.3, 0.3) m, s * U(-12, 12) deg, s ~ U(0, 1): median 5.6 cm / 2.2 deg
   redraw_deg: 12.0
 train:
   name: gridnet-universal-reach

@@ -3,10 +3,10 @@
 # see: scan 1 mapped by an estimate off the label by a residual, the label that residual (gridodom.pairs). Half of
 # the 10 Hz pairs are re-drawn; pairs up to 40 frames / 2 m / 90 deg apart (in the simulator and in the CSM labels
 # of freiburg-079's first 60 %) are trained only re-drawn, so their targets stay inside the 10 Hz envelope while
-# the network learns how scans a metre and tens of degrees apart look. Without it, passes started at the true
-# keyframe step walk away from it (intel: 12 % of steps fail after 6 passes; with it, 1.7 %). No reference pose
-# of a real log, nothing of intel, aces or freiburg-079's last 30 %. Data: as configs/gridnet-universal.yaml.
-# After its two stages (21 min here, 150,000 pairs; results/universal-network):
+# the network learns how scans a metre and tens of degrees apart look: without it, passes started at the true
+# keyframe step walk away from it. No reference pose of a real log, nothing of intel, aces or freiburg-079's
+# last 30 %. Data: as configs/gridnet-universal.yaml. After its two stages (150,000 pairs; its time and
+# figures: results/universal-network):
 #   python -m gridodom.train --config configs/gridnet-universal-redraw.yaml
 #   python -m gridodom.export --checkpoint runs/gridnet-universal-redraw --release gridodom/weights/gridnet-universal.pt --passes 2
 grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
@@ -26,7 +26,7 @@ data:
     - {root: data/labels/freiburg-079-cut, weight: 0.75, splits: [train], max_gap_frames: 40, max_dist_m: 2.0, max_angle_deg: 90.0, redraw_prob: 1.0}
 augment:
   redraw_prob: 0.5
-  redraw_m: 0.3  # residuals s * U(-0.3, 0.3) m, s * U(-12, 12) deg, s ~ U(0, 1): median 5.7 cm / 2.3 deg
+  redraw_m: 0.3  # residuals s * U(-0.3, 0.3) m, s * U(-12, 12) deg, s ~ U(0, 1): median 5.6 cm / 2.2 deg
   redraw_deg: 12.0
 train:
   name: gridnet-universal-redraw

@@ -298,7 +298,8 @@ class NetworkEstimator:
         r0, r1 = (np.where((r > 0) & np.isfinite(r), r, np.float32(np.nan)) for r in (r0, r1))
         poses, covs = self._refined(r0, a0, r1, a1) if self.starts is None else self._searched(r0, a0, r1, a1)
         if self.symmetric:
-            back, cback = self._refined(r1, a1, r0, a0)
+            # with starts the backward passes begin at the forward answer (zero motion may be out of reach)
+            back, cback = self._refined(r1, a1, r0, a0, None if self.starts is None else se2.inverse(poses))
             inv = se2.inverse(back)
             j = _inverse_jacobian(back)
             cinv = j @ cback @ np.swapaxes(j, 1, 2)

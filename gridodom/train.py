@@ -582,6 +582,9 @@ def _source_pairs(data: DataConfig, k: int, src: DataSource) -> PairSet:
         raise ConfigError(f"{where}.weight must be finite and >= 0, got {src.weight}")
     if not src.redraw_prob <= 1:
         raise ConfigError(f"{where}.redraw_prob must be <= 1 (< 0: augment.redraw_prob's), got {src.redraw_prob}")
+    for name, v in (("redraw_m", src.redraw_m), ("redraw_deg", src.redraw_deg)):
+        if not 0 <= v < math.inf:
+            raise ConfigError(f"{where}.{name} must be finite and >= 0 (0: augment's), got {v}")
     bad = [x for x in src.splits if x not in SPLITS]
     if bad or not src.splits:
         raise ConfigError(f"{where}.splits: {src.splits}; each one of {list(SPLITS)}")
@@ -595,9 +598,6 @@ def _source_pairs(data: DataConfig, k: int, src: DataSource) -> PairSet:
         raise DataFormatError(f"{where}: {src.root} gives no pair within the limits")
     if src.redraw_prob >= 0:
         pairs.redraw = np.full(len(pairs), float(src.redraw_prob))
-    for name, v in (("redraw_m", src.redraw_m), ("redraw_deg", src.redraw_deg)):
-        if not 0 <= v < math.inf:
-            raise ConfigError(f"{where}.{name} must be finite and >= 0 (0: augment's), got {v}")
     if src.redraw_m or src.redraw_deg:
         pairs.redraw_scale = np.column_stack([np.full(len(pairs), src.redraw_m or np.nan),
                                               np.full(len(pairs), src.redraw_deg or np.nan)])

@@ -207,6 +207,9 @@ def test_search_from_starts_finds_a_step_beyond_the_reach_of_zero_motion(ckpt, m
     out = est.estimate_pairs(r0, a0, r1, a1)
     np.testing.assert_allclose(se2.relative(out.poses, truth), 0.0, atol=1e-4)  # the small step too
     assert np.all(np.linalg.eigvalsh(out.cov) > 0)
+    est.symmetric = True  # the backward average starts where the search ended, not at zero motion
+    both = est.estimate_pairs(r0, a0, r1, a1)
+    np.testing.assert_allclose(se2.relative(both.poses, truth), 0.0, atol=1e-4)
     with pytest.raises(ValidationError, match="starts"):
         NetworkEstimator.from_checkpoint(ckpt, starts=[(0.0, np.nan, 0.0)])
     with pytest.raises(ValidationError, match="starts"):
