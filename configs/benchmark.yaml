@@ -101,13 +101,13 @@ methods:
     train: [gridodom.train, --config, configs/gridnet-finetune-freiburg.yaml]
     benchmarks: [freiburg-079-last30]
   - name: gridnet-universal
-    description: "the shipped network (checkpoint pretrained, configs/gridnet-universal*.yaml; 2 passes, its own setting): simulated RPLidar, SICK and random scanners in apartments, offices and corridor-loop buildings, plus CSM labels of freiburg-079's first 60 %; it never saw intel, aces or freiburg-079's last 30 %, so every real row here is held out"
+    description: "the shipped network (checkpoint pretrained, configs/gridnet-universal*.yaml; the 15 m pair grids plus a 45 m context pair, 3 passes, its own setting): simulated RPLidar, SICK and random scanners in apartments, offices and corridor-loop buildings, plus CSM labels of freiburg-079's first 60 %; it never saw intel, aces or freiburg-079's last 30 %, so every real row here is held out"
     factory: network
     args: {precision: auto, name: gridnet-universal}
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: gridnet-universal-search
-    description: "the shipped network on keyframe logs as gridodom.odometry runs it there (KEYFRAME_SEARCH): 4 passes from each of 6 starts (no motion, 0.7 m ahead, each turned by 0 / -35 / +35 deg), each answer checked by 2 backward passes, the most consistent one kept (chosen on intel and the simulator's val split at keyframe spacing)"
+    description: "the shipped network on keyframe logs as gridodom.odometry runs it there (KEYFRAME_SEARCH): 4 passes from each of 6 starts (no motion, 0.7 m ahead, each turned by 0 / -35 / +35 deg), each answer checked by 2 backward passes and by the share of scan points that agree under it (gridodom.agreement, agree_weight 50), the most consistent one kept (chosen on intel and the simulator's val split at keyframe spacing)"
     factory: network
     args:
       precision: auto

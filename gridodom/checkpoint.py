@@ -34,7 +34,7 @@ from gridodom.errors import CheckpointError
 from gridodom.io import atomic_write_bytes
 
 __all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_VERSION", "PRETRAINED", "save_checkpoint", "load_checkpoint",
-           "check_same_model", "resolve_checkpoint", "pretrained_path", "release_checkpoint"]
+           "check_same_model", "check_widening", "widen_state_dict", "resolve_checkpoint", "pretrained_path", "release_checkpoint"]
 
 CHECKPOINT_FORMAT = "gridodom-checkpoint"
 CHECKPOINT_VERSION = 1
@@ -123,6 +123,63 @@ def check_same_model(ckpt: dict, model: dict, encoder: dict, where: str = "check
                 problems.append(f"{what}.{key}: checkpoint {want.get(key)!r}, config {got.get(key)!r}")
     if problems:
         raise CheckpointError(f"{where} was made with a different model or input: " + "; ".join(problems))
+
+
+def check_widening(ckpt: dict, model: dict, encoder: dict, where: str = "checkpoint") -> None:
+    """CheckpointError unless the model is the checkpoint's with more input channels, its input a superset.
+
+    The model records must agree in everything but the input's channel count
+    (which may only grow), and every argument of the checkpoint's encoder must
+    have the same value in the new one (``GridContextEncoder`` keeps
+    ``GridEncoder``'s grid as its first two channels).
+    """
+    want, got = dict(ckpt["model"]), dict(model)
+    w_shape, g_shape = list(_plain(want.get("args", {}).get("input_shape") or [])), \
+        list(_plain(got.get("args", {}).get("input_shape") or []))
+    problems = []
+    if want.get("name") != got.get("name"):
+        problems.append(f"model.name: checkpoint {want.get('name')!r}, config {got.get('name')!r}")
+    if len(w_shape) != len(g_shape) or w_shape[1:] != g_shape[1:] or not w_shape or g_shape[0] < w_shape[0]:
+        problems.append(f"model.input_shape: checkpoint {w_shape}, config {g_shape} (only the channels may grow)")
+    rest_w = {k: v for k, v in dict(want.get("args") or {}).items() if k != "input_shape"}
+    rest_g = {k: v for k, v in dict(got.get("args") or {}).items() if k != "input_shape"}
+    for key in sorted(set(rest_w) | set(rest_g)):
+        if _plain(rest_w.get(key)) != _plain(rest_g.get(key)):
+            problems.append(f"model.args.{key}: checkpoint {rest_w.get(key)!r}, config {rest_g.get(key)!r}")
+    e_args, n_args = dict(ckpt["encoder"].get("args") or {}), dict(encoder.get("args") or {})
+    for key in sorted(e_args):
+        if _plain(e_args[key]) != _plain(n_args.get(key)):
+            problems.append(f"encoder.args.{key}: checkpoint {e_args[key]!r}, config {n_args.get(key)!r}")
+    if problems:
+        raise CheckpointError(f"{where} cannot be widened into this model: " + "; ".join(problems))
+
+
+def widen_state_dict(state: dict, target: dict, where: str = "checkpoint") -> dict:
+    """``state`` with every tensor that has fewer input channels (dim 1) than ``target``'s zero-padded to them.
+
+    The new channels' weights start at zero, so the widened model computes
+    exactly what the old one did until training moves them. Any other shape
+    difference, or a missing or extra key, is a CheckpointError.
+    """
+    if set(state) != set(target):
+        raise CheckpointError(f"{where}: weights differ in keys: missing {sorted(set(target) - set(state))[:5]}, "
+                              f"unexpected {sorted(set(state) - set(target))[:5]}")
+    out, widened = {}, []
+    for key, v in state.items():
+        t = target[key]
+        if v.shape == t.shape:
+            out[key] = v
+        elif v.ndim == t.ndim >= 2 and v.shape[0] == t.shape[0] and v.shape[2:] == t.shape[2:] \
+                and v.shape[1] < t.shape[1]:
+            w = torch.zeros(t.shape, dtype=v.dtype)
+            w[:, : v.shape[1]] = v
+            out[key] = w
+            widened.append(key)
+        else:
+            raise CheckpointError(f"{where}: {key} has shape {tuple(v.shape)}, the model {tuple(t.shape)}")
+    if not widened:
+        raise CheckpointError(f"{where}: nothing to widen (the model takes the same input)")
+    return out
 
 
 def _plain(v):

@@ -39,6 +39,7 @@ from gridodom.raster import rasterize_pairs
 __all__ = [
     "Encoder",
     "GridEncoder",
+    "GridContextEncoder",
     "register_encoder",
     "get_encoder",
     "encoder_names",
@@ -182,3 +183,47 @@ class GridEncoder(Encoder):
 
     def encode(self, ranges0, angles0, ranges1, angles1, out=None) -> np.ndarray:
         return rasterize_pairs(ranges0, angles0, ranges1, angles1, self.spec, out=out)
+
+
+@register_encoder("grid-context")
+class GridContextEncoder(GridEncoder):
+    """The pair grids plus a coarser pair over a wider span: (M, 4, S, S) uint8.
+
+    Channels 0 and 1 are ``GridEncoder``'s (``span_m``, the first paper's
+    15 m); channels 2 and 3 the same scans over ``context_span_m`` with the
+    same number of cells. A corridor that holds nothing but two parallel
+    walls within 7.5 m of the robot has its doors and its far end in the
+    context grid: the first pair alone cannot tell how far the robot drove
+    along it. A network trained on the plain grid takes this input with its
+    first layer widened by zero weights (``train.init_widen``), so that it
+    starts out computing exactly what it did.
+    """
+
+    input_dtype = np.uint8
+
+    def __init__(self, size_cells: int = 224, span_m: float = 15.0, robot_radius_m: float = 0.2,
+                 context_span_m: float = 45.0):
+        self.spec = GridSpec(int(size_cells), float(span_m), float(robot_radius_m))
+        if not float(context_span_m) > self.spec.span_m:
+            raise ConfigError(f"grid-context: context_span_m must exceed span_m {self.spec.span_m}, "
+                              f"got {context_span_m}")
+        self.context = GridSpec(int(size_cells), float(context_span_m), float(robot_radius_m))
+
+    @classmethod
+    def from_config(cls, grid: GridSpec, args: dict) -> GridContextEncoder:
+        return cls(**{**grid.to_dict(), **args})
+
+    def args(self) -> dict:
+        return {**self.spec.to_dict(), "context_span_m": self.context.span_m}
+
+    @property
+    def input_shape(self) -> tuple[int, int, int]:
+        return (4, self.spec.size_cells, self.spec.size_cells)
+
+    def encode(self, ranges0, angles0, ranges1, angles1, out=None) -> np.ndarray:
+        m, s = len(ranges0), self.spec.size_cells
+        if out is None:
+            out = np.empty((m, 4, s, s), np.uint8)
+        out[:, :2] = rasterize_pairs(ranges0, angles0, ranges1, angles1, self.spec)
+        out[:, 2:] = rasterize_pairs(ranges0, angles0, ranges1, angles1, self.context)
+        return out

@@ -26,6 +26,7 @@ import numpy as np
 import torch
 
 from gridodom import se2
+from gridodom.agreement import scan_agreement
 from gridodom.checkpoint import PRETRAINED, load_checkpoint
 from gridodom.encoders import Encoder, check_encoder, encoder_from_dict
 from gridodom.errors import CheckpointError, ValidationError
@@ -118,6 +119,9 @@ def default_batch_size(device) -> int:
     return 256 if torch.device(device).type == "cuda" else 64
 
 
+START_CHECK_M = 0.05  # forward-backward disagreement of a start's answer: per this many metres ... (and per degree)
+SEARCH_AGREE_WEIGHT = 50.0  # ... minus this times the share of scan points that agree under it
+
 class NetworkEstimator:
     """A trained pose network as a ``gridodom.evaluation.PairEstimator`` (batched).
 
@@ -126,7 +130,8 @@ class NetworkEstimator:
     pairs per network call (None: ``default_batch_size``). ``passes``:
     refinement passes (``_refined``); ``starts``: (K, 3) starting estimates
     (dx m, dy m, dtheta rad) searched from, each answer checked by
-    ``check_passes`` backward passes (``_searched``), for steps beyond the
+    ``check_passes`` backward passes and by how many scan points agree under
+    it, weighted ``agree_weight`` (``_searched``), for steps beyond the
     training envelope (keyframe logs); None: zero motion only. ``symmetric``:
     the forward-backward average (``estimate_pairs``).
     """
@@ -135,7 +140,7 @@ class NetworkEstimator:
                  cov_scale: float = 1.0, cov_const=None, name: str = "gridnet",
                  device: str = "cpu", precision: str = "fp32", batch_size: int | None = None,
                  min_returns: int = 10, passes: int = 1, symmetric: bool = False, starts=None,
-                 check_passes: int = 2):
+                 check_passes: int = 2, agree_weight: float = SEARCH_AGREE_WEIGHT):
         if precision == "auto":
             precision = "bf16" if bf16_supported(device) else "fp32"
         if precision not in ("fp32", "bf16"):
@@ -161,6 +166,9 @@ class NetworkEstimator:
         if int(check_passes) < 1:
             raise ValidationError(f"check_passes must be >= 1, got {check_passes}")
         self.check_passes = int(check_passes)
+        if not (np.isfinite(agree_weight) and agree_weight >= 0):
+            raise ValidationError(f"agree_weight must be finite and >= 0, got {agree_weight}")
+        self.agree_weight = float(agree_weight)
         self._buf = None
 
     @classmethod
@@ -178,7 +186,7 @@ class NetworkEstimator:
             enc = encoder
         cal = ckpt["calibration"]
         inference = {k: v for k, v in dict(ckpt.get("inference") or {}).items()
-                     if k in ("passes", "symmetric", "starts", "check_passes")}
+                     if k in ("passes", "symmetric", "starts", "check_passes", "agree_weight")}
         kw = {**inference, **kw}
         return cls(model, enc, ckpt["scaling"]["mean"], ckpt["scaling"]["std"],
                    cal.get("cov_scale", 1.0), cal.get("cov_const"), name=kw.pop("name", None) or ckpt["model"]["name"],
@@ -261,9 +269,14 @@ class NetworkEstimator:
         A start's answer ``T`` is checked backwards: ``check_passes`` passes on
         the swapped pair, started at ``inv(T)``. Where the scans really agree
         under ``T`` the backward answer stays at ``inv(T)``; a wrong basin (a
-        turn mistaken for another) rarely holds both ways. Score: the
-        forward-backward disagreement (per 5 cm and per degree) plus half the
-        log-determinants of both covariances; the lowest wins.
+        turn mistaken for another) rarely holds both ways. But a corridor slid
+        along its length looks the same both ways, in particular where its
+        doors and far end lie beyond the grid; so the scans are asked too:
+        ``gridodom.agreement.scan_agreement``, the share of visible points the
+        other scan confirms under ``T`` (every point, whatever its range).
+        Score: the forward-backward disagreement (per 5 cm and per degree)
+        plus half the log-determinants of both covariances minus
+        ``agree_weight`` times the agreement; the lowest wins.
         """
         m, k = len(r0), len(self.starts)
         poses, covs, score = np.zeros((k, m, 3)), np.zeros((k, m, 3, 3)), np.full((k, m), np.inf)
@@ -279,6 +292,8 @@ class NetworkEstimator:
             sc = (np.hypot(d[:, 0], d[:, 1]) / START_CHECK_M + np.degrees(np.abs(se2.wrap_angle(d[:, 2])))
                   + 0.5 * (_logdet(covs[i]) + _logdet(cback)))
             score[i] = np.where(np.isfinite(sc), sc, np.inf)
+        if self.agree_weight:
+            score = score - self.agree_weight * scan_agreement(r0, a0, r1, a1, poses)
         win, cols = np.argmin(score, axis=0), np.arange(m)  # the first start where none scores
         return poses[win, cols], covs[win, cols]
 
@@ -315,7 +330,6 @@ class NetworkEstimator:
         return self.estimate_pairs(seq.ranges[prev], seq.angles[prev], seq.ranges[cur], seq.angles[cur])
 
 
-START_CHECK_M = 0.05  # forward-backward disagreement of a start's answer: per this many metres ... (and per degree)
 
 
 def as_starts(starts) -> np.ndarray:

@@ -10,7 +10,7 @@ and printed too.
 ``--checkpoint`` names others; on a keyframe log the hybrid sends the pairs it
 escalates to the wide coarse-to-fine matcher, and the network (the hybrid's
 too) searches from the starts of ``KEYFRAME_SEARCH``, each answer checked
-backwards.
+backwards and by how many scan points agree under it.
 
 Steps: read the input into sequences; choose the method (``auto``: the hybrid
 with ``--checkpoint``; else the matcher with the wheel odometry as its window centre and a prior in its score
@@ -43,7 +43,7 @@ from gridodom.cli import load_sequences, run_main
 from gridodom.errors import ConfigError
 from gridodom.interrupt import graceful_stop
 from gridodom.io import atomic_write_text, load_sequence
-from gridodom.odometer import estimator_from_checkpoint
+from gridodom.odometer import SEARCH_AGREE_WEIGHT, estimator_from_checkpoint
 from gridodom.report import evaluate_and_write, format_value
 from gridodom.scan import Sequence
 
@@ -66,11 +66,12 @@ WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "m
              "matcher.sigma_m=0.1", "matcher.covariance_beta=0.3"]
 # keyframe logs (steps of ~1 m / 20-80 deg, beyond the 10 Hz envelope): the network searches from these starting
 # estimates (dx m, dy m, dtheta deg; a robot that drives forwards), 4 passes each (each re-draws scan 2 through the
-# estimate so far) and 2 backward passes that check the answer; chosen on intel and the simulator's val split at
-# keyframe spacing, aces held out (results/universal-network)
+# estimate so far) and 2 backward passes that check the answer, the scans' agreement under it voting too (the share
+# of points the other scan confirms, gridodom.agreement); chosen on intel and the simulator's val split at keyframe
+# spacing, aces held out (results/universal-network)
 KEYFRAME_STARTS_DEG = ((0.0, 0.0, 0.0), (0.7, 0.0, 0.0), (0.7, 0.0, -35.0), (0.7, 0.0, 35.0), (0.0, 0.0, -35.0),
                        (0.0, 0.0, 35.0))
-KEYFRAME_SEARCH = {"passes": 4, "check_passes": 2,
+KEYFRAME_SEARCH = {"passes": 4, "check_passes": 2, "agree_weight": SEARCH_AGREE_WEIGHT,
                    "starts": [(x, y, float(np.radians(t))) for x, y, t in KEYFRAME_STARTS_DEG]}
 # keyframe logs: the hybrid also re-matches with the wide matcher a step shorter than this x the recent median in
 # translation and heading (the corridor alias near zero motion); chosen on intel, checked on aces, held out

@@ -51,7 +51,13 @@ from tqdm import tqdm
 import baselines.scan1d  # noqa: F401  (registers the scan1d models and the bins1d encoder)
 from data_tools.simulate import simulate
 from gridodom.calibration import fit_scale
-from gridodom.checkpoint import check_same_model, load_checkpoint, save_checkpoint
+from gridodom.checkpoint import (
+    check_same_model,
+    check_widening,
+    load_checkpoint,
+    save_checkpoint,
+    widen_state_dict,
+)
 from gridodom.cli import log_to_console, run_main
 from gridodom.config import (
     apply_overrides,
@@ -175,6 +181,7 @@ class TrainConfig:
     eval_precision: str = "auto"  # inference for validation/test: fp32 | bf16 | auto
     eval_test: bool = True  # evaluate the best checkpoint on the test split at the end
     init_from: str = ""  # checkpoint (or run folder) whose weights and target scaling start a new run (fine-tuning)
+    init_widen: bool = False  # init_from's model takes fewer input channels: the new ones start at zero weights
     score_lever_m: float = 2.0  # val score = rms_trans_m + lever * rms_rot_rad (picks the best checkpoint)
     progress: bool = True  # progress bar
 
@@ -622,11 +629,17 @@ def _build_model(cfg: TrainRoot, data: _TrainData, device: str, ckpt: dict | Non
     if ckpt is None and cfg.train.init_from:
         p = Path(cfg.train.init_from)
         init = load_checkpoint(p / "best.pt" if p.is_dir() else p)
-        check_same_model(init, record, encoder.to_dict(), f"train.init_from {init['path']}")
+        if cfg.train.init_widen:
+            check_widening(init, record, encoder.to_dict(), f"train.init_from {init['path']}")
+        else:
+            check_same_model(init, record, encoder.to_dict(), f"train.init_from {init['path']}")
     torch.manual_seed(cfg.train.seed)
     model = get_model(cfg.model.name, **record["args"])
     if init is not None:
-        model.load_state_dict(init["state_dict"])
+        state = init["state_dict"]
+        if cfg.train.init_widen:
+            state = widen_state_dict(state, model.state_dict(), f"train.init_from {init['path']}")
+        model.load_state_dict(state)
         log.info(f"weights and target scaling from {init['path']} (trained {init.get('step')} steps)")
     source = ckpt if ckpt is not None else init
     if source is not None:

@@ -216,6 +216,27 @@ def test_search_from_starts_finds_a_step_beyond_the_reach_of_zero_motion(ckpt, m
         NetworkEstimator.from_checkpoint(ckpt, starts=[(0.0, 1.0)])
 
 
+def _blind_pass(r0, a0, r1, a1):
+    """A corridor's network: no residual anywhere, equally sure of it (forward and backward agree on any answer)."""
+    return np.zeros((len(r0), 3)), np.broadcast_to(np.diag([1e-3, 1e-3, 1e-4]), (len(r0), 3, 3)).copy()
+
+
+def test_where_the_network_cannot_tell_the_scans_choose_the_start(ckpt, monkeypatch):
+    from tests.synthetic import raycast, room_segments
+    segs = room_segments(12.0, 4.0, seed=3, n_boxes=6)
+    angles = np.radians(np.linspace(-90.0, 90.0, 181))
+    truth = np.array([0.7, 0.0, 0.0])
+    r0, r1 = (np.where(np.isfinite(r), r, np.nan)[None] for r in (raycast([0, 0, 0], angles, segs),
+                                                                      raycast(truth, angles, segs)))
+    starts = [(0, 0, 0), (0.7, 0, 0), (0.7, 0, np.radians(35.0))]
+    for weight, want in ((0.0, starts[0]), (50.0, starts[1])):  # without the scans' vote the first start wins ties
+        est = NetworkEstimator.from_checkpoint(ckpt, passes=2, starts=starts, agree_weight=weight)
+        monkeypatch.setattr(est, "_network_pass", _blind_pass)
+        np.testing.assert_allclose(est.estimate_pairs(r0, angles[None], r1, angles[None]).poses[0], want, atol=1e-9)
+    with pytest.raises(ValidationError, match="agree_weight"):
+        NetworkEstimator.from_checkpoint(ckpt, starts=starts, agree_weight=-1.0)
+
+
 def test_compose_jacobians_match_finite_differences():
     from gridodom.odometer import _compose_left_jacobian, _inverse_jacobian
     a, b = np.array([[0.3, -0.2, 0.7]]), np.array([[1.1, 0.4, -0.3]])

@@ -49,7 +49,7 @@ def test_shipped_weights_load_safely_and_run():
     path = checkpoint.pretrained_path()  # part of the package: its absence is a failure
     assert path.stat().st_size <= 10 * 2**20
     ckpt = load_checkpoint(PRETRAINED)  # torch.load(weights_only=True) inside
-    assert "train" not in ckpt and ckpt["encoder"]["name"] == "grid"
+    assert "train" not in ckpt and ckpt["encoder"]["name"] in ("grid", "grid-context")
     odo = Odometer.from_pretrained()
     for beams, fov in ((180, 180.0), (360, 360.0)):
         seq = make_sequence(n=3, beams=beams, seed=1, fov_deg=fov)

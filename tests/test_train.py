@@ -247,3 +247,34 @@ def test_mix_trains_on_a_second_data_set_and_names_a_bad_one(tiny_data, tmp_path
         train(tiny_cfg(tiny_data, tmp_path, "data.mix=[{root: '', weight: 1.0}]", "train.epochs=1"))
     with pytest.raises(errors.GridodomError, match=r"data\.mix\[0\].*splits"):
         train(tiny_cfg(tiny_data, tmp_path, f"data.mix=[{{root: {tiny_data}, splits: [nosuch]}}]", "train.epochs=1"))
+
+
+def test_init_widen_adds_context_channels_that_start_at_zero(tiny_data, tmp_path):
+    from gridodom.checkpoint import check_widening, widen_state_dict
+    from gridodom.encoders import GridContextEncoder, GridEncoder
+    from gridodom.models import get_model
+    base = train(tiny_cfg(tiny_data, tmp_path / "a", "train.epochs=1", "train.eval_test=false"))
+    wide = ["model.encoder=grid-context", "model.encoder_args={context_span_m: 45.0}", "train.epochs=1",
+            "train.eval_test=false", f"train.init_from={base.run_dir}"]
+    with pytest.raises(CheckpointError, match="input_shape"):  # without init_widen: a different model
+        train(tiny_cfg(tiny_data, tmp_path / "b", *wide))
+    ft = train(tiny_cfg(tiny_data, tmp_path / "c", *wide, "train.init_widen=true"))
+    got = load_checkpoint(ft.best)
+    assert got["model"]["args"]["input_shape"] == [4, 64, 64] and got["encoder"]["name"] == "grid-context"
+    # the widened model computes exactly what the narrow one did
+    src = load_checkpoint(base.best)
+    narrow = get_model("gridnet", **src["model"]["args"]).eval()
+    narrow.load_state_dict(src["state_dict"])
+    widened = get_model("gridnet", **got["model"]["args"]).eval()
+    widened.load_state_dict(widen_state_dict(src["state_dict"], widened.state_dict()))
+    seq = __import__("gridodom.io", fromlist=["load_dataset"]).load_dataset(tiny_data).load("room5")
+    x4 = GridContextEncoder(64, 15.0, 0.2, 45.0).encode(seq.ranges[:3], seq.angles[:3], seq.ranges[1:4],
+                                                         seq.angles[1:4])
+    x2 = GridEncoder(64, 15.0, 0.2).encode(seq.ranges[:3], seq.angles[:3], seq.ranges[1:4], seq.angles[1:4])
+    assert np.array_equal(x4[:, :2], x2) and x4[:, 2:].any()
+    with torch.no_grad():
+        torch.testing.assert_close(widened(torch.from_numpy(x4).float()), narrow(torch.from_numpy(x2).float()))
+    with pytest.raises(CheckpointError, match="span_m"):  # the fine grid must be the checkpoint's
+        check_widening(src, got["model"], {"name": "grid-context", "args": {**got["encoder"]["args"], "span_m": 20.0}})
+    with pytest.raises(ConfigError, match="context_span_m"):
+        GridContextEncoder(64, 15.0, 0.2, 10.0)

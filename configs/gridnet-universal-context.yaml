@@ -1,0 +1,36 @@
+# Experiment (issue #12): the shipped network (configs/gridnet-universal-redraw.yaml's third stage) given a second,
+# coarser pair of grids over 45 m (gridodom.encoders.GridContextEncoder), its first layer widened by zero weights
+# (train.init_widen), fine-tuned on the third stage's data. On aces the steps the network alone fails are ~1 m
+# along corridors whose only features lie beyond the 15 m grid. Same data as the third stage; nothing of intel,
+# aces or freiburg-079's last 30 %.
+#   python -m gridodom.train --config configs/gridnet-universal-context.yaml
+grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
+model:
+  encoder: grid-context
+  encoder_args: {context_span_m: 45.0}
+data:
+  root: data/sim-universal
+  build_default: false
+  max_gap_frames: 3
+  max_dist_m: 0.5
+  max_angle_deg: 10.0
+  weight: 1.0
+  mix:
+    - {root: data/sim-universal, weight: 0.75, max_gap_frames: 40, max_dist_m: 2.0, max_angle_deg: 90.0, redraw_prob: 1.0}
+    - {root: data/sim-sick, weight: 0.75}
+    - {root: data/sim-sick, weight: 0.5, max_gap_frames: 40, max_dist_m: 2.0, max_angle_deg: 90.0, redraw_prob: 1.0}
+    - {root: data/sim-default, weight: 0.5}
+    - {root: data/labels/freiburg-079-cut, weight: 0.75, splits: [train]}
+    - {root: data/labels/freiburg-079-cut, weight: 0.75, splits: [train], max_gap_frames: 40, max_dist_m: 2.0, max_angle_deg: 90.0, redraw_prob: 1.0}
+augment:
+  redraw_prob: 0.5
+  redraw_m: 0.3
+  redraw_deg: 12.0
+train:
+  name: gridnet-universal-context
+  init_from: runs/gridnet-universal-redraw
+  init_widen: true
+  epochs: 5
+  pairs_per_epoch: 25000
+  lr: 0.0003
+  warmup_steps: 100
