@@ -1,9 +1,12 @@
-# Experiment (issue #12): the shipped network (configs/gridnet-universal-redraw.yaml's third stage) given a second,
-# coarser pair of grids over 45 m (gridodom.encoders.GridContextEncoder), its first layer widened by zero weights
-# (train.init_widen), fine-tuned on the third stage's data. On aces the steps the network alone fails are ~1 m
-# along corridors whose only features lie beyond the 15 m grid. Same data as the third stage; nothing of intel,
-# aces or freiburg-079's last 30 %.
+# The shipped network's fourth stage (gridodom/weights/gridnet-universal.pt since 2026-12-17 18:00, issue #12): the
+# third stage (configs/gridnet-universal-redraw.yaml) given a second, coarser pair of grids over 45 m
+# (gridodom.encoders.GridContextEncoder, "grid-context"), its first layer widened by zero weights (train.init_widen:
+# it starts out computing exactly what the third stage did), fine-tuned on the third stage's data. On keyframe logs
+# many steps are ~1 m along corridors whose doors and far end lie beyond the 15 m grid. No reference pose of a real
+# log, nothing of intel, aces or freiburg-079's last 30 %. After the three stages before it (their commands:
+# configs/gridnet-universal-redraw.yaml; time and figures: results/universal-network):
 #   python -m gridodom.train --config configs/gridnet-universal-context.yaml
+#   python -m gridodom.export --checkpoint runs/gridnet-universal-context --release gridodom/weights/gridnet-universal.pt --passes 3
 grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
 model:
   encoder: grid-context

@@ -1,4 +1,5 @@
-# The shipped network's third stage (gridodom/weights/gridnet-universal.pt since 2026-12-17, issue #12): the
+# The shipped network's third stage (gridodom/weights/gridnet-universal.pt 16:20-18:00 on 2026-12-17, issue #12; the
+# fourth, configs/gridnet-universal-context.yaml, starts from it): the
 # second stage (configs/gridnet-universal-more.yaml) fine-tuned on re-drawn pairs, the pairs its refinement passes
 # see: scan 1 mapped by an estimate off the label by a residual, the label that residual (gridodom.pairs). Half of
 # the 10 Hz pairs are re-drawn; pairs up to 40 frames / 2 m / 90 deg apart (in the simulator and in the CSM labels
@@ -8,7 +9,6 @@
 # last 30 %. Data: as configs/gridnet-universal.yaml. After its two stages (150,000 pairs; its time and
 # figures: results/universal-network):
 #   python -m gridodom.train --config configs/gridnet-universal-redraw.yaml
-#   python -m gridodom.export --checkpoint runs/gridnet-universal-redraw --release gridodom/weights/gridnet-universal.pt --passes 2
 grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
 data:
   root: data/sim-universal  # random scanners; its val split (worlds of their own) validates

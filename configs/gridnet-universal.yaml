@@ -4,7 +4,7 @@
 # trajectory: 180-360 deg, 180-2000 beams, 5-80 m, in apartments, offices and corridor-loop buildings)
 # and on CSM labels of the first 60 % of freiburg-079 made from its scans alone (gridodom.label: no
 # reference pose of a real log is read). It never saw intel or aces, nor the last 30 % of freiburg-079,
-# so its figures there are held out. It runs 2 passes (the second on scan 2 re-drawn through the first answer);
+# so its figures there are held out. It runs 3 passes (each on scan 2 re-drawn through the answer so far);
 # on keyframe logs (steps of ~1 m / 20-80 deg, outside its 10 Hz envelope) it searches from several starts
 # (gridodom.odometry's KEYFRAME_SEARCH), and the hybrid sends the pairs whose small window fails or scores poorly
 # to the wide matcher.
@@ -17,11 +17,13 @@
 #       --name freiburg-079 --cut 0.6,0.1,0.3
 #   python -m gridodom.label data/carmen/freiburg-079-cut --out data/labels/freiburg-079-cut --split train,val
 # then (the second stage trains 100,000 more pairs at a lower learning rate, the third 150,000 on re-drawn pairs
-# as refinement passes see them; times in results/universal-network):
+# as refinement passes see them, the fourth 125,000 with context grids of 45 m added to its input; times in
+# results/universal-network):
 #   python -m gridodom.train --config configs/gridnet-universal.yaml
 #   python -m gridodom.train --config configs/gridnet-universal-more.yaml
 #   python -m gridodom.train --config configs/gridnet-universal-redraw.yaml
-#   python -m gridodom.export --checkpoint runs/gridnet-universal-redraw --release gridodom/weights/gridnet-universal.pt --passes 2
+#   python -m gridodom.train --config configs/gridnet-universal-context.yaml
+#   python -m gridodom.export --checkpoint runs/gridnet-universal-context --release gridodom/weights/gridnet-universal.pt --passes 3
 grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
 data:
   root: data/sim-universal  # random scanners; its val split (worlds of their own) validates

@@ -122,6 +122,7 @@ def default_batch_size(device) -> int:
 START_CHECK_M = 0.05  # forward-backward disagreement of a start's answer: per this many metres ... (and per degree)
 SEARCH_AGREE_WEIGHT = 50.0  # ... minus this times the share of scan points that agree under it
 
+
 class NetworkEstimator:
     """A trained pose network as a ``gridodom.evaluation.PairEstimator`` (batched).
 

@@ -300,26 +300,49 @@ methods:
   - hard-fastturn
   - hard-people
   - hard-fov180
-  description: 'the shipped network (checkpoint pretrained, configs/gridnet-universal.yaml):
-    simulated RPLidar, SICK and random scanners in apartments, offices and corridor-loop
-    buildings, plus CSM labels of freiburg-079''s first 60 %; it never saw intel,
-    aces or freiburg-079''s last 30 %, so every real row here is held out'
+  description: 'the shipped network (checkpoint pretrained, configs/gridnet-universal*.yaml;
+    the 15 m pair grids plus a 45 m context pair, 3 passes, its own setting): simulated
+    RPLidar, SICK and random scanners in apartments, offices and corridor-loop buildings,
+    plus CSM labels of freiburg-079''s first 60 %; it never saw intel, aces or freiburg-079''s
+    last 30 %, so every real row here is held out'
   max_steps: null
-- name: gridnet-universal-10pass
+- name: gridnet-universal-search
   factory: network
   args:
     precision: auto
-    name: gridnet-universal-10pass
-    passes: 10
+    name: gridnet-universal-search
+    passes: 4
+    check_passes: 2
+    starts:
+    - - 0.0
+      - 0.0
+      - 0.0
+    - - 0.7
+      - 0.0
+      - 0.0
+    - - 0.7
+      - 0.0
+      - -0.610865
+    - - 0.7
+      - 0.0
+      - 0.610865
+    - - 0.0
+      - 0.0
+      - -0.610865
+    - - 0.0
+      - 0.0
+      - 0.610865
   checkpoint: pretrained
   train: []
   benchmarks:
   - intel
   - aces
-  description: 'the shipped network run 10 passes, each on scan 2 re-drawn through
-    the estimate so far (what gridodom.odometry runs on keyframe logs; 10 chosen on
-    intel with the first training stage: 97.4 / 61.8 / 29.6 / 24.0 / 23.4 % failed
-    at 1 / 2 / 5 / 10 / 20)'
+  description: 'the shipped network on keyframe logs as gridodom.odometry runs it
+    there (KEYFRAME_SEARCH): 4 passes from each of 6 starts (no motion, 0.7 m ahead,
+    each turned by 0 / -35 / +35 deg), each answer checked by 2 backward passes and
+    by the share of scan points that agree under it (gridodom.agreement, agree_weight
+    50), the most consistent one kept (chosen on intel and the simulator''s val split
+    at keyframe spacing)'
   max_steps: null
 - name: hybrid-universal
   factory: hybrid
@@ -340,7 +363,28 @@ methods:
   factory: hybrid
   args:
     name: hybrid-universal-wide
-    passes: 10
+    passes: 4
+    check_passes: 2
+    starts:
+    - - 0.0
+      - 0.0
+      - 0.0
+    - - 0.7
+      - 0.0
+      - 0.0
+    - - 0.7
+      - 0.0
+      - -0.610865
+    - - 0.7
+      - 0.0
+      - 0.610865
+    - - 0.0
+      - 0.0
+      - -0.610865
+    - - 0.0
+      - 0.0
+      - 0.610865
+    escalate_short_factor: 0.85
     fallback_coarse:
     - matcher.linear_window_m=2.0
     - matcher.angular_window_deg=45.0
@@ -361,9 +405,12 @@ methods:
   benchmarks:
   - intel
   - aces
-  description: 'the hybrid with the shipped network (10 passes) on keyframe logs:
-    pairs whose small window fails, stays on its border or scores poorly go to csm-bnb-wide''s
-    coarse-to-fine matcher instead of the 10 Hz window'
+  description: 'the hybrid with the shipped network searching as gridnet-universal-search
+    does, on keyframe logs: pairs whose small window fails, stays on its border, scores
+    poorly or steps shorter than 0.85 x the recent median in translation and heading
+    (the corridor alias near zero motion; escalate_short_factor chosen on intel, aces
+    held out: results/hybrid-short-steps) go to csm-bnb-wide''s coarse-to-fine matcher
+    instead of the 10 Hz window'
   max_steps: null
 - name: csm-bnb
   factory: csm
