@@ -112,15 +112,16 @@ def load_checkpoint(path, map_location="cpu") -> dict:
     return doc
 
 
+def _differences(what: str, want: dict, got: dict, keys=None) -> list[str]:
+    """"what.key: checkpoint X, config Y" for every key (default: all but "plugin") whose values differ."""
+    keys = sorted((set(want) | set(got)) - {"plugin"}) if keys is None else keys
+    return [f"{what}.{key}: checkpoint {want.get(key)!r}, config {got.get(key)!r}"
+            for key in keys if _plain(want.get(key)) != _plain(got.get(key))]
+
+
 def check_same_model(ckpt: dict, model: dict, encoder: dict, where: str = "checkpoint") -> None:
     """CheckpointError unless the model and encoder records equal the checkpoint's."""
-    problems = []
-    for what, want, got in (("model", ckpt["model"], model), ("encoder", ckpt["encoder"], encoder)):
-        for key in sorted(set(want) | set(got)):
-            if key == "plugin":
-                continue
-            if _plain(want.get(key)) != _plain(got.get(key)):
-                problems.append(f"{what}.{key}: checkpoint {want.get(key)!r}, config {got.get(key)!r}")
+    problems = _differences("model", ckpt["model"], model) + _differences("encoder", ckpt["encoder"], encoder)
     if problems:
         raise CheckpointError(f"{where} was made with a different model or input: " + "; ".join(problems))
 
@@ -133,23 +134,16 @@ def check_widening(ckpt: dict, model: dict, encoder: dict, where: str = "checkpo
     have the same value in the new one (``GridContextEncoder`` keeps
     ``GridEncoder``'s grid as its first two channels).
     """
-    want, got = dict(ckpt["model"]), dict(model)
-    w_shape, g_shape = list(_plain(want.get("args", {}).get("input_shape") or [])), \
-        list(_plain(got.get("args", {}).get("input_shape") or []))
-    problems = []
-    if want.get("name") != got.get("name"):
-        problems.append(f"model.name: checkpoint {want.get('name')!r}, config {got.get('name')!r}")
-    if len(w_shape) != len(g_shape) or w_shape[1:] != g_shape[1:] or not w_shape or g_shape[0] < w_shape[0]:
+    def without_shape(rec):
+        args = {k: v for k, v in dict(rec.get("args") or {}).items() if k != "input_shape"}
+        return {**rec, "args": args}, list(_plain(dict(rec.get("args") or {}).get("input_shape") or []))
+
+    (want, w_shape), (got, g_shape) = without_shape(ckpt["model"]), without_shape(model)
+    problems = _differences("model", want, got)
+    if not w_shape or len(w_shape) != len(g_shape) or w_shape[1:] != g_shape[1:] or g_shape[0] < w_shape[0]:
         problems.append(f"model.input_shape: checkpoint {w_shape}, config {g_shape} (only the channels may grow)")
-    rest_w = {k: v for k, v in dict(want.get("args") or {}).items() if k != "input_shape"}
-    rest_g = {k: v for k, v in dict(got.get("args") or {}).items() if k != "input_shape"}
-    for key in sorted(set(rest_w) | set(rest_g)):
-        if _plain(rest_w.get(key)) != _plain(rest_g.get(key)):
-            problems.append(f"model.args.{key}: checkpoint {rest_w.get(key)!r}, config {rest_g.get(key)!r}")
     e_args, n_args = dict(ckpt["encoder"].get("args") or {}), dict(encoder.get("args") or {})
-    for key in sorted(e_args):
-        if _plain(e_args[key]) != _plain(n_args.get(key)):
-            problems.append(f"encoder.args.{key}: checkpoint {e_args[key]!r}, config {n_args.get(key)!r}")
+    problems += _differences("encoder.args", e_args, n_args, keys=sorted(e_args))
     if problems:
         raise CheckpointError(f"{where} cannot be widened into this model: " + "; ".join(problems))
 

@@ -32,7 +32,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from gridodom.errors import CheckpointError, ConfigError
+from gridodom.errors import CheckpointError, ConfigError, ValidationError
 from gridodom.grid import GridSpec
 from gridodom.raster import rasterize_pairs
 
@@ -199,8 +199,6 @@ class GridContextEncoder(GridEncoder):
     starts out computing exactly what it did.
     """
 
-    input_dtype = np.uint8
-
     def __init__(self, size_cells: int = 224, span_m: float = 15.0, robot_radius_m: float = 0.2,
                  context_span_m: float = 45.0):
         self.spec = GridSpec(int(size_cells), float(span_m), float(robot_radius_m))
@@ -208,10 +206,6 @@ class GridContextEncoder(GridEncoder):
             raise ConfigError(f"grid-context: context_span_m must exceed span_m {self.spec.span_m}, "
                               f"got {context_span_m}")
         self.context = GridSpec(int(size_cells), float(context_span_m), float(robot_radius_m))
-
-    @classmethod
-    def from_config(cls, grid: GridSpec, args: dict) -> GridContextEncoder:
-        return cls(**{**grid.to_dict(), **args})
 
     def args(self) -> dict:
         return {**self.spec.to_dict(), "context_span_m": self.context.span_m}
@@ -221,9 +215,11 @@ class GridContextEncoder(GridEncoder):
         return (4, self.spec.size_cells, self.spec.size_cells)
 
     def encode(self, ranges0, angles0, ranges1, angles1, out=None) -> np.ndarray:
-        m, s = len(ranges0), self.spec.size_cells
+        shape = (len(ranges0), *self.input_shape)
         if out is None:
-            out = np.empty((m, 4, s, s), np.uint8)
+            out = np.empty(shape, np.uint8)
+        elif out.shape != shape or out.dtype != np.uint8:
+            raise ValidationError(f"grid-context: out must be uint8 {shape}, got {out.dtype} {out.shape}")
         out[:, :2] = rasterize_pairs(ranges0, angles0, ranges1, angles1, self.spec)
         out[:, 2:] = rasterize_pairs(ranges0, angles0, ranges1, angles1, self.context)
         return out

@@ -83,7 +83,8 @@ def test_the_keyframe_hybrid_escalates_short_steps_to_the_wide_matcher():
     keyframe = build_method("hybrid", "pretrained", sparse=True)
     assert keyframe.fallback is not None and keyframe.escalate_short_factor == KEYFRAME_SHORT_FACTOR > 0
     assert len(keyframe.network.starts) == len(KEYFRAME_SEARCH["starts"]) > 1  # its network searches too
-    assert len(build_method("network", "pretrained", sparse=True).starts) > 1
+    searching = build_method("network", "pretrained", sparse=True)
+    assert len(searching.starts) > 1 and searching.agree_weight == KEYFRAME_SEARCH["agree_weight"] > 0
     stream = build_method("hybrid", "pretrained", sparse=False)
     assert stream.fallback is None and stream.escalate_short_factor == 0.0 and stream.network.starts is None
 

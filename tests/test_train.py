@@ -278,3 +278,6 @@ def test_init_widen_adds_context_channels_that_start_at_zero(tiny_data, tmp_path
         check_widening(src, got["model"], {"name": "grid-context", "args": {**got["encoder"]["args"], "span_m": 20.0}})
     with pytest.raises(ConfigError, match="context_span_m"):
         GridContextEncoder(64, 15.0, 0.2, 10.0)
+    with pytest.raises(errors.ValidationError, match="grid-context"):
+        GridContextEncoder(64, 15.0, 0.2, 45.0).encode(seq.ranges[:3], seq.angles[:3], seq.ranges[1:4],
+                                                      seq.angles[1:4], out=np.empty((3, 2, 64, 64), np.uint8))
