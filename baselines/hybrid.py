@@ -300,17 +300,18 @@ def on_border(m) -> bool:
 def hybrid_from_checkpoint(checkpoint, csm_config: str = "configs/csm.yaml", overrides=(),
                            precision: str = "auto", passes: int | None = None, fallback_coarse=None,
                            fallback_fine=None, starts=None, check_passes: int | None = None,
-                           agree_weight: float | None = None, **kw) -> HybridOdometry:
+                           agree_weight: float | None = None, motion_start: bool | None = None,
+                           **kw) -> HybridOdometry:
     """Factory for the comparison config: a network checkpoint plus the CSM's matcher config.
 
     ``passes``: the network's refinement passes (None: the checkpoint's own setting, else 1);
-    ``starts`` / ``check_passes`` / ``agree_weight``: its search from several starting estimates
-    (``NetworkEstimator``).
+    ``starts`` / ``check_passes`` / ``agree_weight`` / ``motion_start``: its search from several
+    starting estimates (``NetworkEstimator``).
     ``fallback_coarse`` / ``fallback_fine``: overrides of ``csm_config`` for a coarse-to-fine
     matcher that escalated pairs go to instead of the full window (keyframe logs).
     """
     extra = {k: v for k, v in (("passes", passes), ("starts", starts), ("check_passes", check_passes),
-                               ("agree_weight", agree_weight)) if v is not None}
+                               ("agree_weight", agree_weight), ("motion_start", motion_start)) if v is not None}
     network = NetworkEstimator.from_checkpoint(checkpoint, precision=precision, **extra)
     cfg = load_config(CSMConfig, csm_config if csm_config else None, list(overrides))
     fallback = None

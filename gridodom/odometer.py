@@ -133,15 +133,18 @@ class NetworkEstimator:
     (dx m, dy m, dtheta rad) searched from, each answer checked by
     ``check_passes`` backward passes and by how many scan points agree under
     it, weighted ``agree_weight`` (``_searched``), for steps beyond the
-    training envelope (keyframe logs); None: zero motion only. ``symmetric``:
-    the forward-backward average (``estimate_pairs``).
+    training envelope (keyframe logs); None: zero motion only.
+    ``motion_start`` (with ``starts``): the previous step's answer is one more
+    start, a constant-velocity guess (``estimate_pairs``' ``prior``; ``estimate``
+    finds it among consecutive pairs). ``symmetric``: the forward-backward
+    average (``estimate_pairs``).
     """
 
     def __init__(self, model: torch.nn.Module, encoder: Encoder, target_mean, target_std,
                  cov_scale: float = 1.0, cov_const=None, name: str = "gridnet",
                  device: str = "cpu", precision: str = "fp32", batch_size: int | None = None,
                  min_returns: int = 10, passes: int = 1, symmetric: bool = False, starts=None,
-                 check_passes: int = 2, agree_weight: float = SEARCH_AGREE_WEIGHT):
+                 check_passes: int = 2, agree_weight: float = SEARCH_AGREE_WEIGHT, motion_start: bool = False):
         if precision == "auto":
             precision = "bf16" if bf16_supported(device) else "fp32"
         if precision not in ("fp32", "bf16"):
@@ -170,7 +173,9 @@ class NetworkEstimator:
         if not (np.isfinite(agree_weight) and agree_weight >= 0):
             raise ValidationError(f"agree_weight must be finite and >= 0, got {agree_weight}")
         self.agree_weight = float(agree_weight)
+        self.motion_start = bool(motion_start)
         self._buf = None
+        self._answers: tuple[str | None, dict[int, np.ndarray]] = (None, {})  # the last batch's, by its scans 1
 
     @classmethod
     def from_checkpoint(cls, path, device: str = "cpu", precision: str = "fp32", batch_size: int | None = None,
@@ -187,7 +192,7 @@ class NetworkEstimator:
             enc = encoder
         cal = ckpt["calibration"]
         inference = {k: v for k, v in dict(ckpt.get("inference") or {}).items()
-                     if k in ("passes", "symmetric", "starts", "check_passes", "agree_weight")}
+                     if k in ("passes", "symmetric", "starts", "check_passes", "agree_weight", "motion_start")}
         kw = {**inference, **kw}
         return cls(model, enc, ckpt["scaling"]["mean"], ckpt["scaling"]["std"],
                    cal.get("cov_scale", 1.0), cal.get("cov_const"), name=kw.pop("name", None) or ckpt["model"]["name"],
@@ -264,47 +269,88 @@ class NetworkEstimator:
             covs = j @ cres @ np.swapaxes(j, 1, 2)
         return poses, covs
 
-    def _searched(self, r0, a0, r1, a1) -> tuple[np.ndarray, np.ndarray]:
-        """Passes from every one of ``starts``; per pair the answer the network itself finds most consistent.
+    def _candidate(self, r0, a0, r1, a1, start) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One start's answer (``_refined`` from ``start``, (M, 3) or None), its covariance and its score.
 
-        A start's answer ``T`` is checked backwards: ``check_passes`` passes on
-        the swapped pair, started at ``inv(T)``. Where the scans really agree
-        under ``T`` the backward answer stays at ``inv(T)``; a wrong basin (a
-        turn mistaken for another) rarely holds both ways. But a corridor slid
-        along its length looks the same both ways, in particular where its
-        doors and far end lie beyond the grid; so the scans are asked too:
+        The answer ``T`` is checked backwards: ``check_passes`` passes on the
+        swapped pair, started at ``inv(T)``. Where the scans really agree under
+        ``T`` the backward answer stays at ``inv(T)``; a wrong basin (a turn
+        mistaken for another) rarely holds both ways. But a corridor slid along
+        its length looks the same both ways, in particular where its doors and
+        far end lie beyond the grid; so the scans are asked too:
         ``gridodom.agreement.scan_agreement``, the share of visible points the
         other scan confirms under ``T`` (every point, whatever its range).
-        Score: the forward-backward disagreement (per 5 cm and per degree)
-        plus half the log-determinants of both covariances minus
-        ``agree_weight`` times the agreement; the lowest wins.
+        Score: the forward-backward disagreement (per 5 cm and per degree) plus
+        half the log-determinants of both covariances minus ``agree_weight``
+        times the agreement; the lowest wins.
         """
-        m, k = len(r0), len(self.starts)
-        poses, covs, score = np.zeros((k, m, 3)), np.zeros((k, m, 3, 3)), np.full((k, m), np.inf)
-        for i, start in enumerate(self.starts):
-            init = None if not np.any(start) else np.broadcast_to(start, (m, 3))
-            poses[i], covs[i] = self._refined(r0, a0, r1, a1, init)
-            back, cback = np.array(se2.inverse(poses[i])), None
-            for _ in range(self.check_passes):
-                r0t, a0t = transform_scans(r0, a0, back)
-                res, cback = self._network_pass(r1, a1, r0t, a0t)
-                back = se2.compose(res, back)
-            d = se2.relative(poses[i], se2.inverse(back))
-            sc = (np.hypot(d[:, 0], d[:, 1]) / START_CHECK_M + np.degrees(np.abs(se2.wrap_angle(d[:, 2])))
-                  + 0.5 * (_logdet(covs[i]) + _logdet(cback)))
-            score[i] = np.where(np.isfinite(sc), sc, np.inf)
+        poses, covs = self._refined(r0, a0, r1, a1, start)
+        back, cback = np.array(se2.inverse(poses)), None
+        for _ in range(self.check_passes):
+            r0t, a0t = transform_scans(r0, a0, back)
+            res, cback = self._network_pass(r1, a1, r0t, a0t)
+            back = se2.compose(res, back)
+        d = se2.relative(poses, se2.inverse(back))
+        score = (np.hypot(d[:, 0], d[:, 1]) / START_CHECK_M + np.degrees(np.abs(se2.wrap_angle(d[:, 2])))
+                 + 0.5 * (_logdet(covs) + _logdet(cback)))
         if self.agree_weight:
-            score = score - self.agree_weight * scan_agreement(r0, a0, r1, a1, poses)
-        win, cols = np.argmin(score, axis=0), np.arange(m)  # the first start where none scores
-        return poses[win, cols], covs[win, cols]
+            score = score - self.agree_weight * scan_agreement(r0, a0, r1, a1, poses[None])[0]
+        return poses, covs, np.where(np.isfinite(score), score, np.inf)
 
-    def estimate_pairs(self, ranges0, angles0, ranges1, angles1) -> Estimates:
+    def _searched(self, r0, a0, r1, a1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Passes from every one of ``starts``; per pair the answer that scores best (``_candidate``).
+
+        Returns the answers (M, 3), their covariances and scores (M,).
+        """
+        m = len(r0)
+        found = [self._candidate(r0, a0, r1, a1, None if not np.any(s) else np.broadcast_to(s, (m, 3)))
+                 for s in self.starts]
+        poses, covs, score = (np.stack(v) for v in zip(*found))
+        win, cols = np.argmin(score, axis=0), np.arange(m)  # the first start where none scores
+        return poses[win, cols], covs[win, cols], score[win, cols]
+
+    def _searched_on(self, r0, a0, r1, a1, prior, follows, poses, covs, score) -> tuple[np.ndarray, np.ndarray]:
+        """``_searched``'s answers, each pair also searched from its previous step's answer (``estimate_pairs``).
+
+        A pair that ``follows`` another takes that pair's final answer, which
+        may itself change when its own guess wins; so the guesses are searched
+        in rounds, each only where a guess changed, until none does: the answer
+        of pairs fed one by one, whatever the batch.
+        """
+        m = len(r0)
+        guess = np.full((m, 3), np.nan) if prior is None else np.array(prior, np.float64)
+        if guess.shape != (m, 3):
+            raise ValidationError(f"estimate_pairs: prior must be ({m}, 3), got {guess.shape}")
+        link = np.full(m, -1, np.int64) if follows is None else np.asarray(follows, np.int64).reshape(-1)
+        if len(link) != m or np.any(link >= m) or np.any(link == np.arange(m)):
+            raise ValidationError(f"estimate_pairs: follows must be {m} indices of other pairs or -1, got {link}")
+        out_p, out_c, searched = poses.copy(), covs.copy(), np.full((m, 3), np.nan)
+        for _ in range(m + 1):  # a chain settles in at most m rounds; a loop of links must not hang
+            guess[link >= 0] = out_p[link[link >= 0]]
+            rows = np.flatnonzero(np.all(np.isfinite(guess), axis=1) & np.any(guess != searched, axis=1))
+            if not len(rows):
+                break
+            p, c, sc = self._candidate(r0[rows], a0[rows], r1[rows], a1[rows], guess[rows])
+            searched[rows] = guess[rows]
+            better = sc < score[rows]
+            out_p[rows] = np.where(better[:, None], p, poses[rows])
+            out_c[rows] = np.where(better[:, None, None], c, covs[rows])
+        return out_p, out_c
+
+    def estimate_pairs(self, ranges0, angles0, ranges1, angles1, prior=None, follows=None) -> Estimates:
         """Relative poses of M pairs of scans given as (M, B) ranges / angles (NaN padded).
 
         ``symmetric``: also estimate scan 0 in scan 1's frame and average the
         forward estimate with that one's inverse (a bias that is odd under the
         swap cancels; the network is trained on swapped pairs too), the
         covariance the mean of the two.
+
+        With ``starts`` and ``motion_start``, each pair is also searched from
+        its previous step's answer: ``prior`` (M, 3; NaN rows: none), or, where
+        ``follows`` (M,) names a pair of this batch (-1: none), that pair's
+        answer (``_searched_on``). A robot's motion changes little from one
+        step to the next, so the guess often lies in a basin the fixed starts
+        miss (a corridor step longer than their reach).
         """
         r0, a0, r1, a1 = (np.asarray(v, np.float32) for v in (ranges0, angles0, ranges1, angles1))
         if r0.ndim != 2 or r1.ndim != 2 or len(r0) != len(r1):
@@ -312,7 +358,12 @@ class NetworkEstimator:
         # raw driver arrays: 0 and inf also mean "no return" (a Scan has cleaned them, and max-range
         # returns too, which only the scan's own range limits can tell)
         r0, r1 = (np.where((r > 0) & np.isfinite(r), r, np.float32(np.nan)) for r in (r0, r1))
-        poses, covs = self._refined(r0, a0, r1, a1) if self.starts is None else self._searched(r0, a0, r1, a1)
+        if self.starts is None:
+            poses, covs = self._refined(r0, a0, r1, a1)
+        else:
+            poses, covs, score = self._searched(r0, a0, r1, a1)
+            if self.motion_start:
+                poses, covs = self._searched_on(r0, a0, r1, a1, prior, follows, poses, covs, score)
         if self.symmetric:
             # with starts the backward passes begin at the forward answer (zero motion may be out of reach)
             back, cback = self._refined(r1, a1, r0, a0, None if self.starts is None else se2.inverse(poses))
@@ -328,7 +379,18 @@ class NetworkEstimator:
     def estimate(self, seq: Sequence, prev, cur) -> Estimates:
         """``PairEstimator``: poses of scans ``cur`` in the frames of scans ``prev`` of ``seq``."""
         prev, cur = np.asarray(prev, np.int64), np.asarray(cur, np.int64)
-        return self.estimate_pairs(seq.ranges[prev], seq.angles[prev], seq.ranges[cur], seq.angles[cur])
+        if self.starts is None or not self.motion_start:
+            return self.estimate_pairs(seq.ranges[prev], seq.angles[prev], seq.ranges[cur], seq.angles[cur])
+        # the previous step: the pair of this batch that ends where this one starts, else the last batch's
+        ends = {int(j): n for n, j in enumerate(cur)}
+        follows = np.array([ends.get(int(i), -1) if int(i) != int(j) else -1 for i, j in zip(prev, cur)], np.int64)
+        name, last = self._answers
+        none = np.full(3, np.nan)
+        prior = np.array([last.get(int(i), none) if name == seq.name else none for i in prev]).reshape(-1, 3)
+        est = self.estimate_pairs(seq.ranges[prev], seq.angles[prev], seq.ranges[cur], seq.angles[cur],
+                                  prior, follows)
+        self._answers = (seq.name, {int(j): est.poses[n] for n, j in enumerate(cur) if est.ok[n]})
+        return est
 
 
 
@@ -498,7 +560,12 @@ class Odometer:
         a = np.full((2, b), np.nan, np.float32)
         r[0, : len(p.ranges)], a[0, : len(p.angles)] = p.ranges, p.angles
         r[1, : len(scan.ranges)], a[1, : len(scan.angles)] = scan.ranges, scan.angles
-        est = self.estimator.estimate_pairs(r[:1], a[:1], r[1:], a[1:])
+        # the previous step's answer as a constant-velocity guess (an estimator with ``motion_start`` searches
+        # from it too, as ``estimate`` does along consecutive pairs)
+        guess = {}
+        if getattr(self.estimator, "motion_start", False) and self.last_step is not None and self.last_step[2]:
+            guess["prior"] = self.last_step[0][None]
+        est = self.estimator.estimate_pairs(r[:1], a[:1], r[1:], a[1:], **guess)
         T, C = np.asarray(est.poses[0], np.float64), np.asarray(est.cov[0], np.float64)
         ok = bool(est.ok[0]) and bool(np.all(np.isfinite(T)))
         if not np.all(np.isfinite(C)):

@@ -9,8 +9,9 @@ and printed too.
 ``--method network`` and ``--method hybrid`` use the shipped weights unless
 ``--checkpoint`` names others; on a keyframe log the hybrid sends the pairs it
 escalates to the wide coarse-to-fine matcher, and the network (the hybrid's
-too) searches from the starts of ``KEYFRAME_SEARCH``, each answer checked
-backwards and by how many scan points agree under it.
+too) searches from the starts of ``KEYFRAME_SEARCH`` and from the previous
+step's answer, each answer checked backwards and by how many scan points
+agree under it.
 
 Steps: read the input into sequences; choose the method (``auto``: the hybrid
 with ``--checkpoint``; else the matcher with the wheel odometry as its window centre and a prior in its score
@@ -67,11 +68,12 @@ WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "m
 # keyframe logs (steps of ~1 m / 20-80 deg, beyond the 10 Hz envelope): the network searches from these starting
 # estimates (dx m, dy m, dtheta deg; a robot that drives forwards), 4 passes each (each re-draws scan 2 through the
 # estimate so far) and 2 backward passes that check the answer, the scans' agreement under it voting too (the share
-# of points the other scan confirms, gridodom.agreement); chosen on intel and the simulator's val split at keyframe
-# spacing, aces held out (results/universal-network)
+# of points the other scan confirms, gridodom.agreement); the previous step's answer is one more start (a
+# constant-velocity guess); chosen on intel and the simulator's val split at keyframe spacing, aces held out
+# (results/universal-network)
 KEYFRAME_STARTS_DEG = ((0.0, 0.0, 0.0), (0.7, 0.0, 0.0), (0.7, 0.0, -35.0), (0.7, 0.0, 35.0), (0.0, 0.0, -35.0),
                        (0.0, 0.0, 35.0))
-KEYFRAME_SEARCH = {"passes": 4, "check_passes": 2, "agree_weight": SEARCH_AGREE_WEIGHT,
+KEYFRAME_SEARCH = {"passes": 4, "check_passes": 2, "agree_weight": SEARCH_AGREE_WEIGHT, "motion_start": True,
                    "starts": [(x, y, float(np.radians(t))) for x, y, t in KEYFRAME_STARTS_DEG]}
 # keyframe logs: the hybrid also re-matches with the wide matcher a step shorter than this x the recent median in
 # translation and heading (the corridor alias near zero motion); chosen on intel, checked on aces, held out

@@ -1,5 +1,7 @@
 """Batched network estimates, covariance conventions and the streaming odometer."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 import torch
@@ -11,6 +13,7 @@ from gridodom.errors import CheckpointError, ValidationError
 from gridodom.evaluation import Estimates, PairEstimator
 from gridodom.models import get_model
 from gridodom.odometer import NetworkEstimator, Odometer, covariance_from_params
+from gridodom.scan import Scan
 from tests.synthetic import make_sequence
 
 ARGS = {"channels": [4, 8, 8], "head_hidden": [16], "input_shape": [2, 64, 64]}
@@ -214,6 +217,44 @@ def test_search_from_starts_finds_a_step_beyond_the_reach_of_zero_motion(ckpt, m
         NetworkEstimator.from_checkpoint(ckpt, starts=[(0.0, np.nan, 0.0)])
     with pytest.raises(ValidationError, match="starts"):
         NetworkEstimator.from_checkpoint(ckpt, starts=[(0.0, 1.0)])
+
+
+def _corridor_steps(truth):
+    """A sequence-like object whose consecutive scans of one random world are ``truth`` (N, 3) steps apart."""
+    rng = np.random.default_rng(5)
+    world = rng.uniform(-8, 8, (300, 2))
+    poses = se2.accumulate(np.zeros(3), truth)  # (N + 1, 3)
+    pts = np.stack([se2.transform_points(se2.inverse(p), world) for p in poses])
+    return SimpleNamespace(name="corridor", ranges=np.hypot(pts[..., 0], pts[..., 1]).astype(np.float32),
+                           angles=np.arctan2(pts[..., 1], pts[..., 0]).astype(np.float32))
+
+
+def test_the_previous_step_is_one_more_start_whatever_the_batches(ckpt, monkeypatch):
+    truth = np.array([[0.3, 0.0, 0.0], [0.6, 0.0, 0.05], [0.9, 0.0, 0.0], [1.2, 0.05, 0.0], [1.5, 0.0, -0.05]])
+    seq = _corridor_steps(truth)
+    prev, cur = np.arange(5), np.arange(1, 6)
+
+    def estimator(motion_start):
+        est = NetworkEstimator.from_checkpoint(ckpt, passes=2, starts=[(0, 0, 0)], check_passes=1,
+                                               motion_start=motion_start, agree_weight=0.0)
+        monkeypatch.setattr(est, "_network_pass", _short_sighted_pass(reach_m=0.4))
+        return est
+    alone = estimator(False).estimate(seq, prev, cur).poses
+    assert np.abs(se2.relative(alone[1:], truth[1:])).max() > 0.5  # zero motion reaches the first step only
+    whole = estimator(True).estimate(seq, prev, cur)  # each step 0.3 m longer than the last: within reach of it
+    np.testing.assert_allclose(se2.relative(whole.poses, truth), 0.0, atol=1e-4)
+    split = estimator(True)
+    parts = [split.estimate(seq, prev[s], cur[s]).poses for s in (slice(0, 2), slice(2, 5))]
+    np.testing.assert_allclose(np.concatenate(parts), whole.poses, atol=1e-9)  # the last batch's answer carries over
+    odo = Odometer(estimator(True))
+    for r, a in zip(seq.ranges, seq.angles):
+        odo.step(Scan(r, a))
+    np.testing.assert_allclose(se2.relative(odo.pose, se2.accumulate(np.zeros(3), truth)[-1]), 0.0, atol=1e-4)
+    est = estimator(True)
+    with pytest.raises(ValidationError, match="prior"):
+        est.estimate_pairs(seq.ranges[:2], seq.angles[:2], seq.ranges[1:3], seq.angles[1:3], prior=np.zeros((1, 3)))
+    with pytest.raises(ValidationError, match="follows"):
+        est.estimate_pairs(seq.ranges[:2], seq.angles[:2], seq.ranges[1:3], seq.angles[1:3], follows=[1, 1])
 
 
 def _blind_pass(r0, a0, r1, a1):

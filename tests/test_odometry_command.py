@@ -85,6 +85,7 @@ def test_the_keyframe_hybrid_escalates_short_steps_to_the_wide_matcher():
     assert len(keyframe.network.starts) == len(KEYFRAME_SEARCH["starts"]) > 1  # its network searches too
     searching = build_method("network", "pretrained", sparse=True)
     assert len(searching.starts) > 1 and searching.agree_weight == KEYFRAME_SEARCH["agree_weight"] > 0
+    assert searching.motion_start and keyframe.network.motion_start  # the previous step is a start too
     stream = build_method("hybrid", "pretrained", sparse=False)
     assert stream.fallback is None and stream.escalate_short_factor == 0.0 and stream.network.starts is None
 
