@@ -66,7 +66,7 @@ from baselines.csm.odometry import CoarseToFineCSM
 from gridodom import se2
 from gridodom.config import load_config
 from gridodom.evaluation import Estimates
-from gridodom.odometer import NetworkEstimator
+from gridodom.odometer import INFERENCE_KEYS, NetworkEstimator
 from gridodom.scan import Scan, Sequence
 
 __all__ = ["HybridOdometry", "hybrid_from_checkpoint", "on_border"]
@@ -298,20 +298,17 @@ def on_border(m) -> bool:
 
 
 def hybrid_from_checkpoint(checkpoint, csm_config: str = "configs/csm.yaml", overrides=(),
-                           precision: str = "auto", passes: int | None = None, fallback_coarse=None,
-                           fallback_fine=None, starts=None, check_passes: int | None = None,
-                           agree_weight: float | None = None, motion_start: bool | None = None,
+                           precision: str = "auto", fallback_coarse=None, fallback_fine=None,
                            **kw) -> HybridOdometry:
     """Factory for the comparison config: a network checkpoint plus the CSM's matcher config.
 
-    ``passes``: the network's refinement passes (None: the checkpoint's own setting, else 1);
-    ``starts`` / ``check_passes`` / ``agree_weight`` / ``motion_start``: its search from several
-    starting estimates (``NetworkEstimator``).
-    ``fallback_coarse`` / ``fallback_fine``: overrides of ``csm_config`` for a coarse-to-fine
-    matcher that escalated pairs go to instead of the full window (keyframe logs).
+    Keywords of ``INFERENCE_KEYS`` (``passes``, ``starts``, ``motion_start``, ...) go to the
+    network (``NetworkEstimator``; None or absent: the checkpoint's own setting), the rest to
+    ``HybridOdometry``. ``fallback_coarse`` / ``fallback_fine``: overrides of ``csm_config`` for a
+    coarse-to-fine matcher that escalated pairs go to instead of the full window (keyframe logs).
     """
-    extra = {k: v for k, v in (("passes", passes), ("starts", starts), ("check_passes", check_passes),
-                               ("agree_weight", agree_weight), ("motion_start", motion_start)) if v is not None}
+    extra = {k: kw.pop(k) for k in INFERENCE_KEYS if k in kw}
+    extra = {k: v for k, v in extra.items() if v is not None}
     network = NetworkEstimator.from_checkpoint(checkpoint, precision=precision, **extra)
     cfg = load_config(CSMConfig, csm_config if csm_config else None, list(overrides))
     fallback = None

@@ -107,7 +107,7 @@ methods:
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: gridnet-universal-search
-    description: "the shipped network on keyframe logs as gridodom.odometry runs it there (KEYFRAME_SEARCH): 4 passes from each of 6 starts (no motion, 0.7 m ahead, each turned by 0 / -35 / +35 deg), each answer checked by 2 backward passes and by the share of scan points that agree under it (gridodom.agreement, agree_weight 50), and the same from the previous step's answer (motion_start, a constant-velocity guess), the most consistent one kept (chosen on intel and the simulator's val split at keyframe spacing)"
+    description: "the shipped network on keyframe logs as gridodom.odometry runs it there (KEYFRAME_SEARCH): 4 passes from each of 6 starts (no motion, 0.7 m ahead, each turned by 0 / -35 / +35 deg), each answer checked by 2 backward passes and by the share of scan points that agree under it (gridodom.agreement, agree_weight 50), after 2 passes only the 3 answers the scans and the covariance like best going on (screen_keep), and the same from the previous step's answer (motion_start, a constant-velocity guess), the most consistent one kept (chosen on intel and the simulator's val split at keyframe spacing)"
     factory: network
     args:
       precision: auto
@@ -115,6 +115,7 @@ methods:
       passes: 4
       check_passes: 2
       motion_start: true
+      screen_keep: 3
       starts: [[0.0, 0.0, 0.0], [0.7, 0.0, 0.0], [0.7, 0.0, -0.610865], [0.7, 0.0, 0.610865], [0.0, 0.0, -0.610865], [0.0, 0.0, 0.610865]]
     checkpoint: pretrained
     benchmarks: [intel, aces]
@@ -132,6 +133,7 @@ methods:
       passes: 4
       check_passes: 2
       motion_start: true
+      screen_keep: 3
       starts: [[0.0, 0.0, 0.0], [0.7, 0.0, 0.0], [0.7, 0.0, -0.610865], [0.7, 0.0, 0.610865], [0.0, 0.0, -0.610865], [0.0, 0.0, 0.610865]]
       escalate_short_factor: 0.85
       fallback_coarse: [matcher.linear_window_m=2.0, matcher.angular_window_deg=45.0, matcher.resolution_m=0.1, matcher.angular_step_deg=1.0, matcher.sigma_m=0.3, matcher.covariance_beta=0.3, matcher.refine=false, matcher.covariance_search=neighbourhood]

@@ -41,7 +41,7 @@ from gridodom.models import (
 from gridodom.pairs import transform_scans
 from gridodom.scan import Scan, Sequence
 
-__all__ = ["model_from_checkpoint", "bf16_supported", "default_batch_size", "NetworkEstimator", "Odometer", "covariance_from_params",
+__all__ = ["INFERENCE_KEYS", "model_from_checkpoint", "bf16_supported", "default_batch_size", "NetworkEstimator", "Odometer", "covariance_from_params",
            "estimator_from_checkpoint", "OdometerStats"]
 
 
@@ -119,6 +119,9 @@ def default_batch_size(device) -> int:
     return 256 if torch.device(device).type == "cuda" else 64
 
 
+# how a network is run (NetworkEstimator's arguments a checkpoint's ``inference`` record may set)
+INFERENCE_KEYS = ("passes", "symmetric", "starts", "check_passes", "agree_weight", "motion_start", "screen_keep",
+                  "screen_passes")
 START_CHECK_M = 0.05  # forward-backward disagreement of a start's answer: per this many metres ... (and per degree)
 SEARCH_AGREE_WEIGHT = 50.0  # ... minus this times the share of scan points that agree under it
 
@@ -136,7 +139,9 @@ class NetworkEstimator:
     training envelope (keyframe logs); None: zero motion only.
     ``motion_start`` (with ``starts``): the previous step's answer is one more
     start, a constant-velocity guess (``estimate_pairs``' ``prior``; ``estimate``
-    finds it among consecutive pairs). ``symmetric``: the forward-backward
+    finds it among consecutive pairs). ``screen_keep`` (with ``starts``; 0:
+    off): after ``screen_passes`` passes from every start only this many go
+    on, those the scans and the covariance like best (``_searched``). ``symmetric``: the forward-backward
     average (``estimate_pairs``).
     """
 
@@ -144,7 +149,8 @@ class NetworkEstimator:
                  cov_scale: float = 1.0, cov_const=None, name: str = "gridnet",
                  device: str = "cpu", precision: str = "fp32", batch_size: int | None = None,
                  min_returns: int = 10, passes: int = 1, symmetric: bool = False, starts=None,
-                 check_passes: int = 2, agree_weight: float = SEARCH_AGREE_WEIGHT, motion_start: bool = False):
+                 check_passes: int = 2, agree_weight: float = SEARCH_AGREE_WEIGHT, motion_start: bool = False,
+                 screen_keep: int = 0, screen_passes: int = 2):
         if precision == "auto":
             precision = "bf16" if bf16_supported(device) else "fp32"
         if precision not in ("fp32", "bf16"):
@@ -174,6 +180,9 @@ class NetworkEstimator:
             raise ValidationError(f"agree_weight must be finite and >= 0, got {agree_weight}")
         self.agree_weight = float(agree_weight)
         self.motion_start = bool(motion_start)
+        self.screen_keep, self.screen_passes = int(screen_keep), int(screen_passes)
+        if self.screen_keep and not 1 <= self.screen_passes < self.passes:
+            raise ValidationError(f"screen_passes must be >= 1 and < passes ({self.passes}), got {screen_passes}")
         self._buf = None
         self._answers: tuple[str | None, dict[int, np.ndarray]] = (None, {})  # the last batch's, by its scans 1
 
@@ -191,8 +200,7 @@ class NetworkEstimator:
             check_encoder(ckpt["encoder"], encoder, ckpt["path"])
             enc = encoder
         cal = ckpt["calibration"]
-        inference = {k: v for k, v in dict(ckpt.get("inference") or {}).items()
-                     if k in ("passes", "symmetric", "starts", "check_passes", "agree_weight", "motion_start")}
+        inference = {k: v for k, v in dict(ckpt.get("inference") or {}).items() if k in INFERENCE_KEYS}
         kw = {**inference, **kw}
         return cls(model, enc, ckpt["scaling"]["mean"], ckpt["scaling"]["std"],
                    cal.get("cov_scale", 1.0), cal.get("cov_const"), name=kw.pop("name", None) or ckpt["model"]["name"],
@@ -243,7 +251,7 @@ class NetworkEstimator:
             poses[sl], covs[sl] = self.outputs_to_estimates(*self.predict_encoded(x))
         return poses, covs
 
-    def _refined(self, r0, a0, r1, a1, start=None) -> tuple[np.ndarray, np.ndarray]:
+    def _refined(self, r0, a0, r1, a1, start=None, passes=None) -> tuple[np.ndarray, np.ndarray]:
         """``passes`` network passes: each re-draws scan 1 through the estimate so far and adds the residual.
 
         Pass k sees scan 1's points mapped by the estimate ``T`` into scan 0's
@@ -256,11 +264,12 @@ class NetworkEstimator:
         (M, 3): the estimate before the first pass (None: zero motion, the
         plain pair).
         """
+        passes = self.passes if passes is None else int(passes)
         if start is None:
             poses, covs = self._network_pass(r0, a0, r1, a1)
-            todo = self.passes - 1
+            todo = passes - 1
         else:
-            poses, covs, todo = np.array(start, np.float64), None, self.passes
+            poses, covs, todo = np.array(start, np.float64), None, passes
         for _ in range(todo):
             r1t, a1t = transform_scans(r1, a1, poses)
             res, cres = self._network_pass(r0, a0, r1t, a1t)
@@ -269,7 +278,7 @@ class NetworkEstimator:
             covs = j @ cres @ np.swapaxes(j, 1, 2)
         return poses, covs
 
-    def _candidate(self, r0, a0, r1, a1, start) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _candidate(self, r0, a0, r1, a1, start, passes=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One start's answer (``_refined`` from ``start``, (M, 3) or None), its covariance and its score.
 
         The answer ``T`` is checked backwards: ``check_passes`` passes on the
@@ -284,7 +293,7 @@ class NetworkEstimator:
         half the log-determinants of both covariances minus ``agree_weight``
         times the agreement; the lowest wins.
         """
-        poses, covs = self._refined(r0, a0, r1, a1, start)
+        poses, covs = self._refined(r0, a0, r1, a1, start, passes)
         back, cback = np.array(se2.inverse(poses)), None
         for _ in range(self.check_passes):
             r0t, a0t = transform_scans(r0, a0, back)
@@ -300,13 +309,25 @@ class NetworkEstimator:
     def _searched(self, r0, a0, r1, a1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Passes from every one of ``starts``; per pair the answer that scores best (``_candidate``).
 
-        Returns the answers (M, 3), their covariances and scores (M,).
+        With ``screen_keep``, every start first runs ``screen_passes`` passes;
+        per pair only the ``screen_keep`` answers with the least half
+        log-determinant minus ``agree_weight`` times the scans' agreement run
+        the remaining passes and the backward check. Returns the answers
+        (M, 3), their covariances and scores (M,).
         """
-        m = len(r0)
-        found = [self._candidate(r0, a0, r1, a1, None if not np.any(s) else np.broadcast_to(s, (m, 3)))
-                 for s in self.starts]
+        m, cols = len(r0), np.arange(len(r0))
+        inits = [None if not np.any(s) else np.broadcast_to(s, (m, 3)) for s in self.starts]
+        if 0 < self.screen_keep < len(self.starts):
+            sp = self.screen_passes
+            early = [self._refined(r0, a0, r1, a1, init, sp) for init in inits]
+            ep, ec = np.stack([e[0] for e in early]), np.stack([e[1] for e in early])
+            sc = 0.5 * _logdet(ec) - self.agree_weight * scan_agreement(r0, a0, r1, a1, ep)
+            keep = np.argsort(np.where(np.isfinite(sc), sc, np.inf), axis=0, kind="stable")[: self.screen_keep]
+            found = [self._candidate(r0, a0, r1, a1, ep[k, cols], self.passes - sp) for k in keep]
+        else:
+            found = [self._candidate(r0, a0, r1, a1, init) for init in inits]
         poses, covs, score = (np.stack(v) for v in zip(*found))
-        win, cols = np.argmin(score, axis=0), np.arange(m)  # the first start where none scores
+        win = np.argmin(score, axis=0)  # the first start where none scores
         return poses[win, cols], covs[win, cols], score[win, cols]
 
     def _searched_on(self, r0, a0, r1, a1, prior, follows, poses, covs, score) -> tuple[np.ndarray, np.ndarray]:

@@ -68,12 +68,13 @@ WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "m
 # keyframe logs (steps of ~1 m / 20-80 deg, beyond the 10 Hz envelope): the network searches from these starting
 # estimates (dx m, dy m, dtheta deg; a robot that drives forwards), 4 passes each (each re-draws scan 2 through the
 # estimate so far) and 2 backward passes that check the answer, the scans' agreement under it voting too (the share
-# of points the other scan confirms, gridodom.agreement); the previous step's answer is one more start (a
-# constant-velocity guess); chosen on intel and the simulator's val split at keyframe spacing, aces held out
+# of points the other scan confirms, gridodom.agreement); after 2 passes only the 3 answers the scans and the
+# covariance like best go on; the previous step's answer is one more start (a constant-velocity guess); chosen on intel and the simulator's val split at keyframe spacing, aces held out
 # (results/universal-network)
 KEYFRAME_STARTS_DEG = ((0.0, 0.0, 0.0), (0.7, 0.0, 0.0), (0.7, 0.0, -35.0), (0.7, 0.0, 35.0), (0.0, 0.0, -35.0),
                        (0.0, 0.0, 35.0))
 KEYFRAME_SEARCH = {"passes": 4, "check_passes": 2, "agree_weight": SEARCH_AGREE_WEIGHT, "motion_start": True,
+                   "screen_keep": 3, "screen_passes": 2,
                    "starts": [(x, y, float(np.radians(t))) for x, y, t in KEYFRAME_STARTS_DEG]}
 # keyframe logs: the hybrid also re-matches with the wide matcher a step shorter than this x the recent median in
 # translation and heading (the corridor alias near zero motion); chosen on intel, checked on aces, held out

@@ -213,10 +213,26 @@ def test_search_from_starts_finds_a_step_beyond_the_reach_of_zero_motion(ckpt, m
     est.symmetric = True  # the backward average starts where the search ended, not at zero motion
     both = est.estimate_pairs(r0, a0, r1, a1)
     np.testing.assert_allclose(se2.relative(both.poses, truth), 0.0, atol=1e-4)
+    screened = NetworkEstimator.from_checkpoint(ckpt, passes=4, starts=starts, screen_keep=1, screen_passes=2)
+    monkeypatch.setattr(screened, "_network_pass", _short_sighted_pass())
+    calls = []
+    monkeypatch.setattr(screened, "_candidate", _counted(screened._candidate, calls))
+    out = screened.estimate_pairs(r0, a0, r1, a1)  # after 2 passes one start per pair goes on: the right one
+    np.testing.assert_allclose(se2.relative(out.poses, truth), 0.0, atol=1e-4)
+    assert len(calls) == 1
+    with pytest.raises(ValidationError, match="screen_passes"):
+        NetworkEstimator.from_checkpoint(ckpt, passes=2, starts=starts, screen_keep=1, screen_passes=2)
     with pytest.raises(ValidationError, match="starts"):
         NetworkEstimator.from_checkpoint(ckpt, starts=[(0.0, np.nan, 0.0)])
     with pytest.raises(ValidationError, match="starts"):
         NetworkEstimator.from_checkpoint(ckpt, starts=[(0.0, 1.0)])
+
+
+def _counted(fn, calls):
+    def run(*a, **kw):
+        calls.append(1)
+        return fn(*a, **kw)
+    return run
 
 
 def _corridor_steps(truth):
