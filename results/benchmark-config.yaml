@@ -313,6 +313,8 @@ methods:
     name: gridnet-universal-search
     passes: 4
     check_passes: 2
+    motion_start: true
+    screen_keep: 3
     starts:
     - - 0.0
       - 0.0
@@ -341,8 +343,10 @@ methods:
     there (KEYFRAME_SEARCH): 4 passes from each of 6 starts (no motion, 0.7 m ahead,
     each turned by 0 / -35 / +35 deg), each answer checked by 2 backward passes and
     by the share of scan points that agree under it (gridodom.agreement, agree_weight
-    50), the most consistent one kept (chosen on intel and the simulator''s val split
-    at keyframe spacing)'
+    50), after 2 passes only the 3 answers the scans and the covariance like best
+    going on (screen_keep), and the same from the previous step''s answer (motion_start,
+    a constant-velocity guess), the most consistent one kept (chosen on intel and
+    the simulator''s val split at keyframe spacing)'
   max_steps: null
 - name: hybrid-universal
   factory: hybrid
@@ -365,6 +369,8 @@ methods:
     name: hybrid-universal-wide
     passes: 4
     check_passes: 2
+    motion_start: true
+    screen_keep: 3
     starts:
     - - 0.0
       - 0.0
