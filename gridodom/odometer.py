@@ -141,8 +141,8 @@ class NetworkEstimator:
     start, a constant-velocity guess (``estimate_pairs``' ``prior``; ``estimate``
     finds it among consecutive pairs). ``screen_keep`` (with ``starts``; 0:
     off): after ``screen_passes`` passes from every start only this many go
-    on, those the scans and the covariance like best (``_searched``). ``symmetric``: the forward-backward
-    average (``estimate_pairs``).
+    on, those the scans and the covariance like best (``_searched``).
+    ``symmetric``: the forward-backward average (``estimate_pairs``).
     """
 
     def __init__(self, model: torch.nn.Module, encoder: Encoder, target_mean, target_std,
