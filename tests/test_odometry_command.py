@@ -102,3 +102,25 @@ def test_fused_takes_the_robot_noise_of_the_matcher_config(tmp_path):
         **{**vars(cfg.matcher), "odometry_noise": robot})}))
     assert build_method("fused", csm_config=str(path)).noise == robot
     assert build_method("fused").noise == OdometryNoise()
+
+
+def test_streaming_with_the_keyframe_search_passes_each_step_on(monkeypatch):
+    from gridodom.odometer import Odometer
+    from gridodom.odometry import KEYFRAME_SEARCH
+    from gridodom.scan import Scan
+    seq = make_sequence(n=4, beams=180, fov_deg=180.0, step_m=0.5, turn_deg=10.0, seed=6)
+    odo = Odometer.from_pretrained(**KEYFRAME_SEARCH)  # what gridodom.odometry runs on keyframe logs, streaming
+    priors = []
+    inner = odo.estimator.estimate_pairs
+
+    def spy(*a, prior=None, **kw):
+        priors.append(prior)
+        if prior is not None:  # the guess is the step before this one
+            np.testing.assert_array_equal(prior[0], odo.last_step[0])
+        return inner(*a, prior=prior, **kw)
+    monkeypatch.setattr(odo.estimator, "estimate_pairs", spy)
+    for k in range(len(seq)):
+        odo.step(Scan(seq.ranges[k], seq.angles[k]))
+    assert odo.estimator.motion_start and priors[0] is None and len(priors) == 3
+    assert all(p is not None and p.shape == (1, 3) and np.all(np.isfinite(p)) for p in priors[1:])
+    assert np.all(np.isfinite(odo.pose))
