@@ -69,8 +69,8 @@ WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "m
 # estimates (dx m, dy m, dtheta deg; a robot that drives forwards), 4 passes each (each re-draws scan 2 through the
 # estimate so far) and 2 backward passes that check the answer, the scans' agreement under it voting too (the share
 # of points the other scan confirms, gridodom.agreement); after 2 passes only the 3 answers the scans and the
-# covariance like best go on; the previous step's answer is one more start (a constant-velocity guess); chosen on intel and the simulator's val split at keyframe spacing, aces held out
-# (results/universal-network)
+# covariance like best go on; the previous step's answer is one more start (a constant-velocity guess); chosen on
+# intel and the simulator's val split at keyframe spacing, aces held out (results/universal-network)
 KEYFRAME_STARTS_DEG = ((0.0, 0.0, 0.0), (0.7, 0.0, 0.0), (0.7, 0.0, -35.0), (0.7, 0.0, 35.0), (0.0, 0.0, -35.0),
                        (0.0, 0.0, 35.0))
 KEYFRAME_SEARCH = {"passes": 4, "check_passes": 2, "agree_weight": SEARCH_AGREE_WEIGHT, "motion_start": True,

@@ -124,3 +124,22 @@ def test_streaming_with_the_keyframe_search_passes_each_step_on(monkeypatch):
     assert odo.estimator.motion_start and priors[0] is None and len(priors) == 3
     assert all(p is not None and p.shape == (1, 3) and np.all(np.isfinite(p)) for p in priors[1:])
     assert np.all(np.isfinite(odo.pose))
+
+
+def test_the_benchmark_runs_the_keyframe_search_that_the_command_runs():
+    import inspect
+
+    import yaml
+
+    from gridodom.odometer import NetworkEstimator
+    from gridodom.odometry import KEYFRAME_SEARCH, KEYFRAME_SHORT_FACTOR, WIDE_COARSE, WIDE_FINE
+    defaults = {k: p.default for k, p in inspect.signature(NetworkEstimator.__init__).parameters.items()}
+    rows = {m["name"]: m.get("args", {}) for m in yaml.safe_load(open("configs/benchmark.yaml"))["methods"]}
+    for name in ("gridnet-universal-search", "hybrid-universal-wide"):  # their descriptions say they match
+        args = rows[name]
+        for key, want in KEYFRAME_SEARCH.items():
+            np.testing.assert_allclose(np.asarray(args.get(key, defaults[key]), float), np.asarray(want, float),
+                                       atol=1e-6, err_msg=f"{name}: {key}")
+    wide = rows["hybrid-universal-wide"]
+    assert wide["escalate_short_factor"] == KEYFRAME_SHORT_FACTOR
+    assert wide["fallback_coarse"] == WIDE_COARSE and wide["fallback_fine"] == WIDE_FINE
