@@ -306,9 +306,11 @@ def hybrid_from_checkpoint(checkpoint, csm_config: str = "configs/csm.yaml", ove
     network (``NetworkEstimator``; None or absent: the checkpoint's own setting), the rest to
     ``HybridOdometry``. ``fallback_coarse`` / ``fallback_fine``: overrides of ``csm_config`` for a
     coarse-to-fine matcher that escalated pairs go to instead of the full window (keyframe logs).
+    The network matches no keyframes unless ``keyframe_m`` is given: the CSM re-matches every
+    consecutive pair anyway, and keyframe matches would cost passes for a proposal it refines.
     """
     extra = {k: kw.pop(k) for k in INFERENCE_KEYS if k in kw}
-    extra = {k: v for k, v in extra.items() if v is not None}
+    extra = {"keyframe_m": 0.0, **{k: v for k, v in extra.items() if v is not None}}
     network = NetworkEstimator.from_checkpoint(checkpoint, precision=precision, **extra)
     cfg = load_config(CSMConfig, csm_config if csm_config else None, list(overrides))
     fallback = None

@@ -101,7 +101,7 @@ methods:
     train: [gridodom.train, --config, configs/gridnet-finetune-freiburg.yaml]
     benchmarks: [freiburg-079-last30]
   - name: gridnet-universal
-    description: "the shipped network (checkpoint pretrained, configs/gridnet-universal*.yaml; the 15 m pair grids plus a 45 m context pair, 3 passes, its own setting): simulated RPLidar, SICK and random scanners in apartments, offices and corridor-loop buildings, plus CSM labels of freiburg-079's first 60 %; it never saw intel, aces or freiburg-079's last 30 %, so every real row here is held out"
+    description: "the shipped network (checkpoint pretrained, configs/gridnet-universal*.yaml; the 15 m pair grids plus a 45 m context pair, 3 passes, and along a stream each scan matched against a keyframe up to 1 m / 30 deg behind it, 2 passes from the chained steps: its own setting): simulated RPLidar, SICK and random scanners in apartments, offices and corridor-loop buildings, plus CSM labels of freiburg-079's first 60 %; it never saw intel, aces or freiburg-079's last 30 %, so every real row here is held out"
     factory: network
     args: {precision: auto, name: gridnet-universal}
     checkpoint: pretrained
@@ -116,6 +116,7 @@ methods:
       check_passes: 2
       motion_start: true
       screen_keep: 3
+      keyframe_m: 0.0
       starts: [[0.0, 0.0, 0.0], [0.7, 0.0, 0.0], [0.7, 0.0, -0.610865], [0.7, 0.0, 0.610865], [0.0, 0.0, -0.610865], [0.0, 0.0, 0.610865]]
     checkpoint: pretrained
     benchmarks: [intel, aces]
@@ -134,6 +135,7 @@ methods:
       check_passes: 2
       motion_start: true
       screen_keep: 3
+      keyframe_m: 0.0
       starts: [[0.0, 0.0, 0.0], [0.7, 0.0, 0.0], [0.7, 0.0, -0.610865], [0.7, 0.0, 0.610865], [0.0, 0.0, -0.610865], [0.0, 0.0, 0.610865]]
       escalate_short_factor: 0.85
       fallback_coarse: [matcher.linear_window_m=2.0, matcher.angular_window_deg=45.0, matcher.resolution_m=0.1, matcher.angular_step_deg=1.0, matcher.sigma_m=0.3, matcher.covariance_beta=0.3, matcher.refine=false, matcher.covariance_search=neighbourhood]

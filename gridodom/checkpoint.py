@@ -70,7 +70,7 @@ def release_checkpoint(src, dst, inference: dict | None = None) -> Path:
     keep = {k: v for k, v in ckpt.items() if k not in ("train", "path", "format", "version")}
     if inference is not None:
         keep["inference"] = dict(inference)
-    state = ckpt.get("train", {})
+    state = ckpt.get("train") or ckpt.get("release") or {}  # a released file keeps its record
     keep["release"] = {k: state.get(k, ckpt.get(k)) for k in ("step", "epoch", "best_score")
                        if state.get(k, ckpt.get(k)) is not None}  # no "train": not resumable
     return save_checkpoint(dst, keep)

@@ -110,11 +110,20 @@ def main(argv=None) -> int:
                    help="write the checkpoint without its training state here (weights to ship or share)")
     p.add_argument("--passes", type=int, default=None, help="--release: network passes it is best run with")
     p.add_argument("--symmetric", action="store_true", help="--release: best run forward and backward")
+    p.add_argument("--keyframe-m", type=float, default=0.0,
+                   help="--release (with --passes): along a stream, match scans against a keyframe until this far")
+    p.add_argument("--keyframe-deg", type=float, default=30.0, help="--release: ... or this far in heading")
+    p.add_argument("--keyframe-passes", type=int, default=2, help="--release: passes of a keyframe match")
     args = p.parse_args(argv)
     if args.onnx is None and args.pt2 is None and args.release is None:
         raise ConfigError("nothing to do: give --onnx FILE, --pt2 FILE and/or --release FILE")
     if args.release is not None:
-        inference = None if args.passes is None else {"passes": args.passes, "symmetric": args.symmetric}
+        inference = None
+        if args.passes is not None:
+            inference = {"passes": args.passes, "symmetric": args.symmetric}
+            if args.keyframe_m:
+                inference.update(keyframe_m=args.keyframe_m, keyframe_deg=args.keyframe_deg,
+                                 keyframe_passes=args.keyframe_passes)
         out = release_checkpoint(args.checkpoint, args.release, inference)
         print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB)")
     if args.onnx is not None:

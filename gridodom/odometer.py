@@ -42,7 +42,7 @@ from gridodom.pairs import transform_scans
 from gridodom.scan import Scan, Sequence
 
 __all__ = ["INFERENCE_KEYS", "model_from_checkpoint", "bf16_supported", "default_batch_size", "NetworkEstimator", "Odometer", "covariance_from_params",
-           "estimator_from_checkpoint", "OdometerStats"]
+           "estimator_from_checkpoint", "OdometerStats", "KeyframeState", "plan_keyframes"]
 
 
 def bf16_supported(device: str = "cpu") -> bool:
@@ -121,7 +121,7 @@ def default_batch_size(device) -> int:
 
 # how a network is run (NetworkEstimator's arguments a checkpoint's ``inference`` record may set)
 INFERENCE_KEYS = ("passes", "symmetric", "starts", "check_passes", "agree_weight", "motion_start", "screen_keep",
-                  "screen_passes")
+                  "screen_passes", "keyframe_m", "keyframe_deg", "keyframe_passes")
 START_CHECK_M = 0.05  # forward-backward disagreement of a start's answer: per this many metres ... (and per degree)
 SEARCH_AGREE_WEIGHT = 50.0  # ... minus this times the share of scan points that agree under it
 
@@ -143,6 +143,10 @@ class NetworkEstimator:
     off): after ``screen_passes`` passes from every start only this many go
     on, those the scans and the covariance like best (``_searched``).
     ``symmetric``: the forward-backward average (``estimate_pairs``).
+    ``keyframe_m`` (0: off) and ``keyframe_deg``: along a chain of consecutive
+    pairs, each scan is matched against a keyframe until it lies this far from
+    it, ``keyframe_passes`` passes from the chained steps (``estimate``,
+    ``plan_keyframes``); the streaming ``Odometer`` does the same.
     """
 
     def __init__(self, model: torch.nn.Module, encoder: Encoder, target_mean, target_std,
@@ -150,7 +154,8 @@ class NetworkEstimator:
                  device: str = "cpu", precision: str = "fp32", batch_size: int | None = None,
                  min_returns: int = 10, passes: int = 1, symmetric: bool = False, starts=None,
                  check_passes: int = 2, agree_weight: float = SEARCH_AGREE_WEIGHT, motion_start: bool = False,
-                 screen_keep: int = 0, screen_passes: int = 2):
+                 screen_keep: int = 0, screen_passes: int = 2, keyframe_m: float = 0.0, keyframe_deg: float = 30.0,
+                 keyframe_passes: int = 2):
         if precision == "auto":
             precision = "bf16" if bf16_supported(device) else "fp32"
         if precision not in ("fp32", "bf16"):
@@ -183,6 +188,14 @@ class NetworkEstimator:
         self.screen_keep, self.screen_passes = int(screen_keep), int(screen_passes)
         if self.screen_keep and not 1 <= self.screen_passes < self.passes:
             raise ValidationError(f"screen_passes must be >= 1 and < passes ({self.passes}), got {screen_passes}")
+        if not (np.isfinite(keyframe_m) and keyframe_m >= 0 and np.isfinite(keyframe_deg) and keyframe_deg > 0):
+            raise ValidationError(f"keyframe_m must be finite and >= 0 and keyframe_deg finite and > 0, "
+                                  f"got {keyframe_m}, {keyframe_deg}")
+        if int(keyframe_passes) < 1:
+            raise ValidationError(f"keyframe_passes must be >= 1, got {keyframe_passes}")
+        self.keyframe_m, self.keyframe_deg = float(keyframe_m), float(keyframe_deg)
+        self.keyframe_passes = int(keyframe_passes)
+        self._keyframe: tuple[str | None, KeyframeState | None] = (None, None)  # where the last batch's chain stands
         self._buf = None
         self._answers: tuple[str | None, dict[int, np.ndarray]] = (None, {})  # the last batch's, by its scans 1
 
@@ -373,12 +386,7 @@ class NetworkEstimator:
         step to the next, so the guess often lies in a basin the fixed starts
         miss (a corridor step longer than their reach).
         """
-        r0, a0, r1, a1 = (np.asarray(v, np.float32) for v in (ranges0, angles0, ranges1, angles1))
-        if r0.ndim != 2 or r1.ndim != 2 or len(r0) != len(r1):
-            raise ValidationError(f"estimate_pairs: need (M, B) arrays of equal M, got {r0.shape}, {r1.shape}")
-        # raw driver arrays: 0 and inf also mean "no return" (a Scan has cleaned them, and max-range
-        # returns too, which only the scan's own range limits can tell)
-        r0, r1 = (np.where((r > 0) & np.isfinite(r), r, np.float32(np.nan)) for r in (r0, r1))
+        r0, a0, r1, a1 = _pair_arrays(ranges0, angles0, ranges1, angles1, "estimate_pairs")
         if self.starts is None:
             poses, covs = self._refined(r0, a0, r1, a1)
         else:
@@ -397,9 +405,59 @@ class NetworkEstimator:
         ok = (np.isfinite(r0).sum(1) >= self.min_returns) & (np.isfinite(r1).sum(1) >= self.min_returns)
         return Estimates(poses, covs, ok)
 
+    def refine_pairs(self, ranges0, angles0, ranges1, angles1, start, passes=None) -> tuple[np.ndarray, np.ndarray]:
+        """``passes`` (default ``passes``) network passes on M pairs from the estimates ``start`` (M, 3): (M, 3)
+        poses and (M, 3, 3) covariances (``_refined``)."""
+        r0, a0, r1, a1 = _pair_arrays(ranges0, angles0, ranges1, angles1, "refine_pairs")
+        start = np.asarray(start, np.float64)
+        if start.shape != (len(r0), 3) or not np.all(np.isfinite(start)):
+            raise ValidationError(f"refine_pairs: start must be ({len(r0)}, 3) finite poses, got {start.shape}")
+        return self._refined(r0, a0, r1, a1, start, passes)
+
     def estimate(self, seq: Sequence, prev, cur) -> Estimates:
         """``PairEstimator``: poses of scans ``cur`` in the frames of scans ``prev`` of ``seq``."""
         prev, cur = np.asarray(prev, np.int64), np.asarray(cur, np.int64)
+        est = self._estimate_steps(seq, prev, cur)
+        chain = len(prev) > 0 and np.all(prev != cur) and np.all(prev[1:] == cur[:-1])
+        if not self.keyframe_m or not chain:
+            self._keyframe = (None, None)
+            return est
+        return self._keyframed(seq, prev, cur, est)
+
+    def _keyframed(self, seq: Sequence, prev, cur, est: Estimates) -> Estimates:
+        """The steps of a chain ``est`` re-made from matches against keyframes (``plan_keyframes``).
+
+        Each step's network error adds up along the chain and its bias with
+        it; matched against a keyframe, the scans in between share one pair's
+        error. Step n becomes ``inv(K_n) * K_{n+1}`` with ``K`` the refined
+        poses in the keyframe of scan n + 1 (identity where scan n is the
+        keyframe); its covariance stays the direct step's.
+        """
+        name, state = self._keyframe
+        state = state if name == seq.name else None
+        kf, guess, last = plan_keyframes(np.concatenate([prev[:1], cur]), est.poses, est.ok,
+                                         self.keyframe_m, np.radians(self.keyframe_deg), state)
+        rows = np.flatnonzero(kf >= 0)
+        ref = np.full((len(cur), 3), np.nan)
+        if len(rows):
+            k, j = kf[rows], cur[rows]
+            ref[rows] = self.refine_pairs(seq.ranges[k], seq.angles[k], seq.ranges[j], seq.angles[j], guess[rows],
+                                          self.keyframe_passes)[0]
+        poses = est.poses.copy()
+        for n in rows:
+            if kf[n] == prev[n]:
+                before = np.zeros(3)
+            elif n > 0 and kf[n - 1] == kf[n]:
+                before = ref[n - 1]
+            else:  # the chain goes on from the last batch's (plan_keyframes checked it)
+                before = state.pose
+            poses[n] = se2.relative(before, ref[n])
+        last.pose = np.zeros(3) if last.keyframe == cur[-1] else ref[-1]
+        self._keyframe = (seq.name, last)
+        return Estimates(poses, est.cov, est.ok)
+
+    def _estimate_steps(self, seq: Sequence, prev, cur) -> Estimates:
+        """``estimate`` without keyframes: each pair on its own, or searched along its chain (``motion_start``)."""
         if self.starts is None or not self.motion_start:
             return self.estimate_pairs(seq.ranges[prev], seq.angles[prev], seq.ranges[cur], seq.angles[cur])
         # the previous step: the pair of this batch that ends where this one starts, else the last batch's
@@ -414,6 +472,71 @@ class NetworkEstimator:
         return est
 
 
+
+
+def _padded(scans: list[Scan]) -> tuple[np.ndarray, np.ndarray]:
+    """(N, B) ranges and angles of N scans, NaN padded to the longest."""
+    b = max(len(s.ranges) for s in scans)
+    r = np.full((len(scans), b), np.nan, np.float32)
+    a = np.full((len(scans), b), np.nan, np.float32)
+    for k, s in enumerate(scans):
+        r[k, : len(s.ranges)], a[k, : len(s.angles)] = s.ranges, s.angles
+    return r, a
+
+
+def _pair_arrays(ranges0, angles0, ranges1, angles1, what: str):
+    """(M, B) float32 ranges / angles of M pairs, "no return" as NaN."""
+    r0, a0, r1, a1 = (np.asarray(v, np.float32) for v in (ranges0, angles0, ranges1, angles1))
+    if r0.ndim != 2 or r1.ndim != 2 or len(r0) != len(r1):
+        raise ValidationError(f"{what}: need (M, B) arrays of equal M, got {r0.shape}, {r1.shape}")
+    # raw driver arrays: 0 and inf also mean "no return" (a Scan has cleaned them, and max-range
+    # returns too, which only the scan's own range limits can tell)
+    r0, r1 = (np.where((r > 0) & np.isfinite(r), r, np.float32(np.nan)) for r in (r0, r1))
+    return r0, a0, r1, a1
+
+
+@dataclass
+class KeyframeState:
+    """Where a chain of steps stands: its keyframe, its last scan and that scan's pose in the keyframe's frame,
+    chained from the steps (``guess``) and refined against the keyframe (``pose``)."""
+
+    keyframe: int
+    scan: int
+    guess: np.ndarray
+    pose: np.ndarray
+
+
+def plan_keyframes(scans, steps, ok, reach_m: float, reach_rad: float,
+                   state: KeyframeState | None = None) -> tuple[np.ndarray, np.ndarray, KeyframeState]:
+    """The keyframe each scan of a chain is matched against, and where the steps put it.
+
+    ``scans`` (M + 1,) ids along the chain, ``steps`` (M, 3) scan n + 1 in
+    scan n's frame, ``ok`` (M,). Scan n + 1 is matched against the current
+    keyframe, from the steps chained since it; once that puts it beyond
+    ``reach_m`` or ``reach_rad`` it becomes the keyframe itself (so a pair
+    spans at most the reach and one step). A failed step starts the chain
+    again after it. ``state``: where an earlier part of the chain ended (used
+    where its scan is ``scans[0]``; else ``scans[0]`` is the keyframe).
+    Returns keyframe ids (M,; -1: no match, the step failed), the guesses
+    (M, 3) and the state after the last scan (its ``pose`` left to the caller).
+    """
+    scans, steps, ok = np.asarray(scans, np.int64), np.asarray(steps, np.float64).reshape(-1, 3), np.asarray(ok, bool)
+    if len(scans) != len(steps) + 1 or len(ok) != len(steps):
+        raise ValidationError(f"plan_keyframes: need M + 1 scans for M steps, got {len(scans)} and {len(steps)}")
+    if state is not None and state.scan == scans[0]:
+        kf, chained = state.keyframe, np.asarray(state.guess, np.float64)
+    else:
+        kf, chained = int(scans[0]), np.zeros(3)
+    out, guess = np.full(len(steps), -1, np.int64), np.zeros((len(steps), 3))
+    for n in range(len(steps)):
+        if not ok[n] or not np.all(np.isfinite(steps[n])):
+            kf, chained = int(scans[n + 1]), np.zeros(3)
+            continue
+        chained = se2.compose(chained, steps[n])
+        out[n], guess[n] = kf, chained
+        if np.hypot(chained[0], chained[1]) > reach_m or abs(chained[2]) > reach_rad:
+            kf, chained = int(scans[n + 1]), np.zeros(3)
+    return out, guess, KeyframeState(kf, int(scans[-1]), chained, np.zeros(3))
 
 
 def as_starts(starts) -> np.ndarray:
@@ -501,6 +624,12 @@ class Odometer:
     ``stats.lost_steps``: zero motion with ``lost_step_cov`` per scan since the
     last usable scan, and the current scan becomes the one matched next.
     ``stats`` (``OdometerStats``) is reset by ``reset``.
+
+    With an estimator's ``keyframe_m``, each scan is matched against a
+    keyframe too, as ``NetworkEstimator.estimate`` does along a chain: the
+    pose is the keyframe's composed with the scan's pose in it, and the
+    covariance the keyframe's carried through that one match's, so the scans
+    between two keyframes add no uncertainty of their own.
     """
 
     def __init__(self, estimator: NetworkEstimator, start=(0.0, 0.0, 0.0),
@@ -530,6 +659,10 @@ class Odometer:
         self._prev_sigma = np.zeros((3, 3))
         self._since_prev = 0
         self.last_step: tuple[np.ndarray, np.ndarray, bool] | None = None  # (T, C, ok)
+        # with keyframes: the keyframe scan, its pose and body covariance, and where the chain stands
+        self._kf: tuple[Scan, np.ndarray, np.ndarray] | None = None
+        self._kf_state: KeyframeState | None = None
+        self._prev_id = 0  # the last usable scan's number (stats.scans when it came)
 
     @property
     def unusable_scans(self) -> int:
@@ -566,21 +699,51 @@ class Odometer:
                 self.stats.lost_steps += 1
                 T, C = np.zeros(3), lost
         if not first:
+            if getattr(self.estimator, "keyframe_m", 0.0) and self._prev is not None:
+                T = self._keyframed(scan, T, C, ok)
+            else:
+                ad = _adjoint(se2.inverse(T))
+                sigma = ad @ self._prev_sigma @ ad.T + C
+                self._sigma_body = 0.5 * (sigma + sigma.T)
+                self.pose = se2.compose(self.pose, T)
+            self.last_step = (T, C, ok)
+        if self._kf_state is None or self._kf_state.keyframe == self.stats.scans:
+            self._kf = (scan, self.pose.copy(), self._sigma_body.copy())
+        self._prev, self._prev_sigma, self._since_prev = scan, self._sigma_body, 0
+        self._prev_id = self.stats.scans
+        return self.pose.copy(), self.covariance
+
+    def _keyframed(self, scan: Scan, T: np.ndarray, C: np.ndarray, ok: bool) -> np.ndarray:
+        """Pose and covariance from the match against the keyframe (class docstring); returns the step made."""
+        est, here = self.estimator, self.stats.scans
+        kf, guess, state = plan_keyframes([self._prev_id, here], T[None], [ok], est.keyframe_m,
+                                          np.radians(est.keyframe_deg), self._kf_state)
+        ref = cref = None
+        if kf[0] >= 0:
+            r, a = _padded([self._kf[0], scan])
+            ref, cref = (v[0] for v in est.refine_pairs(r[:1], a[:1], r[1:], a[1:], guess, est.keyframe_passes))
+        if ref is None or not (np.all(np.isfinite(ref)) and np.all(np.isfinite(cref))):
+            # a lost step (T zero motion, C the lost variances) or no refined match: the direct step, and this
+            # scan the keyframe
             ad = _adjoint(se2.inverse(T))
             sigma = ad @ self._prev_sigma @ ad.T + C
             self._sigma_body = 0.5 * (sigma + sigma.T)
             self.pose = se2.compose(self.pose, T)
-            self.last_step = (T, C, ok)
-        self._prev, self._prev_sigma, self._since_prev = scan, self._sigma_body, 0
-        return self.pose.copy(), self.covariance
+            self._kf_state = KeyframeState(here, here, np.zeros(3), np.zeros(3))
+            return T
+        _, key_pose, key_sigma = self._kf
+        before = np.zeros(3) if kf[0] == self._prev_id else self._kf_state.pose
+        ad = _adjoint(se2.inverse(ref))
+        sigma = ad @ key_sigma @ ad.T + cref
+        self._sigma_body = 0.5 * (sigma + sigma.T)
+        self.pose = se2.compose(key_pose, ref)
+        state.pose = np.zeros(3) if state.keyframe == here else ref
+        self._kf_state = state
+        return se2.relative(before, ref)
 
     def _match(self, p: Scan, scan: Scan) -> tuple[np.ndarray, np.ndarray, bool]:
         """The estimator on (previous usable scan, scan): (T (3,), C (3, 3), ok)."""
-        b = max(len(p.ranges), len(scan.ranges))
-        r = np.full((2, b), np.nan, np.float32)
-        a = np.full((2, b), np.nan, np.float32)
-        r[0, : len(p.ranges)], a[0, : len(p.angles)] = p.ranges, p.angles
-        r[1, : len(scan.ranges)], a[1, : len(scan.angles)] = scan.ranges, scan.angles
+        r, a = _padded([p, scan])
         # the previous step's answer as a constant-velocity guess (an estimator with ``motion_start`` searches
         # from it too, as ``estimate`` does along consecutive pairs)
         guess = {}

@@ -70,11 +70,12 @@ WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "m
 # estimate so far) and 2 backward passes that check the answer, the scans' agreement under it voting too (the share
 # of points the other scan confirms, gridodom.agreement); after 2 passes only the 3 answers the scans and the
 # covariance like best go on; the previous step's answer is one more start (a constant-velocity guess); chosen on
-# intel and the simulator's val split at keyframe spacing, aces held out (results/universal-network)
+# intel and the simulator's val split at keyframe spacing, aces held out (results/universal-network); no keyframe
+# matches (the shipped 10 Hz setting): the steps are about as long as their reach
 KEYFRAME_STARTS_DEG = ((0.0, 0.0, 0.0), (0.7, 0.0, 0.0), (0.7, 0.0, -35.0), (0.7, 0.0, 35.0), (0.0, 0.0, -35.0),
                        (0.0, 0.0, 35.0))
 KEYFRAME_SEARCH = {"passes": 4, "check_passes": 2, "agree_weight": SEARCH_AGREE_WEIGHT, "motion_start": True,
-                   "screen_keep": 3, "screen_passes": 2,
+                   "screen_keep": 3, "screen_passes": 2, "keyframe_m": 0.0,
                    "starts": [(x, y, float(np.radians(t))) for x, y, t in KEYFRAME_STARTS_DEG]}
 # keyframe logs: the hybrid also re-matches with the wide matcher a step shorter than this x the recent median in
 # translation and heading (the corridor alias near zero motion); chosen on intel, checked on aces, held out

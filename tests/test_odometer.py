@@ -324,3 +324,73 @@ def test_raw_zero_and_inf_ranges_mean_no_return(ckpt):
     r0[0, ::3], r1[0, 1::3] = 0.0, np.inf  # what a driver writes for a lost beam
     np.testing.assert_array_equal(est.estimate_pairs(r0, a0, r1, a1).poses, ref)
     assert clean.shape == ref.shape
+
+
+def _biased_pass(bias):
+    """An exact pass (``_kabsch_pass(1)``) that adds ``bias`` (3,) to every answer: a network whose error repeats."""
+    exact = _kabsch_pass(1.0)
+
+    def run(r0, a0, r1, a1):
+        out, cov = exact(r0, a0, r1, a1)
+        return out + np.asarray(bias), cov
+    return run
+
+
+def test_plan_keyframes_by_hand():
+    from gridodom.odometer import KeyframeState, plan_keyframes
+
+    steps = np.tile([0.4, 0.0, 0.0], (6, 1))
+    ok = np.array([True, True, True, False, True, True])
+    kf, guess, last = plan_keyframes(np.arange(10, 17), steps, ok, 1.0, np.radians(30.0))
+    # scans 11, 12 and 13 (1.2 m: beyond the reach, so it becomes the keyframe) against 10; step 3 failed,
+    # so scan 14 starts again; 15 and 16 against it
+    np.testing.assert_array_equal(kf, [10, 10, 10, -1, 14, 14])
+    np.testing.assert_allclose(guess[:3, 0], [0.4, 0.8, 1.2])
+    np.testing.assert_allclose(guess[4:, 0], [0.4, 0.8])
+    assert (last.keyframe, last.scan) == (14, 16) and np.allclose(last.guess, [0.8, 0.0, 0.0])
+    turn = np.array([[0.0, 0.0, np.radians(20.0)], [0.0, 0.0, np.radians(20.0)], [0.1, 0.0, 0.0]])
+    kf, _, _ = plan_keyframes([0, 1, 2, 3], turn, np.ones(3, bool), 1.0, np.radians(30.0))
+    np.testing.assert_array_equal(kf, [0, 0, 2])  # 40 deg from scan 0: scan 2 is the next keyframe
+    carried = KeyframeState(keyframe=5, scan=7, guess=np.array([0.5, 0.0, 0.0]), pose=np.zeros(3))
+    kf, guess, _ = plan_keyframes([7, 8], steps[:1], [True], 1.0, np.radians(30.0), carried)
+    assert kf[0] == 5 and np.isclose(guess[0, 0], 0.9)  # the chain goes on from where it stood
+    kf, _, _ = plan_keyframes([9, 10], steps[:1], [True], 1.0, np.radians(30.0), carried)
+    assert kf[0] == 9  # another chain: its first scan is the keyframe
+    with pytest.raises(ValidationError, match="plan_keyframes"):
+        plan_keyframes([0, 1], steps, np.ones(6, bool), 1.0, 0.5)
+
+
+def test_keyframes_keep_a_repeated_error_from_adding_up(ckpt, monkeypatch):
+    """20 steps of 0.1 m, a network 0.1 deg off on every pair: chained, 2 deg; against keyframes 1 m apart, 0.2."""
+    truth = np.tile([0.1, 0.0, 0.0], (20, 1))
+    seq = _corridor_steps(truth)
+    prev, cur = np.arange(20), np.arange(1, 21)
+    end = se2.accumulate(np.zeros(3), truth)[-1]
+
+    def estimator(keyframe_m):
+        est = NetworkEstimator.from_checkpoint(ckpt, passes=2, keyframe_m=keyframe_m, keyframe_deg=30.0)
+        monkeypatch.setattr(est, "_network_pass", _biased_pass([0.0, 0.0, np.radians(0.1)]))
+        return est
+    plain = estimator(0.0).estimate(seq, prev, cur)
+    chained = se2.relative(end, se2.accumulate(np.zeros(3), plain.poses)[-1])
+    np.testing.assert_allclose(np.degrees(chained[2]), 2.0, atol=1e-3)
+    whole = estimator(1.0).estimate(seq, prev, cur)
+    error = se2.relative(end, se2.accumulate(np.zeros(3), whole.poses)[-1])
+    assert abs(np.degrees(error[2])) < 0.35 and np.hypot(error[0], error[1]) < 0.3 * np.hypot(chained[0], chained[1])
+    np.testing.assert_allclose(whole.cov, plain.cov)  # each step keeps its own pair's covariance
+    split = estimator(1.0)
+    parts = [split.estimate(seq, prev[s], cur[s]).poses for s in (slice(0, 7), slice(7, 13), slice(13, 20))]
+    np.testing.assert_allclose(np.concatenate(parts), whole.poses, atol=1e-9)  # the chain carries over batches
+    skipped = estimator(1.0).estimate(seq, prev[::2], cur[::2])  # not a chain: the pairs on their own
+    np.testing.assert_allclose(skipped.poses, plain.poses[::2], atol=1e-9)
+    odo, blind = Odometer(estimator(1.0)), Odometer(estimator(0.0))
+    for r, a in zip(seq.ranges, seq.angles):
+        pose, cov = odo.step(Scan(r, a))
+        blind.step(Scan(r, a))
+    np.testing.assert_allclose(pose, se2.accumulate(np.zeros(3), whole.poses)[-1], atol=1e-9)
+    # two keyframe matches' uncertainty against twenty steps'
+    assert np.trace(cov) < 0.3 * np.trace(blind.covariance) and np.all(np.linalg.eigvalsh(cov) > 0)
+    with pytest.raises(ValidationError, match="keyframe"):
+        NetworkEstimator.from_checkpoint(ckpt, keyframe_m=-1.0)
+    with pytest.raises(ValidationError, match="keyframe_passes"):
+        NetworkEstimator.from_checkpoint(ckpt, keyframe_m=1.0, keyframe_passes=0)

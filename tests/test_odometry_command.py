@@ -88,6 +88,10 @@ def test_the_keyframe_hybrid_escalates_short_steps_to_the_wide_matcher():
     assert searching.motion_start and keyframe.network.motion_start  # the previous step is a start too
     stream = build_method("hybrid", "pretrained", sparse=False)
     assert stream.fallback is None and stream.escalate_short_factor == 0.0 and stream.network.starts is None
+    # keyframe matches: the network alone on a 10 Hz stream (the shipped weights' record), not where it searches
+    # and not as the hybrid's proposal (the CSM re-matches every pair)
+    assert build_method("network", "pretrained", sparse=False).keyframe_m > 0
+    assert searching.keyframe_m == keyframe.network.keyframe_m == stream.network.keyframe_m == 0.0
 
 
 def test_fused_takes_the_robot_noise_of_the_matcher_config(tmp_path):
