@@ -301,10 +301,12 @@ methods:
   - hard-people
   - hard-fov180
   description: 'the shipped network (checkpoint pretrained, configs/gridnet-universal*.yaml;
-    the 15 m pair grids plus a 45 m context pair, 3 passes, its own setting): simulated
-    RPLidar, SICK and random scanners in apartments, offices and corridor-loop buildings,
-    plus CSM labels of freiburg-079''s first 60 %; it never saw intel, aces or freiburg-079''s
-    last 30 %, so every real row here is held out'
+    the 15 m pair grids plus a 45 m context pair, 3 passes, and along a stream each
+    scan matched against a keyframe up to 1 m / 30 deg behind it, 2 passes from the
+    chained steps: its own setting): simulated RPLidar, SICK and random scanners in
+    apartments, offices and corridor-loop buildings, plus CSM labels of freiburg-079''s
+    first 60 %; it never saw intel, aces or freiburg-079''s last 30 %, so every real
+    row here is held out'
   max_steps: null
 - name: gridnet-universal-search
   factory: network
@@ -315,6 +317,7 @@ methods:
     check_passes: 2
     motion_start: true
     screen_keep: 3
+    keyframe_m: 0.0
     starts:
     - - 0.0
       - 0.0
@@ -371,6 +374,7 @@ methods:
     check_passes: 2
     motion_start: true
     screen_keep: 3
+    keyframe_m: 0.0
     starts:
     - - 0.0
       - 0.0
