@@ -53,6 +53,20 @@ def test_max_steps_skip_and_split(setup, tmp_path):
     assert [(r["name"], r["steps"]) for r in doc["sequences"]] == [("room1", 4)]
     assert doc["skip"] == 2 and doc["max_steps"] == 4
     assert not (out / "trajectories" / "room1.png").exists()
+    assert doc["config"]["keyframe_m"] == 0.0  # the tiny checkpoint records none
+
+
+def test_keyframe_reach_is_taken_and_recorded(setup, tmp_path):
+    ckpt, data = setup
+    runs = {}
+    for reach in ("0", "1.0"):
+        out = tmp_path / f"kf{reach}"
+        args = ["--checkpoint", str(ckpt), "--data", str(data), "--out", str(out), "--no-plots", "--no-progress",
+                "--precision", "fp32", "--keyframe-m", reach]
+        assert run_main(main, args) == 0
+        runs[reach] = json.loads((out / "metrics.json").read_text())
+    assert runs["1.0"]["config"]["keyframe_m"] == 1.0 and runs["0"]["config"]["keyframe_m"] == 0.0
+    assert runs["1.0"]["summary"]["rms_trans_m"] != runs["0"]["summary"]["rms_trans_m"]  # it ran the keyframes
 
 
 def test_bad_checkpoint_is_a_one_line_error(setup, tmp_path, capsys):
