@@ -42,7 +42,7 @@ from gridodom.pairs import transform_scans
 from gridodom.scan import Scan, Sequence
 
 __all__ = ["INFERENCE_KEYS", "model_from_checkpoint", "bf16_supported", "default_batch_size", "NetworkEstimator", "Odometer", "covariance_from_params",
-           "estimator_from_checkpoint", "OdometerStats", "KeyframeState", "plan_keyframes"]
+           "estimator_from_checkpoint", "OdometerStats", "KeyframeState", "plan_keyframes", "keyframe_steps"]
 
 
 def bf16_supported(device: str = "cpu") -> bool:
@@ -444,14 +444,7 @@ class NetworkEstimator:
             ref[rows] = self.refine_pairs(seq.ranges[k], seq.angles[k], seq.ranges[j], seq.angles[j], guess[rows],
                                           self.keyframe_passes)[0]
         poses = est.poses.copy()
-        for n in rows:
-            if kf[n] == prev[n]:
-                before = np.zeros(3)
-            elif n > 0 and kf[n - 1] == kf[n]:
-                before = ref[n - 1]
-            else:  # the chain goes on from the last batch's (plan_keyframes checked it)
-                before = state.pose
-            poses[n] = se2.relative(before, ref[n])
+        poses[rows] = keyframe_steps(prev, kf, ref, state)[rows]
         last.pose = np.zeros(3) if last.keyframe == cur[-1] else ref[-1]
         self._keyframe = (seq.name, last)
         return Estimates(poses, est.cov, est.ok)
@@ -470,8 +463,6 @@ class NetworkEstimator:
                                   prior, follows)
         self._answers = (seq.name, {int(j): est.poses[n] for n, j in enumerate(cur) if est.ok[n]})
         return est
-
-
 
 
 def _padded(scans: list[Scan]) -> tuple[np.ndarray, np.ndarray]:
@@ -537,6 +528,28 @@ def plan_keyframes(scans, steps, ok, reach_m: float, reach_rad: float,
         if np.hypot(chained[0], chained[1]) > reach_m or abs(chained[2]) > reach_rad:
             kf, chained = int(scans[n + 1]), np.zeros(3)
     return out, guess, KeyframeState(kf, int(scans[-1]), chained, np.zeros(3))
+
+
+def keyframe_steps(prev, kf, poses, state: KeyframeState | None = None) -> np.ndarray:
+    """Steps (M, 3) from poses (M, 3) of scans 1 in their keyframes ``kf`` (M,; from ``plan_keyframes``).
+
+    Step n is ``inv(K_n) * K_{n+1}`` where ``K_n``, the pose of scan ``prev[n]``,
+    is the identity if that scan is the keyframe, the previous row's pose if it
+    shares the keyframe, else ``state.pose`` (a chain going on from earlier).
+    Rows with ``kf < 0`` come out NaN.
+    """
+    prev, kf, poses = np.asarray(prev, np.int64), np.asarray(kf, np.int64), np.asarray(poses, np.float64)
+    before = np.zeros_like(poses)
+    same = np.r_[False, (kf[1:] == kf[:-1]) & (kf[1:] >= 0)] & (kf != prev)
+    before[same] = poses[np.flatnonzero(same) - 1]
+    carried = (kf >= 0) & (kf != prev) & ~same
+    if np.any(carried):
+        if state is None or np.any(kf[carried] != state.keyframe):
+            raise ValidationError("keyframe_steps: a row goes on from a keyframe chain that was not given")
+        before[carried] = state.pose
+    out = se2.relative(before, poses)
+    out[kf < 0] = np.nan
+    return out
 
 
 def as_starts(starts) -> np.ndarray:
@@ -698,16 +711,14 @@ class Odometer:
             if not ok:
                 self.stats.lost_steps += 1
                 T, C = np.zeros(3), lost
+        keyframes = bool(getattr(self.estimator, "keyframe_m", 0.0))
         if not first:
-            if getattr(self.estimator, "keyframe_m", 0.0) and self._prev is not None:
+            if keyframes and self._prev is not None:
                 T = self._keyframed(scan, T, C, ok)
             else:
-                ad = _adjoint(se2.inverse(T))
-                sigma = ad @ self._prev_sigma @ ad.T + C
-                self._sigma_body = 0.5 * (sigma + sigma.T)
-                self.pose = se2.compose(self.pose, T)
+                self._chain(self.pose, self._prev_sigma, T, C)
             self.last_step = (T, C, ok)
-        if self._kf_state is None or self._kf_state.keyframe == self.stats.scans:
+        if keyframes and (self._kf_state is None or self._kf_state.keyframe == self.stats.scans):
             self._kf = (scan, self.pose.copy(), self._sigma_body.copy())
         self._prev, self._prev_sigma, self._since_prev = scan, self._sigma_body, 0
         self._prev_id = self.stats.scans
@@ -725,21 +736,22 @@ class Odometer:
         if ref is None or not (np.all(np.isfinite(ref)) and np.all(np.isfinite(cref))):
             # a lost step (T zero motion, C the lost variances) or no refined match: the direct step, and this
             # scan the keyframe
-            ad = _adjoint(se2.inverse(T))
-            sigma = ad @ self._prev_sigma @ ad.T + C
-            self._sigma_body = 0.5 * (sigma + sigma.T)
-            self.pose = se2.compose(self.pose, T)
+            self._chain(self.pose, self._prev_sigma, T, C)
             self._kf_state = KeyframeState(here, here, np.zeros(3), np.zeros(3))
             return T
         _, key_pose, key_sigma = self._kf
-        before = np.zeros(3) if kf[0] == self._prev_id else self._kf_state.pose
-        ad = _adjoint(se2.inverse(ref))
-        sigma = ad @ key_sigma @ ad.T + cref
-        self._sigma_body = 0.5 * (sigma + sigma.T)
-        self.pose = se2.compose(key_pose, ref)
+        step = keyframe_steps([self._prev_id], kf, ref[None], self._kf_state)[0]
+        self._chain(key_pose, key_sigma, ref, cref)
         state.pose = np.zeros(3) if state.keyframe == here else ref
         self._kf_state = state
-        return se2.relative(before, ref)
+        return step
+
+    def _chain(self, pose, sigma, T, C) -> None:
+        """The pose ``pose * T`` and its body covariance ``Ad(inv(T)) sigma Ad(inv(T))^T + C`` (class docstring)."""
+        ad = _adjoint(se2.inverse(T))
+        out = ad @ sigma @ ad.T + C
+        self._sigma_body = 0.5 * (out + out.T)
+        self.pose = se2.compose(pose, T)
 
     def _match(self, p: Scan, scan: Scan) -> tuple[np.ndarray, np.ndarray, bool]:
         """The estimator on (previous usable scan, scan): (T (3,), C (3, 3), ok)."""

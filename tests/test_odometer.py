@@ -337,7 +337,7 @@ def _biased_pass(bias):
 
 
 def test_plan_keyframes_by_hand():
-    from gridodom.odometer import KeyframeState, plan_keyframes
+    from gridodom.odometer import KeyframeState, keyframe_steps, plan_keyframes
 
     steps = np.tile([0.4, 0.0, 0.0], (6, 1))
     ok = np.array([True, True, True, False, True, True])
@@ -358,6 +358,12 @@ def test_plan_keyframes_by_hand():
     assert kf[0] == 9  # another chain: its first scan is the keyframe
     with pytest.raises(ValidationError, match="plan_keyframes"):
         plan_keyframes([0, 1], steps, np.ones(6, bool), 1.0, 0.5)
+    # steps from poses in the keyframes: scan 8 goes on from the carried chain (scan 7 at 0.5 m from keyframe 5)
+    carried.pose = np.array([0.5, 0.0, 0.0])  # scan 7 refined against keyframe 5
+    np.testing.assert_allclose(keyframe_steps([7, 8], [5, 5], [[0.9, 0, 0], [1.2, 0, 0]], carried),
+                               [[0.4, 0, 0], [0.3, 0, 0]], atol=1e-12)
+    with pytest.raises(ValidationError, match="keyframe_steps"):
+        keyframe_steps([7], [5], [[0.9, 0, 0]])  # a chain from earlier, not given
 
 
 def test_keyframes_keep_a_repeated_error_from_adding_up(ckpt, monkeypatch):

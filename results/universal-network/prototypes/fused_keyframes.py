@@ -16,7 +16,7 @@ from scipy.optimize import least_squares
 from gridodom import se2
 from gridodom.cli import load_sequences
 from gridodom.evaluation import Estimates
-from gridodom.odometer import NetworkEstimator, plan_keyframes
+from gridodom.odometer import NetworkEstimator, keyframe_steps, plan_keyframes
 from gridodom.report import evaluate_and_write
 
 
@@ -74,14 +74,8 @@ class Fused:
             fused[idx] = sol.x.reshape(-1, 3)
             n = m + 1
         poses = base.poses.copy()
-        for n in rows:
-            if kf[n] == prev[n]:
-                before = np.zeros(3)
-            elif n > 0 and kf[n - 1] == kf[n]:
-                before = fused[n - 1]
-            else:
-                before = st.pose
-            poses[n] = se2.relative(before, fused[n])
+        done = kf >= 0
+        poses[done] = keyframe_steps(prev, kf, fused, st)[done]
         last.pose = np.zeros(3) if last.keyframe == cur[-1] else fused[-1]
         self.state = (seq.name, last)
         return Estimates(poses, base.cov, base.ok)

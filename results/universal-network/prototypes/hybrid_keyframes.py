@@ -11,10 +11,9 @@ import sys
 import numpy as np
 
 from baselines.hybrid import hybrid_from_checkpoint
-from gridodom import se2
 from gridodom.cli import load_sequences
 from gridodom.evaluation import Estimates
-from gridodom.odometer import plan_keyframes
+from gridodom.odometer import keyframe_steps, plan_keyframes
 from gridodom.report import evaluate_and_write
 
 
@@ -38,14 +37,8 @@ class HKF:
         if len(rows):
             ref[rows] = self.h.estimate(seq, kf[rows], cur[rows]).poses
         poses = base.poses.copy()
-        for n in np.flatnonzero(kf >= 0):
-            if kf[n] == prev[n]:
-                before = np.zeros(3)
-            elif n > 0 and kf[n - 1] == kf[n]:
-                before = ref[n - 1]
-            else:
-                before = st.pose
-            poses[n] = se2.relative(before, ref[n])
+        done = kf >= 0
+        poses[done] = keyframe_steps(prev, kf, ref, st)[done]
         last.pose = np.zeros(3) if last.keyframe == cur[-1] else ref[-1]
         self.state = (seq.name, last)
         return Estimates(poses, base.cov, base.ok & np.all(np.isfinite(poses), 1))
