@@ -46,7 +46,8 @@ def evaluate_checkpoint(ckpt_path, sequences: list[Sequence], out: Path, precisi
                                            **extra)
     config = {"checkpoint": str(ckpt_path), "precision": est.precision, "passes": est.passes,
               "symmetric": est.symmetric, "keyframe_m": est.keyframe_m, "keyframe_deg": est.keyframe_deg,
-              "keyframe_passes": est.keyframe_passes, "train_config": ckpt.get("config", {}),
+              "keyframe_passes": est.keyframe_passes, "keyframe_fuse": est.keyframe_fuse,
+              "train_config": ckpt.get("config", {}),
               "model": ckpt["model"], "encoder": ckpt["encoder"], "parameters": ckpt.get("parameters"),
               "calibration": ckpt["calibration"], "trained_steps": ckpt.get("step")}
     ev = evaluate_and_write(est, sequences, out, config, skip, max_steps, device, plots, progress, log)

@@ -114,6 +114,8 @@ def main(argv=None) -> int:
                    help="--release (with --passes): along a stream, match scans against a keyframe until this far")
     p.add_argument("--keyframe-deg", type=float, default=30.0, help="--release: ... or this far in heading")
     p.add_argument("--keyframe-passes", type=int, default=2, help="--release: passes of a keyframe match")
+    p.add_argument("--keyframe-fuse", type=float, default=0.0,
+                   help="--release: fuse the direct steps into the keyframe matches, their covariances x this (0: off)")
     args = p.parse_args(argv)
     if args.onnx is None and args.pt2 is None and args.release is None:
         raise ConfigError("nothing to do: give --onnx FILE, --pt2 FILE and/or --release FILE")
@@ -123,7 +125,7 @@ def main(argv=None) -> int:
             inference = {"passes": args.passes, "symmetric": args.symmetric}
             if args.keyframe_m:
                 inference.update(keyframe_m=args.keyframe_m, keyframe_deg=args.keyframe_deg,
-                                 keyframe_passes=args.keyframe_passes)
+                                 keyframe_passes=args.keyframe_passes, keyframe_fuse=args.keyframe_fuse)
         out = release_checkpoint(args.checkpoint, args.release, inference)
         print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB)")
     if args.onnx is not None:

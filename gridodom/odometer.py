@@ -42,7 +42,8 @@ from gridodom.pairs import transform_scans
 from gridodom.scan import Scan, Sequence
 
 __all__ = ["INFERENCE_KEYS", "model_from_checkpoint", "bf16_supported", "default_batch_size", "NetworkEstimator", "Odometer", "covariance_from_params",
-           "estimator_from_checkpoint", "OdometerStats", "KeyframeState", "plan_keyframes", "keyframe_steps"]
+           "estimator_from_checkpoint", "OdometerStats", "KeyframeState", "plan_keyframes", "keyframe_steps",
+           "fuse_keyframe_matches"]
 
 
 def bf16_supported(device: str = "cpu") -> bool:
@@ -121,7 +122,7 @@ def default_batch_size(device) -> int:
 
 # how a network is run (NetworkEstimator's arguments a checkpoint's ``inference`` record may set)
 INFERENCE_KEYS = ("passes", "symmetric", "starts", "check_passes", "agree_weight", "motion_start", "screen_keep",
-                  "screen_passes", "keyframe_m", "keyframe_deg", "keyframe_passes")
+                  "screen_passes", "keyframe_m", "keyframe_deg", "keyframe_passes", "keyframe_fuse")
 START_CHECK_M = 0.05  # forward-backward disagreement of a start's answer: per this many metres ... (and per degree)
 SEARCH_AGREE_WEIGHT = 50.0  # ... minus this times the share of scan points that agree under it
 
@@ -147,6 +148,8 @@ class NetworkEstimator:
     pairs, each scan is matched against a keyframe until it lies this far from
     it, ``keyframe_passes`` passes from the chained steps (``estimate``,
     ``plan_keyframes``); the streaming ``Odometer`` does the same.
+    ``keyframe_fuse`` (0: off): the direct steps join the keyframe matches,
+    their covariances times this (``fuse_keyframe_matches``).
     """
 
     def __init__(self, model: torch.nn.Module, encoder: Encoder, target_mean, target_std,
@@ -155,7 +158,7 @@ class NetworkEstimator:
                  min_returns: int = 10, passes: int = 1, symmetric: bool = False, starts=None,
                  check_passes: int = 2, agree_weight: float = SEARCH_AGREE_WEIGHT, motion_start: bool = False,
                  screen_keep: int = 0, screen_passes: int = 2, keyframe_m: float = 0.0, keyframe_deg: float = 30.0,
-                 keyframe_passes: int = 2):
+                 keyframe_passes: int = 2, keyframe_fuse: float = 0.0):
         if precision == "auto":
             precision = "bf16" if bf16_supported(device) else "fp32"
         if precision not in ("fp32", "bf16"):
@@ -195,6 +198,9 @@ class NetworkEstimator:
             raise ValidationError(f"keyframe_passes must be >= 1, got {keyframe_passes}")
         self.keyframe_m, self.keyframe_deg = float(keyframe_m), float(keyframe_deg)
         self.keyframe_passes = int(keyframe_passes)
+        if not (np.isfinite(keyframe_fuse) and keyframe_fuse >= 0):
+            raise ValidationError(f"keyframe_fuse must be finite and >= 0, got {keyframe_fuse}")
+        self.keyframe_fuse = float(keyframe_fuse)
         self._keyframe: tuple[str | None, KeyframeState | None] = (None, None)  # where the last batch's chain stands
         self._buf = None
         self._answers: tuple[str | None, dict[int, np.ndarray]] = (None, {})  # the last batch's, by its scans 1
@@ -431,21 +437,25 @@ class NetworkEstimator:
         it; matched against a keyframe, the scans in between share one pair's
         error. Step n becomes ``inv(K_n) * K_{n+1}`` with ``K`` the refined
         poses in the keyframe of scan n + 1 (identity where scan n is the
-        keyframe); its covariance stays the direct step's.
+        keyframe), fused with the direct steps where ``keyframe_fuse`` is set;
+        its covariance stays the direct step's.
         """
         name, state = self._keyframe
         state = state if name == seq.name else None
         kf, guess, last = plan_keyframes(np.concatenate([prev[:1], cur]), est.poses, est.ok,
                                          self.keyframe_m, np.radians(self.keyframe_deg), state)
         rows = np.flatnonzero(kf >= 0)
-        ref = np.full((len(cur), 3), np.nan)
+        ref, rcov = np.full((len(cur), 3), np.nan), np.full((len(cur), 3, 3), np.nan)
         if len(rows):
             k, j = kf[rows], cur[rows]
-            ref[rows] = self.refine_pairs(seq.ranges[k], seq.angles[k], seq.ranges[j], seq.angles[j], guess[rows],
-                                          self.keyframe_passes)[0]
+            ref[rows], rcov[rows] = self.refine_pairs(seq.ranges[k], seq.angles[k], seq.ranges[j], seq.angles[j],
+                                                      guess[rows], self.keyframe_passes)
+        if self.keyframe_fuse:
+            ref, rcov = fuse_keyframe_matches(prev, kf, est.poses, est.cov, ref, rcov, self.keyframe_fuse, state)
         poses = est.poses.copy()
         poses[rows] = keyframe_steps(prev, kf, ref, state)[rows]
-        last.pose = np.zeros(3) if last.keyframe == cur[-1] else ref[-1]
+        if last.keyframe != cur[-1]:
+            last.pose, last.cov = ref[-1], rcov[-1]
         self._keyframe = (seq.name, last)
         return Estimates(poses, est.cov, est.ok)
 
@@ -489,12 +499,13 @@ def _pair_arrays(ranges0, angles0, ranges1, angles1, what: str):
 @dataclass
 class KeyframeState:
     """Where a chain of steps stands: its keyframe, its last scan and that scan's pose in the keyframe's frame,
-    chained from the steps (``guess``) and refined against the keyframe (``pose``)."""
+    chained from the steps (``guess``) and refined against the keyframe (``pose``, covariance ``cov``)."""
 
     keyframe: int
     scan: int
     guess: np.ndarray
     pose: np.ndarray
+    cov: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((3, 3)))
 
 
 def plan_keyframes(scans, steps, ok, reach_m: float, reach_rad: float,
@@ -550,6 +561,58 @@ def keyframe_steps(prev, kf, poses, state: KeyframeState | None = None) -> np.nd
     out = se2.relative(before, poses)
     out[kf < 0] = np.nan
     return out
+
+
+def fuse_keyframe_matches(prev, kf, steps, step_cov, poses, cov, scale: float,
+                          state: KeyframeState | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Poses (M, 3) of scans 1 in their keyframes ``kf`` (M,) from both the matches and the direct steps.
+
+    A Kalman filter along each keyframe's scans: the previous scan's pose
+    (as in ``keyframe_steps``: the identity with no uncertainty at the
+    keyframe, else the previous row's or ``state``'s) composed with the direct
+    step ``steps[n]`` (covariance ``scale * step_cov[n]``; a step's errors
+    repeat from pair to pair, so they are worth less than it says) predicts
+    the pose, and the match ``poses[n]`` (covariance ``cov[n]``) corrects it.
+    Plain (x, y, theta) coordinates, first order. The keyframe match alone
+    holds a pair's error once; the steps share out the part of it that varies
+    from scan to scan. A row whose numbers are not finite keeps its match.
+    Returns the fused poses and their covariances; rows with ``kf < 0`` are
+    returned as given.
+    """
+    prev, kf = np.asarray(prev, np.int64), np.asarray(kf, np.int64)
+    steps, step_cov = np.asarray(steps, np.float64), np.asarray(step_cov, np.float64)
+    out, out_cov = np.array(poses, np.float64), np.array(cov, np.float64)
+    x, p = np.zeros(3), np.zeros((3, 3))
+    for n in range(len(kf)):
+        if kf[n] < 0:
+            continue
+        if kf[n] == prev[n]:
+            x, p = np.zeros(3), np.zeros((3, 3))
+        elif n == 0 or kf[n - 1] != kf[n]:
+            if state is None or state.keyframe != kf[n]:
+                raise ValidationError("fuse_keyframe_matches: a row goes on from a keyframe chain that was not given")
+            x, p = np.asarray(state.pose, np.float64), np.asarray(state.cov, np.float64)
+        z, r, s, c = out[n], out_cov[n], steps[n], scale * step_cov[n]
+        if not all(np.all(np.isfinite(v)) for v in (z, r, s, c, x, p)):
+            x, p = z, r
+            continue
+        ja = _compose_left_jacobian(x[None], s[None])[0]
+        jb = _rotation(x[2])
+        pred, pp = se2.compose(x, s), ja @ p @ ja.T + jb @ c @ jb.T
+        innov = z - pred
+        innov[2] = se2.wrap_angle(innov[2])
+        gain = pp @ np.linalg.pinv(pp + r)
+        x = pred + gain @ innov
+        x[2] = se2.wrap_angle(x[2])
+        p = (np.eye(3) - gain) @ pp
+        p = 0.5 * (p + p.T)
+        out[n], out_cov[n] = x, p
+    return out, out_cov
+
+
+def _rotation(theta: float) -> np.ndarray:
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def as_starts(starts) -> np.ndarray:
@@ -642,7 +705,9 @@ class Odometer:
     keyframe too, as ``NetworkEstimator.estimate`` does along a chain: the
     pose is the keyframe's composed with the scan's pose in it, and the
     covariance the keyframe's carried through that one match's, so the scans
-    between two keyframes add no uncertainty of their own.
+    between two keyframes add no uncertainty of their own. With its
+    ``keyframe_fuse`` the scan's pose in the keyframe and its covariance are
+    the match fused with the direct steps (``fuse_keyframe_matches``).
     """
 
     def __init__(self, estimator: NetworkEstimator, start=(0.0, 0.0, 0.0),
@@ -739,10 +804,15 @@ class Odometer:
             self._chain(self.pose, self._prev_sigma, T, C)
             self._kf_state = KeyframeState(here, here, np.zeros(3), np.zeros(3))
             return T
+        if est.keyframe_fuse:
+            fused = fuse_keyframe_matches([self._prev_id], kf, T[None], C[None], ref[None], cref[None],
+                                          est.keyframe_fuse, self._kf_state)
+            ref, cref = fused[0][0], fused[1][0]
         _, key_pose, key_sigma = self._kf
         step = keyframe_steps([self._prev_id], kf, ref[None], self._kf_state)[0]
         self._chain(key_pose, key_sigma, ref, cref)
-        state.pose = np.zeros(3) if state.keyframe == here else ref
+        if state.keyframe != here:
+            state.pose, state.cov = ref, cref
         self._kf_state = state
         return step
 

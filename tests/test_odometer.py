@@ -366,6 +366,40 @@ def test_plan_keyframes_by_hand():
         keyframe_steps([7], [5], [[0.9, 0, 0]])  # a chain from earlier, not given
 
 
+def test_fuse_keyframe_matches_by_hand():
+    """Straight along x (heading 0): x is a scalar Kalman filter, the chained steps predicting, the matches
+    correcting; a carried chain, rows without a match and a non-finite row."""
+    from gridodom.odometer import KeyframeState, fuse_keyframe_matches
+
+    steps = np.tile([0.1, 0.0, 0.0], (3, 1))
+    step_cov = np.tile(np.diag([0.01**2, 0.01**2, 1e-4]), (3, 1, 1))
+    matches = np.array([[0.12, 0.0, 0.0], [0.19, 0.0, 0.0], [0.33, 0.0, 0.0]])
+    match_cov = np.tile(np.diag([0.02**2, 0.02**2, 1e-4]), (3, 1, 1))
+    out, cov = fuse_keyframe_matches([0, 1, 2], [0, 0, 0], steps, step_cov, matches, match_cov, 2.0)
+    x, p = 0.0, 0.0
+    for n in range(3):
+        x, p = x + 0.1, p + 2.0 * 0.01**2  # predict: the previous pose and the step (covariance x2)
+        k = p / (p + 0.02**2)
+        x, p = x + k * (matches[n, 0] - x), (1 - k) * p  # correct with the match
+        assert np.isclose(out[n, 0], x) and np.isclose(cov[n, 0, 0], p)
+    np.testing.assert_allclose(out[:, 1:], 0.0, atol=1e-12)
+    # a chain going on from an earlier batch: the carried pose and covariance take the first row's place
+    carried = KeyframeState(keyframe=0, scan=1, guess=np.zeros(3), pose=out[0], cov=cov[0])
+    rest, rest_cov = fuse_keyframe_matches([1, 2], [0, 0], steps[1:], step_cov[1:], matches[1:], match_cov[1:],
+                                           2.0, carried)
+    np.testing.assert_allclose(rest, out[1:], atol=1e-12)
+    np.testing.assert_allclose(rest_cov, cov[1:], atol=1e-15)
+    with pytest.raises(ValidationError, match="fuse_keyframe_matches"):
+        fuse_keyframe_matches([1], [0], steps[:1], step_cov[:1], matches[:1], match_cov[:1], 2.0)
+    # no match (-1) is passed through, and the next row starts again at its keyframe; a row without a finite
+    # step keeps its match
+    bad = steps.copy()
+    bad[2] = np.nan
+    out2, _ = fuse_keyframe_matches([0, 1, 2], [0, -1, 2], bad, step_cov, matches, match_cov, 2.0)
+    np.testing.assert_allclose(out2[0], out[0])
+    np.testing.assert_allclose(out2[1:], matches[1:])
+
+
 def test_keyframes_keep_a_repeated_error_from_adding_up(ckpt, monkeypatch):
     """20 steps of 0.1 m, a network 0.1 deg off on every pair: chained, 2 deg; against keyframes 1 m apart, 0.2."""
     truth = np.tile([0.1, 0.0, 0.0], (20, 1))
@@ -373,8 +407,9 @@ def test_keyframes_keep_a_repeated_error_from_adding_up(ckpt, monkeypatch):
     prev, cur = np.arange(20), np.arange(1, 21)
     end = se2.accumulate(np.zeros(3), truth)[-1]
 
-    def estimator(keyframe_m):
-        est = NetworkEstimator.from_checkpoint(ckpt, passes=2, keyframe_m=keyframe_m, keyframe_deg=30.0)
+    def estimator(keyframe_m, fuse=0.0):
+        est = NetworkEstimator.from_checkpoint(ckpt, passes=2, keyframe_m=keyframe_m, keyframe_deg=30.0,
+                                               keyframe_fuse=fuse)
         monkeypatch.setattr(est, "_network_pass", _biased_pass([0.0, 0.0, np.radians(0.1)]))
         return est
     plain = estimator(0.0).estimate(seq, prev, cur)
@@ -396,6 +431,20 @@ def test_keyframes_keep_a_repeated_error_from_adding_up(ckpt, monkeypatch):
     np.testing.assert_allclose(pose, se2.accumulate(np.zeros(3), whole.poses)[-1], atol=1e-9)
     # two keyframe matches' uncertainty against twenty steps'
     assert np.trace(cov) < 0.3 * np.trace(blind.covariance) and np.all(np.linalg.eigvalsh(cov) > 0)
+    # fused with the direct steps: still far below the chain's error; batches, split batches and the Odometer agree
+    fused = estimator(1.0, fuse=4.0).estimate(seq, prev, cur)
+    error = se2.relative(end, se2.accumulate(np.zeros(3), fused.poses)[-1])
+    assert abs(np.degrees(error[2])) < 0.5 and not np.allclose(fused.poses, whole.poses, atol=1e-6)
+    split = estimator(1.0, fuse=4.0)
+    parts = [split.estimate(seq, prev[s], cur[s]).poses for s in (slice(0, 7), slice(7, 13), slice(13, 20))]
+    np.testing.assert_allclose(np.concatenate(parts), fused.poses, atol=1e-9)
+    odo = Odometer(estimator(1.0, fuse=4.0))
+    for r, a in zip(seq.ranges, seq.angles):
+        fused_pose, fused_cov = odo.step(Scan(r, a))
+    np.testing.assert_allclose(fused_pose, se2.accumulate(np.zeros(3), fused.poses)[-1], atol=1e-9)
+    assert np.trace(fused_cov) <= np.trace(cov) + 1e-12 and np.all(np.linalg.eigvalsh(fused_cov) > 0)
+    with pytest.raises(ValidationError, match="keyframe_fuse"):
+        NetworkEstimator.from_checkpoint(ckpt, keyframe_m=1.0, keyframe_fuse=float("nan"))
     with pytest.raises(ValidationError, match="keyframe"):
         NetworkEstimator.from_checkpoint(ckpt, keyframe_m=-1.0)
     with pytest.raises(ValidationError, match="keyframe_passes"):
