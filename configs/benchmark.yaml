@@ -101,7 +101,7 @@ methods:
     train: [gridodom.train, --config, configs/gridnet-finetune-freiburg.yaml]
     benchmarks: [freiburg-079-last30]
   - name: gridnet-universal
-    description: "the shipped network (checkpoint pretrained, configs/gridnet-universal*.yaml; the 15 m pair grids plus a 45 m context pair, 3 passes, and along a stream each scan matched against a keyframe up to 1 m / 30 deg behind it, 2 passes from the chained steps: its own setting): simulated RPLidar, SICK and random scanners in apartments, offices and corridor-loop buildings, plus CSM labels of freiburg-079's first 60 %; it never saw intel, aces or freiburg-079's last 30 %, so every real row here is held out"
+    description: "the shipped network (checkpoint pretrained, configs/gridnet-universal*.yaml; the 15 m pair grids plus a 45 m context pair, 3 passes, and along a stream each scan matched against a keyframe up to 1 m / 30 deg behind it, 2 passes from the chained steps, and the match fused with the direct steps (a Kalman filter per keyframe, the steps' covariances x4): its own setting): simulated RPLidar, SICK and random scanners in apartments, offices and corridor-loop buildings, plus CSM labels of freiburg-079's first 60 %; it never saw intel, aces or freiburg-079's last 30 %, so every real row here is held out"
     factory: network
     args: {precision: auto, name: gridnet-universal}
     checkpoint: pretrained

@@ -32,16 +32,18 @@ __all__ = ["evaluate_checkpoint", "main"]
 def evaluate_checkpoint(ckpt_path, sequences: list[Sequence], out: Path, precision: str = "auto",
                         device: str = "cpu", skip: int = 1, max_steps: int | None = None, plots: bool = True,
                         log=print, progress: bool = True, batch_size: int = 256, passes: int | None = None,
-                        symmetric: bool | None = None, keyframe_m: float | None = None) -> dict:
+                        symmetric: bool | None = None, keyframe_m: float | None = None,
+                        keyframe_fuse: float | None = None) -> dict:
     """Evaluate a checkpoint on sequences, write the evaluation files into ``out``, print the table.
 
-    ``passes`` / ``symmetric`` / ``keyframe_m``: the network's refinement passes, forward-backward
-    average and keyframe reach along a stream (None: the checkpoint's own ``inference`` setting,
-    else 1 pass, forward only, no keyframes).
+    ``passes`` / ``symmetric`` / ``keyframe_m`` / ``keyframe_fuse``: the network's refinement passes,
+    forward-backward average, keyframe reach along a stream and the weight of the direct steps fused
+    into its matches (None: the checkpoint's own ``inference`` setting, else 1 pass, forward only, no
+    keyframes).
     """
     ckpt = load_checkpoint(ckpt_path)
-    extra = {k: v for k, v in (("passes", passes), ("symmetric", symmetric), ("keyframe_m", keyframe_m))
-             if v is not None}
+    extra = {k: v for k, v in (("passes", passes), ("symmetric", symmetric), ("keyframe_m", keyframe_m),
+                               ("keyframe_fuse", keyframe_fuse)) if v is not None}
     est = NetworkEstimator.from_checkpoint(ckpt_path, device=device, precision=precision, batch_size=batch_size,
                                            **extra)
     config = {"checkpoint": str(ckpt_path), "precision": est.precision, "passes": est.passes,
@@ -83,6 +85,9 @@ def main(argv=None) -> int:
     p.add_argument("--keyframe-m", type=float, default=None,
                    help="along a stream, match each scan against a keyframe up to this far behind it (0: off; "
                         "default: the checkpoint's setting, else off)")
+    p.add_argument("--keyframe-fuse", type=float, default=None,
+                   help="with keyframes, fuse the direct steps into the matches, their covariances x this (0: off; "
+                        "default: the checkpoint's setting, else off)")
     args = p.parse_args(argv)
     if args.device.startswith("cuda") and not torch.cuda.is_available():
         raise ConfigError("--device cuda but no CUDA device is available")
@@ -97,7 +102,8 @@ def main(argv=None) -> int:
     with graceful_stop("raise"):  # SIGTERM as Ctrl-C: the finished sequences are written, then exit 143
         evaluate_checkpoint(ckpt_path, seqs, out, args.precision, args.device, args.skip, args.max_steps,
                             plots=not args.no_plots, progress=not args.no_progress, batch_size=args.batch_size,
-                            passes=args.passes, symmetric=args.symmetric, keyframe_m=args.keyframe_m)
+                            passes=args.passes, symmetric=args.symmetric, keyframe_m=args.keyframe_m,
+                            keyframe_fuse=args.keyframe_fuse)
     return 0
 
 

@@ -575,7 +575,8 @@ def fuse_keyframe_matches(prev, kf, steps, step_cov, poses, cov, scale: float,
     the pose, and the match ``poses[n]`` (covariance ``cov[n]``) corrects it.
     Plain (x, y, theta) coordinates, first order. The keyframe match alone
     holds a pair's error once; the steps share out the part of it that varies
-    from scan to scan. A row whose numbers are not finite keeps its match.
+    from scan to scan. A row whose numbers are not finite keeps its match,
+    and the next row goes on from it.
     Returns the fused poses and their covariances; rows with ``kf < 0`` are
     returned as given.
     """
@@ -749,8 +750,7 @@ class Odometer:
 
     @property
     def covariance(self) -> np.ndarray:
-        c, s = np.cos(self.pose[2]), np.sin(self.pose[2])
-        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        R = _rotation(self.pose[2])
         cov = R @ self._sigma_body @ R.T
         return 0.5 * (cov + cov.T)  # exactly symmetric
 

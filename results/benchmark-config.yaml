@@ -303,10 +303,11 @@ methods:
   description: 'the shipped network (checkpoint pretrained, configs/gridnet-universal*.yaml;
     the 15 m pair grids plus a 45 m context pair, 3 passes, and along a stream each
     scan matched against a keyframe up to 1 m / 30 deg behind it, 2 passes from the
-    chained steps: its own setting): simulated RPLidar, SICK and random scanners in
-    apartments, offices and corridor-loop buildings, plus CSM labels of freiburg-079''s
-    first 60 %; it never saw intel, aces or freiburg-079''s last 30 %, so every real
-    row here is held out'
+    chained steps, and the match fused with the direct steps (a Kalman filter per
+    keyframe, the steps'' covariances x4): its own setting): simulated RPLidar, SICK
+    and random scanners in apartments, offices and corridor-loop buildings, plus CSM
+    labels of freiburg-079''s first 60 %; it never saw intel, aces or freiburg-079''s
+    last 30 %, so every real row here is held out'
   max_steps: null
 - name: gridnet-universal-search
   factory: network
