@@ -36,7 +36,12 @@ Steps, per pair of scans:
    of degrees, and along a corridor the network and the small window both
    settle on the corridor's alias near zero motion (results/hybrid-short-steps);
 5. when the matcher fails (too few points, no overlap) the network's
-   estimate and covariance are kept, so a step is only lost if both fail.
+   estimate and covariance are kept, so a step is only lost if both fail;
+6. with ``arbitrate_window_m`` and a ``fallback`` (off by default), where the
+   network's covariance opens the window to at least that many metres, the
+   fallback matches the pair too and the answer the scans agree with more
+   stays (``gridodom.agreement.scan_agreement``): an unsure proposal is where
+   the small window's sharp field can settle on a corridor's alias.
 
 With a ``fallback`` matcher (a ``PairEstimator``; on keyframe logs the
 coarse-to-fine wide CSM) the escalated pairs, and those whose small window
@@ -64,6 +69,7 @@ from baselines.csm.config import CSMConfig, MatcherConfig
 from baselines.csm.matcher import lattice_step, match_points, scan_points
 from baselines.csm.odometry import CoarseToFineCSM
 from gridodom import se2
+from gridodom.agreement import scan_agreement
 from gridodom.config import load_config
 from gridodom.evaluation import Estimates
 from gridodom.odometer import INFERENCE_KEYS, NetworkEstimator
@@ -81,7 +87,7 @@ class HybridOdometry:
                  escalate: bool = True, small_method: str = "exhaustive",
                  escalate_score_factor: float = 0.6, score_history: int = 50, max_walks: int = 2,
                  pipeline: bool = True, chunk: int = 64, angular_step_factor: int = 2, fallback=None,
-                 escalate_short_factor: float = 0.0):
+                 escalate_short_factor: float = 0.0, arbitrate_window_m: float = 0.0):
         if not (sigmas > 0 and 0 < min_window_m <= max_window_m and 0 < min_window_deg <= max_window_deg):
             raise ValueError("HybridOdometry: need sigmas > 0 and 0 < min <= max for both windows")
         self.network = network
@@ -102,6 +108,11 @@ class HybridOdometry:
         if not 0 <= escalate_short_factor < 1:
             raise ValueError(f"HybridOdometry: escalate_short_factor must be in [0, 1), got {escalate_short_factor}")
         self.escalate_short_factor = float(escalate_short_factor)
+        if not (np.isfinite(arbitrate_window_m) and arbitrate_window_m >= 0):
+            raise ValueError(f"HybridOdometry: arbitrate_window_m must be finite and >= 0, got {arbitrate_window_m}")
+        if arbitrate_window_m and fallback is None:
+            raise ValueError("HybridOdometry: arbitrate_window_m needs a fallback matcher to ask")
+        self.arbitrate_window_m = float(arbitrate_window_m)
         self._steps: deque = deque(maxlen=int(score_history))  # recent estimated steps: (metres, radians)
         self._sequence = None  # the sequence the scores belong to
         if max_walks < 0:
@@ -223,15 +234,34 @@ class HybridOdometry:
                 self._scores.append(m.score)
             if m.ok:
                 poses[n], cov[n], ok[n] = m.pose, m.covariance, True
-                self._steps.append(_step_size(m.pose))
             else:
                 self.fallbacks += 1
+            took = bool(self.arbitrate_window_m) and lins[n] >= self.arbitrate_window_m and \
+                self._arbitrate(points.seq, int(i), int(j), n, poses, cov, ok)
+            if m.ok or took:
+                self._steps.append(_step_size(poses[n]))
         return Estimates(poses, cov, ok)
+
+    def _arbitrate(self, seq: Sequence, i: int, j: int, n: int, poses, cov, ok) -> bool:
+        """Pair (i, j), row ``n``: the fallback's answer replaces the row's where the scans agree with it more
+        (or where the row has none); returns whether it did."""
+        self.arbitrations += 1
+        wide = self.fallback.estimate(seq, [i], [j])
+        if not (wide.ok[0] and np.all(np.isfinite(wide.poses[0]))):
+            return False
+        candidates = np.stack([poses[n], wide.poses[0]])[:, None] if ok[n] else wide.poses[None]
+        agree = scan_agreement(seq.ranges[[i]], seq.angles[[i]], seq.ranges[[j]], seq.angles[[j]], candidates)[:, 0]
+        if ok[n] and agree[-1] <= agree[0]:
+            return False
+        poses[n], cov[n], ok[n] = wide.poses[0], wide.cov[0], True
+        self.arbitration_swaps += 1
+        return True
 
     def reset_counts(self) -> None:
         """Zero the counters (``gridodom.compare`` does before each benchmark)."""
         self.pairs = self.fallbacks = self.escalations = self.score_escalations = self.short_escalations = 0
         self.walks = self.walked_pairs = 0
+        self.arbitrations = self.arbitration_swaps = 0
 
     def counts_note(self) -> str:
         """The counters in words, for the comparison tables."""
@@ -240,7 +270,9 @@ class HybridOdometry:
                 f"({self.escalations - self.score_escalations - self.short_escalations} best still on the small "
                 f"window's border, {self.score_escalations} poor score"
                 + (f", {self.short_escalations} short step" if self.escalate_short_factor > 0 else "")
-                + f"), {self.fallbacks} kept the network's estimate")
+                + f"), {self.fallbacks} kept the network's estimate"
+                + (f", {self.arbitrations} wide windows asked the fallback too ({self.arbitration_swaps} took its answer)"
+                   if self.arbitrate_window_m else ""))
 
     def _poor(self, score: float) -> bool:
         """A best mean likelihood below ``escalate_score_factor`` x the median of the recent pairs'."""

@@ -204,6 +204,44 @@ def test_escalated_pairs_go_to_the_fallback_matcher():
     assert err[:, :2].max() < 0.03 and np.degrees(err[:, 2]).max() < 1.0 and out.ok.all()
 
 
+class _Wrong(_Recorder):
+    """A fallback that answers 0.6 m / 25 deg away from the reference motion."""
+
+    def estimate(self, seq, prev, cur):
+        est = super().estimate(seq, prev, cur)
+        return Estimates(se2.compose(est.poses, np.array([0.6, -0.4, np.radians(25.0)])), est.cov, est.ok)
+
+
+def test_a_wide_window_asks_the_fallback_and_the_scans_decide():
+    """No escalation: the small windows around two far-off proposals hold a poor optimum. Asked where the
+    window is wide enough, the fallback's answer (the reference motion) wins on the scans' agreement; a
+    fallback that answers wrongly is not taken; above every window nothing is asked."""
+    seq = make_sequence(20, beams=360, seed=5, step_m=0.1, turn_deg=3.0)
+    off = np.array([15, 18])
+    truth = se2.relative(seq.poses[:-1], seq.poses[1:])
+
+    def run(fallback, threshold):
+        h = HybridOdometry(_OffAt(off), MatcherConfig(resolution_m=0.03), escalate=False, fallback=fallback,
+                           pipeline=False, arbitrate_window_m=threshold)
+        out = h.estimate(seq, np.arange(19), np.arange(1, 20))
+        return h, np.hypot(*se2.relative(out.poses, truth)[:, :2].T)
+    plain = run(_Recorder(), 0.0)[1]
+    assert plain[off - 1].min() > 0.3  # the poor optimum stands
+    h, asked = run(_Recorder(), 0.05)  # the proposals' windows: 4 x 0.03 m = 0.12 m, so every pair is asked
+    assert h.arbitrations == 19 and h.arbitration_swaps >= len(off) and "took its answer" in h.counts_note()
+    assert asked[off - 1].max() < 1e-9 and asked.max() < 0.03
+    right = ~np.isin(np.arange(1, 20), off)
+    h, wrong = run(_Wrong(), 0.05)
+    np.testing.assert_allclose(wrong[right], plain[right])  # the scans reject the wrong answers
+    h, above = run(_Recorder(), 0.5)  # above the largest window (0.3 m): nothing asked
+    assert h.arbitrations == 0
+    np.testing.assert_allclose(above, plain)
+    with pytest.raises(ValueError, match="fallback"):
+        HybridOdometry(NoisyProposal(), arbitrate_window_m=0.2)
+    with pytest.raises(ValueError, match="arbitrate_window_m"):
+        HybridOdometry(NoisyProposal(), fallback=_Recorder(), arbitrate_window_m=-1.0)
+
+
 def test_a_step_much_shorter_than_the_recent_ones_goes_to_the_fallback():
     """Along a corridor the small window around a stalled proposal holds the alias; the short-step rule escalates."""
     seq = make_sequence(30, beams=360, seed=5, step_m=0.3, turn_deg=0.0, width=40.0, height=2.4, max_range=8.0)
