@@ -219,12 +219,14 @@ class HybridOdometry:
             # escalate: a best on the border or a poor score; with a fallback also a failed small window
             short = m.ok and not border and self._short(m.pose)
             escalate = (border or self._poor(m.score) or short) if m.ok else self.fallback is not None
+            asked = False  # the fallback has matched this pair already
             if self.escalate and escalate:
                 self.escalations += 1
                 self.score_escalations += m.ok and not border and not short
                 self.short_escalations += short
                 if self.fallback is not None:
                     wide = self.fallback.estimate(points.seq, [int(i)], [int(j)])
+                    asked = True
                     if wide.ok[0]:
                         poses[n], cov[n], ok[n] = wide.poses[0], wide.cov[0], True
                         self._steps.append(_step_size(wide.poses[0]))
@@ -236,7 +238,7 @@ class HybridOdometry:
                 poses[n], cov[n], ok[n] = m.pose, m.covariance, True
             else:
                 self.fallbacks += 1
-            took = bool(self.arbitrate_window_m) and lins[n] >= self.arbitrate_window_m and \
+            took = bool(self.arbitrate_window_m) and not asked and lins[n] >= self.arbitrate_window_m and \
                 self._arbitrate(points.seq, int(i), int(j), n, poses, cov, ok)
             if m.ok or took:
                 self._steps.append(_step_size(poses[n]))

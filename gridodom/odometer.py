@@ -598,7 +598,7 @@ def fuse_keyframe_matches(prev, kf, steps, step_cov, poses, cov, scale: float,
             x, p = z, r
             continue
         ja = _compose_left_jacobian(x[None], s[None])[0]
-        jb = _rotation(x[2])
+        jb = _adjoint(np.array([0.0, 0.0, x[2]]))  # d compose(x, s) / d s: the rotation by x's heading
         pred, pp = se2.compose(x, s), ja @ p @ ja.T + jb @ c @ jb.T
         innov = z - pred
         innov[2] = se2.wrap_angle(innov[2])
@@ -609,11 +609,6 @@ def fuse_keyframe_matches(prev, kf, steps, step_cov, poses, cov, scale: float,
         p = 0.5 * (p + p.T)
         out[n], out_cov[n] = x, p
     return out, out_cov
-
-
-def _rotation(theta: float) -> np.ndarray:
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def as_starts(starts) -> np.ndarray:
@@ -750,7 +745,7 @@ class Odometer:
 
     @property
     def covariance(self) -> np.ndarray:
-        R = _rotation(self.pose[2])
+        R = _adjoint(np.array([0.0, 0.0, self.pose[2]]))  # the rotation by the heading
         cov = R @ self._sigma_body @ R.T
         return 0.5 * (cov + cov.T)  # exactly symmetric
 

@@ -212,6 +212,14 @@ class _Wrong(_Recorder):
         return Estimates(se2.compose(est.poses, np.array([0.6, -0.4, np.radians(25.0)])), est.cov, est.ok)
 
 
+class _Failing(_Recorder):
+    """A fallback that finds nothing."""
+
+    def estimate(self, seq, prev, cur):
+        est = super().estimate(seq, prev, cur)
+        return Estimates(est.poses, est.cov, np.zeros(len(prev), bool))
+
+
 def test_a_wide_window_asks_the_fallback_and_the_scans_decide():
     """No escalation: the small windows around two far-off proposals hold a poor optimum. Asked where the
     window is wide enough, the fallback's answer (the reference motion) wins on the scans' agreement; a
@@ -236,6 +244,12 @@ def test_a_wide_window_asks_the_fallback_and_the_scans_decide():
     h, above = run(_Recorder(), 0.5)  # above the largest window (0.3 m): nothing asked
     assert h.arbitrations == 0
     np.testing.assert_allclose(above, plain)
+    # a pair the fallback has matched already (escalated, and it failed) is not asked again
+    failing = _Failing()
+    h = HybridOdometry(_OffAt(off), MatcherConfig(resolution_m=0.03), max_walks=1, fallback=failing, pipeline=False,
+                       arbitrate_window_m=0.05)
+    h.estimate(seq, np.arange(19), np.arange(1, 20))
+    assert h.escalations >= len(off) and failing.calls == h.escalations + h.arbitrations == 19
     with pytest.raises(ValueError, match="fallback"):
         HybridOdometry(NoisyProposal(), arbitrate_window_m=0.2)
     with pytest.raises(ValueError, match="arbitrate_window_m"):
