@@ -107,7 +107,7 @@ methods:
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: gridnet-universal-search
-    description: "the shipped network on keyframe logs as gridodom.odometry runs it there (KEYFRAME_SEARCH): 4 passes from each of 6 starts (no motion, 0.7 m ahead, each turned by 0 / -35 / +35 deg), each answer checked by 2 backward passes and by the share of scan points that agree under it (gridodom.agreement, agree_weight 50), after 2 passes only the 3 answers the scans and the covariance like best going on (screen_keep), and the same from the previous step's answer (motion_start, a constant-velocity guess), the most consistent one kept (chosen on intel and the simulator's val split at keyframe spacing)"
+    description: "the shipped network on keyframe logs as gridodom.odometry runs it there (KEYFRAME_SEARCH): 4 passes from each of 8 starts (no motion and 0.7 m ahead, each turned by 0 / -35 / +35 deg, and in place turned by -70 / +70 deg), each answer checked by 2 backward passes and by the share of scan points that agree under it (gridodom.agreement, agree_weight 50), after 2 passes only the 3 answers the scans and the covariance like best going on (screen_keep), and the same from the previous step's answer (motion_start, a constant-velocity guess), the most consistent one kept (chosen on intel and the simulator's val split at keyframe spacing; aces looked at once for the turns in place)"
     factory: network
     args:
       precision: auto
@@ -117,7 +117,7 @@ methods:
       motion_start: true
       screen_keep: 3
       keyframe_m: 0.0
-      starts: [[0.0, 0.0, 0.0], [0.7, 0.0, 0.0], [0.7, 0.0, -0.610865], [0.7, 0.0, 0.610865], [0.0, 0.0, -0.610865], [0.0, 0.0, 0.610865]]
+      starts: [[0.0, 0.0, 0.0], [0.7, 0.0, 0.0], [0.7, 0.0, -0.610865], [0.7, 0.0, 0.610865], [0.0, 0.0, -0.610865], [0.0, 0.0, 0.610865], [0.0, 0.0, -1.221730], [0.0, 0.0, 1.221730]]
     checkpoint: pretrained
     benchmarks: [intel, aces]
   - name: hybrid-universal
@@ -127,7 +127,7 @@ methods:
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: hybrid-universal-wide
-    description: "the hybrid with the shipped network searching as gridnet-universal-search does, on keyframe logs: pairs whose small window fails, stays on its border, scores poorly or steps shorter than 0.85 x the recent median in translation and heading (the corridor alias near zero motion; escalate_short_factor chosen on intel, aces held out: results/hybrid-short-steps) go to csm-bnb-wide's coarse-to-fine matcher instead of the 10 Hz window"
+    description: "the hybrid with the shipped network searching as gridnet-universal-search does, on keyframe logs: pairs whose small window fails, stays on its border, scores poorly or steps shorter than 0.85 x the recent median in translation and heading (the corridor alias near zero motion; escalate_short_factor chosen on intel, aces held out: results/hybrid-short-steps) go to csm-bnb-wide's coarse-to-fine matcher instead of the 10 Hz window; where the network's covariance opens the small window to 0.2 m or more the wide matcher matches the pair too and the answer more scan points agree under stays (arbitrate_window_m, chosen on intel; aces not held out for it: results/universal-network)"
     factory: hybrid
     args:
       name: hybrid-universal-wide
@@ -136,8 +136,9 @@ methods:
       motion_start: true
       screen_keep: 3
       keyframe_m: 0.0
-      starts: [[0.0, 0.0, 0.0], [0.7, 0.0, 0.0], [0.7, 0.0, -0.610865], [0.7, 0.0, 0.610865], [0.0, 0.0, -0.610865], [0.0, 0.0, 0.610865]]
+      starts: [[0.0, 0.0, 0.0], [0.7, 0.0, 0.0], [0.7, 0.0, -0.610865], [0.7, 0.0, 0.610865], [0.0, 0.0, -0.610865], [0.0, 0.0, 0.610865], [0.0, 0.0, -1.221730], [0.0, 0.0, 1.221730]]
       escalate_short_factor: 0.85
+      arbitrate_window_m: 0.2
       fallback_coarse: [matcher.linear_window_m=2.0, matcher.angular_window_deg=45.0, matcher.resolution_m=0.1, matcher.angular_step_deg=1.0, matcher.sigma_m=0.3, matcher.covariance_beta=0.3, matcher.refine=false, matcher.covariance_search=neighbourhood]
       fallback_fine: [matcher.linear_window_m=0.2, matcher.angular_window_deg=5.0, matcher.resolution_m=0.05, matcher.sigma_m=0.1, matcher.covariance_beta=0.3]
     checkpoint: pretrained

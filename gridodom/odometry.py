@@ -8,10 +8,11 @@ and printed too.
 
 ``--method network`` and ``--method hybrid`` use the shipped weights unless
 ``--checkpoint`` names others; on a keyframe log the hybrid sends the pairs it
-escalates to the wide coarse-to-fine matcher, and the network (the hybrid's
-too) searches from the starts of ``KEYFRAME_SEARCH`` and from the previous
-step's answer, each answer checked backwards and by how many scan points
-agree under it.
+escalates to the wide coarse-to-fine matcher (and asks it too where the network
+is unsure, keeping the answer the scans agree with more), and the network (the
+hybrid's too) searches from the starts of ``KEYFRAME_SEARCH`` and from the
+previous step's answer, each answer checked backwards and by how many scan
+points agree under it.
 
 Steps: read the input into sequences; choose the method (``auto``: the hybrid
 with ``--checkpoint``; else the matcher with the wheel odometry as its window centre and a prior in its score
@@ -66,14 +67,15 @@ WIDE_COARSE = ["matcher.linear_window_m=2.0", "matcher.angular_window_deg=45.0",
 WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "matcher.resolution_m=0.05",
              "matcher.sigma_m=0.1", "matcher.covariance_beta=0.3"]
 # keyframe logs (steps of ~1 m / 20-80 deg, beyond the 10 Hz envelope): the network searches from these starting
-# estimates (dx m, dy m, dtheta deg; a robot that drives forwards), 4 passes each (each re-draws scan 2 through the
-# estimate so far) and 2 backward passes that check the answer, the scans' agreement under it voting too (the share
-# of points the other scan confirms, gridodom.agreement); after 2 passes only the 3 answers the scans and the
-# covariance like best go on; the previous step's answer is one more start (a constant-velocity guess); chosen on
-# intel and the simulator's val split at keyframe spacing, aces held out (results/universal-network); no keyframe
+# estimates (dx m, dy m, dtheta deg; a robot that drives forwards, or turns in place by up to ~100 deg), 4 passes
+# each (each re-draws scan 2 through the estimate so far) and 2 backward passes that check the answer, the scans'
+# agreement under it voting too (the share of points the other scan confirms, gridodom.agreement); after 2 passes
+# only the 3 answers the scans and the covariance like best go on; the previous step's answer is one more start (a
+# constant-velocity guess); chosen on intel and the simulator's val split at keyframe spacing, aces held out (the
+# two turns in place, +-70 deg, were added later: aces looked at once; results/universal-network); no keyframe
 # matches (the shipped 10 Hz setting): the steps are about as long as their reach
 KEYFRAME_STARTS_DEG = ((0.0, 0.0, 0.0), (0.7, 0.0, 0.0), (0.7, 0.0, -35.0), (0.7, 0.0, 35.0), (0.0, 0.0, -35.0),
-                       (0.0, 0.0, 35.0))
+                       (0.0, 0.0, 35.0), (0.0, 0.0, -70.0), (0.0, 0.0, 70.0))
 KEYFRAME_SEARCH = {"passes": 4, "check_passes": 2, "agree_weight": SEARCH_AGREE_WEIGHT, "motion_start": True,
                    "screen_keep": 3, "screen_passes": 2, "keyframe_m": 0.0,
                    "starts": [(x, y, float(np.radians(t))) for x, y, t in KEYFRAME_STARTS_DEG]}
@@ -81,6 +83,10 @@ KEYFRAME_SEARCH = {"passes": 4, "check_passes": 2, "agree_weight": SEARCH_AGREE_
 # translation and heading (the corridor alias near zero motion); chosen on intel, checked on aces, held out
 # (results/hybrid-short-steps)
 KEYFRAME_SHORT_FACTOR = 0.85
+# keyframe logs: where the network's covariance opens the hybrid's small window to at least this far (m), the wide
+# matcher matches the pair too and the answer more scan points agree under stays (the small window's corridor
+# aliases); chosen on intel, aces not held out for it (results/universal-network)
+KEYFRAME_ARBITRATE_M = 0.2
 # fusion weighs the matcher's covariance: beta 0.3 keeps it informative on keyframe logs (at 0.1 it fills the window)
 FUSED_OVERRIDES = [*CSM_OVERRIDES["csm-odom"], "matcher.covariance_beta=0.3"]
 METHODS = ("auto", *CSM_OVERRIDES, "csm-wide", "fused", "network", "hybrid")
@@ -142,7 +148,8 @@ def build_method(name: str, checkpoint: str | None = None, csm_config: str = CSM
         return estimator_from_checkpoint(checkpoint, precision="auto", **passes)
     if name == "hybrid":
         wide = {"fallback_coarse": [*WIDE_COARSE, *overrides], "fallback_fine": [*WIDE_FINE, *overrides],
-                "escalate_short_factor": KEYFRAME_SHORT_FACTOR} if sparse else {}
+                "escalate_short_factor": KEYFRAME_SHORT_FACTOR, "arbitrate_window_m": KEYFRAME_ARBITRATE_M} \
+            if sparse else {}
         return hybrid_from_checkpoint(checkpoint, csm_config, list(overrides), **wide, **passes)
     raise ConfigError(f"unknown method {name!r}; one of {', '.join(METHODS)}")
 

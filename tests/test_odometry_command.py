@@ -79,15 +79,22 @@ def test_a_ros2_bag_gives_the_same_trajectory_as_its_scans_in_a_data_set(tmp_pat
 
 
 def test_the_keyframe_hybrid_escalates_short_steps_to_the_wide_matcher():
-    from gridodom.odometry import KEYFRAME_SEARCH, KEYFRAME_SHORT_FACTOR, build_method
+    from gridodom.odometry import (
+        KEYFRAME_ARBITRATE_M,
+        KEYFRAME_SEARCH,
+        KEYFRAME_SHORT_FACTOR,
+        build_method,
+    )
     keyframe = build_method("hybrid", "pretrained", sparse=True)
     assert keyframe.fallback is not None and keyframe.escalate_short_factor == KEYFRAME_SHORT_FACTOR > 0
+    assert keyframe.arbitrate_window_m == KEYFRAME_ARBITRATE_M > 0  # unsure proposals: the scans choose
     assert len(keyframe.network.starts) == len(KEYFRAME_SEARCH["starts"]) > 1  # its network searches too
     searching = build_method("network", "pretrained", sparse=True)
     assert len(searching.starts) > 1 and searching.agree_weight == KEYFRAME_SEARCH["agree_weight"] > 0
     assert searching.motion_start and keyframe.network.motion_start  # the previous step is a start too
     stream = build_method("hybrid", "pretrained", sparse=False)
-    assert stream.fallback is None and stream.escalate_short_factor == 0.0 and stream.network.starts is None
+    assert stream.fallback is None and stream.escalate_short_factor == stream.arbitrate_window_m == 0.0
+    assert stream.network.starts is None
     # keyframe matches: the network alone on a 10 Hz stream (the shipped weights' record), not where it searches
     # and not as the hybrid's proposal (the CSM re-matches every pair)
     assert build_method("network", "pretrained", sparse=False).keyframe_m > 0
@@ -136,7 +143,13 @@ def test_the_benchmark_runs_the_keyframe_search_that_the_command_runs():
     import yaml
 
     from gridodom.odometer import NetworkEstimator
-    from gridodom.odometry import KEYFRAME_SEARCH, KEYFRAME_SHORT_FACTOR, WIDE_COARSE, WIDE_FINE
+    from gridodom.odometry import (
+        KEYFRAME_ARBITRATE_M,
+        KEYFRAME_SEARCH,
+        KEYFRAME_SHORT_FACTOR,
+        WIDE_COARSE,
+        WIDE_FINE,
+    )
     defaults = {k: p.default for k, p in inspect.signature(NetworkEstimator.__init__).parameters.items()}
     rows = {m["name"]: m.get("args", {}) for m in yaml.safe_load(open("configs/benchmark.yaml"))["methods"]}
     for name in ("gridnet-universal-search", "hybrid-universal-wide"):  # their descriptions say they match
@@ -146,4 +159,5 @@ def test_the_benchmark_runs_the_keyframe_search_that_the_command_runs():
                                        atol=1e-6, err_msg=f"{name}: {key}")
     wide = rows["hybrid-universal-wide"]
     assert wide["escalate_short_factor"] == KEYFRAME_SHORT_FACTOR
+    assert wide["arbitrate_window_m"] == KEYFRAME_ARBITRATE_M
     assert wide["fallback_coarse"] == WIDE_COARSE and wide["fallback_fine"] == WIDE_FINE
