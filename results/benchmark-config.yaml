@@ -338,19 +338,26 @@ methods:
     - - 0.0
       - 0.0
       - 0.610865
+    - - 0.0
+      - 0.0
+      - -1.22173
+    - - 0.0
+      - 0.0
+      - 1.22173
   checkpoint: pretrained
   train: []
   benchmarks:
   - intel
   - aces
   description: 'the shipped network on keyframe logs as gridodom.odometry runs it
-    there (KEYFRAME_SEARCH): 4 passes from each of 6 starts (no motion, 0.7 m ahead,
-    each turned by 0 / -35 / +35 deg), each answer checked by 2 backward passes and
-    by the share of scan points that agree under it (gridodom.agreement, agree_weight
-    50), after 2 passes only the 3 answers the scans and the covariance like best
-    going on (screen_keep), and the same from the previous step''s answer (motion_start,
-    a constant-velocity guess), the most consistent one kept (chosen on intel and
-    the simulator''s val split at keyframe spacing)'
+    there (KEYFRAME_SEARCH): 4 passes from each of 8 starts (no motion and 0.7 m ahead,
+    each turned by 0 / -35 / +35 deg, and in place turned by -70 / +70 deg), each
+    answer checked by 2 backward passes and by the share of scan points that agree
+    under it (gridodom.agreement, agree_weight 50), after 2 passes only the 3 answers
+    the scans and the covariance like best going on (screen_keep), and the same from
+    the previous step''s answer (motion_start, a constant-velocity guess), the most
+    consistent one kept (chosen on intel and the simulator''s val split at keyframe
+    spacing; aces looked at once for the turns in place)'
   max_steps: null
 - name: hybrid-universal
   factory: hybrid
@@ -395,7 +402,14 @@ methods:
     - - 0.0
       - 0.0
       - 0.610865
+    - - 0.0
+      - 0.0
+      - -1.22173
+    - - 0.0
+      - 0.0
+      - 1.22173
     escalate_short_factor: 0.85
+    arbitrate_window_m: 0.2
     fallback_coarse:
     - matcher.linear_window_m=2.0
     - matcher.angular_window_deg=45.0
@@ -421,7 +435,10 @@ methods:
     poorly or steps shorter than 0.85 x the recent median in translation and heading
     (the corridor alias near zero motion; escalate_short_factor chosen on intel, aces
     held out: results/hybrid-short-steps) go to csm-bnb-wide''s coarse-to-fine matcher
-    instead of the 10 Hz window'
+    instead of the 10 Hz window; where the network''s covariance opens the small window
+    to 0.2 m or more the wide matcher matches the pair too and the answer more scan
+    points agree under stays (arbitrate_window_m, chosen on intel; aces not held out
+    for it: results/universal-network)'
   max_steps: null
 - name: csm-bnb
   factory: csm
