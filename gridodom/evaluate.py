@@ -33,22 +33,24 @@ def evaluate_checkpoint(ckpt_path, sequences: list[Sequence], out: Path, precisi
                         device: str = "cpu", skip: int = 1, max_steps: int | None = None, plots: bool = True,
                         log=print, progress: bool = True, batch_size: int = 256, passes: int | None = None,
                         symmetric: bool | None = None, keyframe_m: float | None = None,
-                        keyframe_fuse: float | None = None) -> dict:
+                        keyframe_fuse: float | None = None, keyframe_smooth: bool | None = None) -> dict:
     """Evaluate a checkpoint on sequences, write the evaluation files into ``out``, print the table.
 
-    ``passes`` / ``symmetric`` / ``keyframe_m`` / ``keyframe_fuse``: the network's refinement passes,
-    forward-backward average, keyframe reach along a stream and the weight of the direct steps fused
-    into its matches (None: the checkpoint's own ``inference`` setting, else 1 pass, forward only, no
-    keyframes).
+    ``passes`` / ``symmetric`` / ``keyframe_m`` / ``keyframe_fuse`` / ``keyframe_smooth``: the network's
+    refinement passes, forward-backward average, keyframe reach along a stream, the weight of the direct
+    steps fused into its matches and whether they are smoothed offline (None: the checkpoint's own
+    ``inference`` setting, else 1 pass, forward only, no keyframes).
     """
     ckpt = load_checkpoint(ckpt_path)
     extra = {k: v for k, v in (("passes", passes), ("symmetric", symmetric), ("keyframe_m", keyframe_m),
-                               ("keyframe_fuse", keyframe_fuse)) if v is not None}
+                               ("keyframe_fuse", keyframe_fuse), ("keyframe_smooth", keyframe_smooth))
+             if v is not None}
     est = NetworkEstimator.from_checkpoint(ckpt_path, device=device, precision=precision, batch_size=batch_size,
                                            **extra)
     config = {"checkpoint": str(ckpt_path), "precision": est.precision, "passes": est.passes,
               "symmetric": est.symmetric, "keyframe_m": est.keyframe_m, "keyframe_deg": est.keyframe_deg,
               "keyframe_passes": est.keyframe_passes, "keyframe_fuse": est.keyframe_fuse,
+              "keyframe_smooth": est.keyframe_smooth,
               "train_config": ckpt.get("config", {}),
               "model": ckpt["model"], "encoder": ckpt["encoder"], "parameters": ckpt.get("parameters"),
               "calibration": ckpt["calibration"], "trained_steps": ckpt.get("step")}
@@ -88,6 +90,9 @@ def main(argv=None) -> int:
     p.add_argument("--keyframe-fuse", type=float, default=None,
                    help="with keyframes, fuse the direct steps into the matches, their covariances x this (0: off; "
                         "default: the checkpoint's setting, else off)")
+    p.add_argument("--keyframe-smooth", action=argparse.BooleanOptionalAction, default=None,
+                   help="smooth the fused keyframe matches offline, each scan's pose hearing the matches after it "
+                        "too (default: the checkpoint's setting, else off)")
     args = p.parse_args(argv)
     if args.device.startswith("cuda") and not torch.cuda.is_available():
         raise ConfigError("--device cuda but no CUDA device is available")
@@ -103,7 +108,7 @@ def main(argv=None) -> int:
         evaluate_checkpoint(ckpt_path, seqs, out, args.precision, args.device, args.skip, args.max_steps,
                             plots=not args.no_plots, progress=not args.no_progress, batch_size=args.batch_size,
                             passes=args.passes, symmetric=args.symmetric, keyframe_m=args.keyframe_m,
-                            keyframe_fuse=args.keyframe_fuse)
+                            keyframe_fuse=args.keyframe_fuse, keyframe_smooth=args.keyframe_smooth)
     return 0
 
 

@@ -116,6 +116,8 @@ def main(argv=None) -> int:
     p.add_argument("--keyframe-passes", type=int, default=2, help="--release: passes of a keyframe match")
     p.add_argument("--keyframe-fuse", type=float, default=0.0,
                    help="--release: fuse the direct steps into the keyframe matches, their covariances x this (0: off)")
+    p.add_argument("--keyframe-smooth", action="store_true",
+                   help="--release (with --keyframe-fuse): smooth the fused matches offline too (the Odometer filters)")
     args = p.parse_args(argv)
     if args.onnx is None and args.pt2 is None and args.release is None:
         raise ConfigError("nothing to do: give --onnx FILE, --pt2 FILE and/or --release FILE")
@@ -125,7 +127,8 @@ def main(argv=None) -> int:
             inference = {"passes": args.passes, "symmetric": args.symmetric}
             if args.keyframe_m:
                 inference.update(keyframe_m=args.keyframe_m, keyframe_deg=args.keyframe_deg,
-                                 keyframe_passes=args.keyframe_passes, keyframe_fuse=args.keyframe_fuse)
+                                 keyframe_passes=args.keyframe_passes, keyframe_fuse=args.keyframe_fuse,
+                                 keyframe_smooth=args.keyframe_smooth)
         out = release_checkpoint(args.checkpoint, args.release, inference)
         print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB)")
     if args.onnx is not None:

@@ -122,7 +122,8 @@ def default_batch_size(device) -> int:
 
 # how a network is run (NetworkEstimator's arguments a checkpoint's ``inference`` record may set)
 INFERENCE_KEYS = ("passes", "symmetric", "starts", "check_passes", "agree_weight", "motion_start", "screen_keep",
-                  "screen_passes", "keyframe_m", "keyframe_deg", "keyframe_passes", "keyframe_fuse")
+                  "screen_passes", "keyframe_m", "keyframe_deg", "keyframe_passes", "keyframe_fuse",
+                  "keyframe_smooth")
 START_CHECK_M = 0.05  # forward-backward disagreement of a start's answer: per this many metres ... (and per degree)
 SEARCH_AGREE_WEIGHT = 50.0  # ... minus this times the share of scan points that agree under it
 
@@ -149,7 +150,9 @@ class NetworkEstimator:
     it, ``keyframe_passes`` passes from the chained steps (``estimate``,
     ``plan_keyframes``); the streaming ``Odometer`` does the same.
     ``keyframe_fuse`` (0: off): the direct steps join the keyframe matches,
-    their covariances times this (``fuse_keyframe_matches``).
+    their covariances times this (``fuse_keyframe_matches``); with
+    ``keyframe_smooth`` a batch is smoothed too, each scan's pose hearing the
+    matches after it (offline: the ``Odometer`` filters, it cannot wait).
     """
 
     def __init__(self, model: torch.nn.Module, encoder: Encoder, target_mean, target_std,
@@ -158,7 +161,7 @@ class NetworkEstimator:
                  min_returns: int = 10, passes: int = 1, symmetric: bool = False, starts=None,
                  check_passes: int = 2, agree_weight: float = SEARCH_AGREE_WEIGHT, motion_start: bool = False,
                  screen_keep: int = 0, screen_passes: int = 2, keyframe_m: float = 0.0, keyframe_deg: float = 30.0,
-                 keyframe_passes: int = 2, keyframe_fuse: float = 0.0):
+                 keyframe_passes: int = 2, keyframe_fuse: float = 0.0, keyframe_smooth: bool = False):
         if precision == "auto":
             precision = "bf16" if bf16_supported(device) else "fp32"
         if precision not in ("fp32", "bf16"):
@@ -201,6 +204,9 @@ class NetworkEstimator:
         if not (np.isfinite(keyframe_fuse) and keyframe_fuse >= 0):
             raise ValidationError(f"keyframe_fuse must be finite and >= 0, got {keyframe_fuse}")
         self.keyframe_fuse = float(keyframe_fuse)
+        if keyframe_smooth and not self.keyframe_fuse:
+            raise ValidationError("keyframe_smooth smooths the fused keyframe matches: it needs keyframe_fuse > 0")
+        self.keyframe_smooth = bool(keyframe_smooth)
         self._keyframe: tuple[str | None, KeyframeState | None] = (None, None)  # where the last batch's chain stands
         self._buf = None
         self._answers: tuple[str | None, dict[int, np.ndarray]] = (None, {})  # the last batch's, by its scans 1
@@ -451,7 +457,8 @@ class NetworkEstimator:
             ref[rows], rcov[rows] = self.refine_pairs(seq.ranges[k], seq.angles[k], seq.ranges[j], seq.angles[j],
                                                       guess[rows], self.keyframe_passes)
         if self.keyframe_fuse:
-            ref, rcov = fuse_keyframe_matches(prev, kf, est.poses, est.cov, ref, rcov, self.keyframe_fuse, state)
+            ref, rcov = fuse_keyframe_matches(prev, kf, est.poses, est.cov, ref, rcov, self.keyframe_fuse, state,
+                                              smooth=self.keyframe_smooth)
         poses = est.poses.copy()
         poses[rows] = keyframe_steps(prev, kf, ref, state)[rows]
         if last.keyframe != cur[-1]:
@@ -564,7 +571,7 @@ def keyframe_steps(prev, kf, poses, state: KeyframeState | None = None) -> np.nd
 
 
 def fuse_keyframe_matches(prev, kf, steps, step_cov, poses, cov, scale: float,
-                          state: KeyframeState | None = None) -> tuple[np.ndarray, np.ndarray]:
+                          state: KeyframeState | None = None, smooth: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Poses (M, 3) of scans 1 in their keyframes ``kf`` (M,) from both the matches and the direct steps.
 
     A Kalman filter along each keyframe's scans: the previous scan's pose
@@ -577,6 +584,10 @@ def fuse_keyframe_matches(prev, kf, steps, step_cov, poses, cov, scale: float,
     holds a pair's error once; the steps share out the part of it that varies
     from scan to scan. A row whose numbers are not finite keeps its match,
     and the next row goes on from it.
+    ``smooth``: then a Rauch-Tung-Striebel pass runs back along each
+    keyframe's rows of this call, so that a scan's pose hears the matches of
+    the scans after it too (offline only: a stream cannot wait for them; rows
+    going on from ``state`` leave the earlier call's rows as they were).
     Returns the fused poses and their covariances; rows with ``kf < 0`` are
     returned as given.
     """
@@ -584,15 +595,19 @@ def fuse_keyframe_matches(prev, kf, steps, step_cov, poses, cov, scale: float,
     steps, step_cov = np.asarray(steps, np.float64), np.asarray(step_cov, np.float64)
     out, out_cov = np.array(poses, np.float64), np.array(cov, np.float64)
     x, p = np.zeros(3), np.zeros((3, 3))
+    links = {}  # row n -> (its prediction, that's covariance, d prediction / d previous row's pose)
     for n in range(len(kf)):
         if kf[n] < 0:
             continue
+        linked = False
         if kf[n] == prev[n]:
             x, p = np.zeros(3), np.zeros((3, 3))
         elif n == 0 or kf[n - 1] != kf[n]:
             if state is None or state.keyframe != kf[n]:
                 raise ValidationError("fuse_keyframe_matches: a row goes on from a keyframe chain that was not given")
             x, p = np.asarray(state.pose, np.float64), np.asarray(state.cov, np.float64)
+        else:
+            linked = True  # predicted from row n - 1 of this call
         z, r, s, c = out[n], out_cov[n], steps[n], scale * step_cov[n]
         if not all(np.all(np.isfinite(v)) for v in (z, r, s, c, x, p)):
             x, p = z, r
@@ -608,6 +623,18 @@ def fuse_keyframe_matches(prev, kf, steps, step_cov, poses, cov, scale: float,
         p = (np.eye(3) - gain) @ pp
         p = 0.5 * (p + p.T)
         out[n], out_cov[n] = x, p
+        if linked:
+            links[n] = (pred, pp, ja)
+    if smooth:
+        for n in sorted(links, reverse=True):  # row n - 1 hears row n's smoothed pose
+            pred, pp, ja = links[n]
+            gain = out_cov[n - 1] @ ja.T @ np.linalg.pinv(pp)
+            d = out[n] - pred
+            d[2] = se2.wrap_angle(d[2])
+            out[n - 1] = out[n - 1] + gain @ d
+            out[n - 1, 2] = se2.wrap_angle(out[n - 1, 2])
+            pc = out_cov[n - 1] + gain @ (out_cov[n] - pp) @ gain.T
+            out_cov[n - 1] = 0.5 * (pc + pc.T)
     return out, out_cov
 
 

@@ -59,16 +59,19 @@ def test_max_steps_skip_and_split(setup, tmp_path):
 def test_keyframe_reach_is_taken_and_recorded(setup, tmp_path):
     ckpt, data = setup
     runs = {}
-    for reach, fuse in (("0", "0"), ("1.0", "0"), ("1.0", "4")):
+    for reach, fuse in (("0", "0"), ("1.0", "0"), ("1.0", "4"), ("1.0", "smooth")):
         out = tmp_path / f"kf{reach}-{fuse}"
         args = ["--checkpoint", str(ckpt), "--data", str(data), "--out", str(out), "--no-plots", "--no-progress",
-                "--precision", "fp32", "--keyframe-m", reach, "--keyframe-fuse", fuse]
+                "--precision", "fp32", "--keyframe-m", reach,
+                *(["--keyframe-fuse", "4", "--keyframe-smooth"] if fuse == "smooth" else ["--keyframe-fuse", fuse])]
         assert run_main(main, args) == 0
         runs[reach, fuse] = json.loads((out / "metrics.json").read_text())
     assert runs["1.0", "0"]["config"]["keyframe_m"] == 1.0 and runs["0", "0"]["config"]["keyframe_m"] == 0.0
     assert runs["1.0", "4"]["config"]["keyframe_fuse"] == 4.0 and runs["1.0", "0"]["config"]["keyframe_fuse"] == 0.0
     rms = {k: v["summary"]["rms_trans_m"] for k, v in runs.items()}
     assert rms["1.0", "0"] != rms["0", "0"] and rms["1.0", "4"] != rms["1.0", "0"]  # it ran the keyframes, fused
+    assert runs["1.0", "smooth"]["config"]["keyframe_smooth"] and not runs["1.0", "4"]["config"]["keyframe_smooth"]
+    assert rms["1.0", "smooth"] != rms["1.0", "4"]  # and smoothed
 
 
 def test_bad_checkpoint_is_a_one_line_error(setup, tmp_path, capsys):

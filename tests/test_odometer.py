@@ -400,6 +400,39 @@ def test_fuse_keyframe_matches_by_hand():
     np.testing.assert_allclose(out2[1:], matches[1:])
 
 
+def test_smoothed_keyframe_matches_are_the_least_squares_poses():
+    """Straight along x: the smoother's poses are the chain's least-squares solution (each step and each match
+    weighed by its variance); the last row keeps the filter's pose, a new keyframe cuts the chain, and the
+    estimator refuses smoothing without fusion."""
+    from gridodom.odometer import fuse_keyframe_matches
+
+    rng = np.random.default_rng(3)
+    steps = np.c_[0.1 + 0.01 * rng.standard_normal(5), np.zeros((5, 2))]
+    matches = np.c_[np.cumsum(np.full(5, 0.1)) + 0.02 * rng.standard_normal(5), np.zeros((5, 2))]
+    step_cov = np.tile(np.diag([0.01**2, 0.01**2, 1e-4]), (5, 1, 1))
+    match_cov = np.tile(np.diag([0.02**2, 0.02**2, 1e-4]), (5, 1, 1))
+    args = ([0, 1, 2, 3, 4], [0, 0, 0, 0, 0], steps, step_cov, matches, match_cov, 4.0)
+    filtered, _ = fuse_keyframe_matches(*args)
+    smoothed, cov = fuse_keyframe_matches(*args, smooth=True)
+    # least squares over x_1..x_5 (x_0 = 0, the keyframe): (x_n - x_{n-1} - s_n)^2 / q + (x_n - z_n)^2 / r
+    q, r = 4.0 * 0.01**2, 0.02**2
+    d = np.eye(5) - np.eye(5, k=-1)
+    a = np.r_[d / np.sqrt(q), np.eye(5) / np.sqrt(r)]
+    b = np.r_[steps[:, 0] / np.sqrt(q), matches[:, 0] / np.sqrt(r)]
+    np.testing.assert_allclose(smoothed[:, 0], np.linalg.lstsq(a, b, rcond=None)[0], atol=1e-12)
+    np.testing.assert_allclose(np.diag(np.linalg.inv(a.T @ a)), cov[:, 0, 0], rtol=1e-9)
+    np.testing.assert_allclose(smoothed[-1], filtered[-1], atol=1e-15)
+    assert not np.allclose(smoothed[:-1, 0], filtered[:-1, 0], atol=1e-6)
+    # scan 2 as a new keyframe: rows 0-1 and 2-4 are smoothed apart
+    cut, _ = fuse_keyframe_matches([0, 1, 2, 3, 4], [0, 0, 2, 2, 2], steps, step_cov, matches, match_cov, 4.0,
+                                   smooth=True)
+    first, _ = fuse_keyframe_matches([0, 1], [0, 0], steps[:2], step_cov[:2], matches[:2], match_cov[:2], 4.0,
+                                     smooth=True)
+    np.testing.assert_allclose(cut[:2], first, atol=1e-15)
+    with pytest.raises(ValidationError, match="keyframe_smooth"):
+        NetworkEstimator.from_pretrained(keyframe_fuse=0.0, keyframe_smooth=True)
+
+
 def test_keyframes_keep_a_repeated_error_from_adding_up(ckpt, monkeypatch):
     """20 steps of 0.1 m, a network 0.1 deg off on every pair: chained, 2 deg; against keyframes 1 m apart, 0.2."""
     truth = np.tile([0.1, 0.0, 0.0], (20, 1))
@@ -407,9 +440,9 @@ def test_keyframes_keep_a_repeated_error_from_adding_up(ckpt, monkeypatch):
     prev, cur = np.arange(20), np.arange(1, 21)
     end = se2.accumulate(np.zeros(3), truth)[-1]
 
-    def estimator(keyframe_m, fuse=0.0):
+    def estimator(keyframe_m, fuse=0.0, smooth=False):
         est = NetworkEstimator.from_checkpoint(ckpt, passes=2, keyframe_m=keyframe_m, keyframe_deg=30.0,
-                                               keyframe_fuse=fuse)
+                                               keyframe_fuse=fuse, keyframe_smooth=smooth)
         monkeypatch.setattr(est, "_network_pass", _biased_pass([0.0, 0.0, np.radians(0.1)]))
         return est
     plain = estimator(0.0).estimate(seq, prev, cur)
@@ -443,6 +476,11 @@ def test_keyframes_keep_a_repeated_error_from_adding_up(ckpt, monkeypatch):
         fused_pose, fused_cov = odo.step(Scan(r, a))
     np.testing.assert_allclose(fused_pose, se2.accumulate(np.zeros(3), fused.poses)[-1], atol=1e-9)
     assert np.trace(fused_cov) <= np.trace(cov) + 1e-12 and np.all(np.linalg.eigvalsh(fused_cov) > 0)
+    # smoothed offline: the scans between keyframes move, the keyframes and the end stay where the filter put them
+    smoothed = estimator(1.0, fuse=4.0, smooth=True).estimate(seq, prev, cur)
+    assert not np.allclose(smoothed.poses, fused.poses, atol=1e-6)
+    np.testing.assert_allclose(se2.accumulate(np.zeros(3), smoothed.poses)[-1],
+                               se2.accumulate(np.zeros(3), fused.poses)[-1], atol=1e-9)
     with pytest.raises(ValidationError, match="keyframe_fuse"):
         NetworkEstimator.from_checkpoint(ckpt, keyframe_m=1.0, keyframe_fuse=float("nan"))
     with pytest.raises(ValidationError, match="keyframe"):

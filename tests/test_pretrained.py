@@ -36,11 +36,12 @@ def test_export_command_releases(tmp_path, capsys):
     assert "MB" in capsys.readouterr().out and load_checkpoint(tmp_path / "r.pt")["inference"]["passes"] == 2
     # a released file released again with keyframe matches: the record says so, the release record stays
     assert export_main(["--checkpoint", str(tmp_path / "r.pt"), "--release", str(tmp_path / "k.pt"), "--passes", "3",
-                        "--keyframe-m", "1.0", "--keyframe-deg", "25", "--keyframe-fuse", "4"]) == 0
+                        "--keyframe-m", "1.0", "--keyframe-deg", "25", "--keyframe-fuse", "4", "--keyframe-smooth"]) == 0
     rel = load_checkpoint(tmp_path / "k.pt")
     assert rel["release"] == {"step": 7, "epoch": 1, "best_score": 0.5}
     est = NetworkEstimator.from_checkpoint(tmp_path / "k.pt")
     assert (est.passes, est.keyframe_m, est.keyframe_deg, est.keyframe_passes, est.keyframe_fuse) == (3, 1.0, 25.0, 2, 4.0)
+    assert est.keyframe_smooth and not NetworkEstimator.from_checkpoint(tmp_path / "r.pt").keyframe_smooth
 
 
 def test_pretrained_without_shipped_weights_says_so(tmp_path, monkeypatch):
