@@ -74,8 +74,10 @@ class Augment:
 
 
 def select_pairs(poses, max_gap_frames: int = 1, max_dist_m: float = np.inf,
-                 max_angle_deg: float = np.inf) -> np.ndarray:
+                 max_angle_deg: float = np.inf, min_dist_m: float = 0.0) -> np.ndarray:
     """(K, 2) index pairs ``(i, j)``, ``1 <= j - i <= max_gap_frames``, within distance and angle.
+
+    ``min_dist_m``: only pairs at least this far apart (keyframe-like pairs).
 
     ``poses`` (N, 3) reference poses. Ordered by ``i`` then ``j``.
     """
@@ -87,7 +89,8 @@ def select_pairs(poses, max_gap_frames: int = 1, max_dist_m: float = np.inf,
     for gap in range(1, min(max_gap_frames, n - 1) + 1):
         i = np.arange(n - gap)
         t = se2.relative(poses[i], poses[i + gap])
-        keep = (np.hypot(t[:, 0], t[:, 1]) <= max_dist_m) & (np.abs(np.degrees(t[:, 2])) <= max_angle_deg)
+        dist = np.hypot(t[:, 0], t[:, 1])
+        keep = (dist <= max_dist_m) & (dist >= min_dist_m) & (np.abs(np.degrees(t[:, 2])) <= max_angle_deg)
         out.append(np.stack([i[keep], i[keep] + gap], axis=1))
     if not out:
         return np.zeros((0, 2), np.int64)
@@ -260,9 +263,10 @@ class PairSet:
 
     @classmethod
     def from_sequences(cls, sequences: list[Sequence], max_gap_frames: int = 1,
-                       max_dist_m: float = np.inf, max_angle_deg: float = np.inf) -> PairSet:
+                       max_dist_m: float = np.inf, max_angle_deg: float = np.inf,
+                       min_dist_m: float = 0.0) -> PairSet:
         """All pairs of every sequence within the gap / distance / angle limits."""
-        return cls(sequences, [select_pairs(s.poses, max_gap_frames, max_dist_m, max_angle_deg)
+        return cls(sequences, [select_pairs(s.poses, max_gap_frames, max_dist_m, max_angle_deg, min_dist_m)
                                if s.poses is not None else np.zeros((0, 2), np.int64)
                                for s in sequences])
 

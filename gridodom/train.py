@@ -130,6 +130,7 @@ class DataSource:
     max_gap_frames: int = 0  # pair limits; 0 = data.max_gap_frames ...
     max_dist_m: float = 0.0  # ... 0 = data.max_dist_m
     max_angle_deg: float = 0.0  # ... 0 = data.max_angle_deg
+    min_dist_m: float = 0.0  # only its pairs at least this far apart (keyframe-like pairs; 0: all)
     redraw_prob: float = -1.0  # its pairs' re-draw probability (< 0: augment.redraw_prob; 1: as passes see them)
     redraw_m: float = 0.0  # its pairs' residual bounds (0: augment.redraw_m ...
     redraw_deg: float = 0.0  # ... and augment.redraw_deg)
@@ -592,6 +593,8 @@ def _source_pairs(data: DataConfig, k: int, src: DataSource) -> PairSet:
     for name, v in (("redraw_m", src.redraw_m), ("redraw_deg", src.redraw_deg)):
         if not 0 <= v < math.inf:
             raise ConfigError(f"{where}.{name} must be finite and >= 0 (0: augment's), got {v}")
+    if not 0 <= src.min_dist_m < math.inf:
+        raise ConfigError(f"{where}.min_dist_m must be finite and >= 0, got {src.min_dist_m}")
     bad = [x for x in src.splits if x not in SPLITS]
     if bad or not src.splits:
         raise ConfigError(f"{where}.splits: {src.splits}; each one of {list(SPLITS)}")
@@ -600,7 +603,8 @@ def _source_pairs(data: DataConfig, k: int, src: DataSource) -> PairSet:
     if not seqs:
         raise DataFormatError(f"{where}: {src.root} has no sequence in the splits {src.splits}")
     pairs = PairSet.from_sequences(seqs, src.max_gap_frames or data.max_gap_frames,
-                                   src.max_dist_m or data.max_dist_m, src.max_angle_deg or data.max_angle_deg)
+                                   src.max_dist_m or data.max_dist_m, src.max_angle_deg or data.max_angle_deg,
+                                   src.min_dist_m)
     if len(pairs) == 0:
         raise DataFormatError(f"{where}: {src.root} gives no pair within the limits")
     if src.redraw_prob >= 0:

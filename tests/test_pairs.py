@@ -28,6 +28,9 @@ def test_select_pairs_distance_limit_by_hand():
     # 0.2 m apart: gap 1 -> 0.2 m, gap 2 -> 0.4 m (kept), gap 3 -> 0.6 m (> 0.5, dropped)
     pairs = select_pairs(_line_poses(6), max_gap_frames=5, max_dist_m=0.5)
     assert pairs.tolist() == [[0, 1], [0, 2], [1, 2], [1, 3], [2, 3], [2, 4], [3, 4], [3, 5], [4, 5]]
+    # keyframe-like pairs only: at least 0.3 m apart -> the gap-2 pairs (0.4 m)
+    far = select_pairs(_line_poses(6), max_gap_frames=5, max_dist_m=0.5, min_dist_m=0.3)
+    assert far.tolist() == [[0, 2], [1, 3], [2, 4], [3, 5]]
 
 
 def test_select_pairs_angle_and_gap_limits():

@@ -241,6 +241,11 @@ def test_mix_trains_on_a_second_data_set_and_names_a_bad_one(tiny_data, tmp_path
     assert res.best.is_file()
     with pytest.raises(errors.GridodomError, match=r"data\.mix\[0\]\.redraw_prob"):
         train(tiny_cfg(tiny_data, tmp_path, f"data.mix=[{{root: {tiny_data}, redraw_prob: 2.0}}]", "train.epochs=1"))
+    with pytest.raises(errors.GridodomError, match=r"data\.mix\[0\]\.min_dist_m"):
+        train(tiny_cfg(tiny_data, tmp_path, f"data.mix=[{{root: {tiny_data}, min_dist_m: -1.0}}]", "train.epochs=1"))
+    with pytest.raises(errors.GridodomError, match=r"data\.mix\[0\].*no pair"):  # none that far within 1 frame
+        train(tiny_cfg(tiny_data, tmp_path, f"data.mix=[{{root: {tiny_data}, max_gap_frames: 1, min_dist_m: 5.0}}]",
+                       "train.epochs=1"))
     with pytest.raises(errors.GridodomError, match=r"data\.mix\[0\]\.redraw_m"):
         train(tiny_cfg(tiny_data, tmp_path, f"data.mix=[{{root: {tiny_data}, redraw_m: -1.0}}]", "train.epochs=1"))
     with pytest.raises(errors.GridodomError, match=r"data\.mix\[0\]"):
