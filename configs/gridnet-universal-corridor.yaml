@@ -1,9 +1,9 @@
 # Experiment (issue #12), not shipped: the shipped network (fourth stage, configs/gridnet-universal-context.yaml)
 # fine-tuned with its keyframe-spaced simulated pairs weighted up and only those at least 0.7 m apart
 # (data.mix[].min_dist_m), so that most keyframe pairs are ~1 m steps and, in the corridor-loop buildings, need
-# the 45 m context grid to tell how far the robot drove. On aces the wide matcher fails 3 % when it sees no more
-# than the context grid holds, the network 10.5 % (results/universal-network). No real log's labels added: intel
-# and aces both stay held out.
+# the 45 m context grid to tell how far the robot drove. On aces the wide matcher rarely fails when it sees no
+# more than the context grid holds, the network often (figures: results/universal-network). No real log's labels
+# added: intel and aces both stay held out.
 #   python -m gridodom.train --config configs/gridnet-universal-corridor.yaml
 grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
 model:

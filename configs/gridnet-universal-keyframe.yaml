@@ -1,9 +1,10 @@
 # Experiment (issue #12), not shipped: the shipped network (fourth stage, configs/gridnet-universal-context.yaml)
 # fine-tuned on real keyframe pairs too: intel's CSM labels (python -m gridodom.label data/carmen/intel --out
 # data/labels/intel --to-split train; made from its scans and wheel odometry, no reference pose). On aces the
-# network alone fails ~10 % of the steps, nearly all ~1 m along corridors, though the wide matcher fails only 3 %
-# when it sees no more than the 45 m context grid holds (results/universal-network): the input holds the answer,
-# the network does not read it. aces stays out of training, so its figures stay held out; intel's are not.
+# network alone fails mostly on ~1 m steps along corridors whose cues lie inside the 45 m context grid but outside
+# the 15 m one: the input holds the answer, the network does not read it (figures: results/universal-network,
+# "Analysis: what aces's corridor steps need"). aces stays out of training, so its figures stay held out; intel's
+# are not.
 #   python -m gridodom.train --config configs/gridnet-universal-keyframe.yaml
 grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
 model:
