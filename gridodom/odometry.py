@@ -73,9 +73,11 @@ WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "m
 # only the 3 answers the scans and the covariance like best go on; the previous step's answer is one more start (a
 # constant-velocity guess); chosen on intel and the simulator's val split at keyframe spacing, aces held out (the
 # two turns in place, +-70 deg, were added later: aces looked at once; results/universal-network); no keyframe
-# matches (the shipped 10 Hz setting): the steps are about as long as their reach
+# matches (the shipped 10 Hz setting): the steps are about as long as their reach. The starts 1.05 and 1.4 m ahead
+# (added later, chosen on the val split of configs/sim-long-corridors.yaml, intel and the universal val split; aces
+# held out): along a bare corridor the network holds whatever start it is given, so the starts must span the step
 KEYFRAME_STARTS_DEG = ((0.0, 0.0, 0.0), (0.7, 0.0, 0.0), (0.7, 0.0, -35.0), (0.7, 0.0, 35.0), (0.0, 0.0, -35.0),
-                       (0.0, 0.0, 35.0), (0.0, 0.0, -70.0), (0.0, 0.0, 70.0))
+                       (0.0, 0.0, 35.0), (0.0, 0.0, -70.0), (0.0, 0.0, 70.0), (1.05, 0.0, 0.0), (1.4, 0.0, 0.0))
 KEYFRAME_SEARCH = {"passes": 4, "check_passes": 2, "agree_weight": SEARCH_AGREE_WEIGHT, "motion_start": True,
                    "screen_keep": 3, "screen_passes": 2, "keyframe_m": 0.0,
                    "starts": [(x, y, float(np.radians(t))) for x, y, t in KEYFRAME_STARTS_DEG]}
@@ -112,20 +114,21 @@ def read_input(path, scan_topic: str | None = None, odom_topic: str | None = Non
     return [read_carmen(p)]
 
 
-def is_sparse(sequences: list[Sequence]) -> bool:
-    """A keyframe log: the median scan interval is above ``SPARSE_INTERVAL_S`` (or the stamps say nothing)."""
-    dts = np.concatenate([np.diff(s.timestamps) for s in sequences]) if sequences else np.zeros(0)
+def is_sparse(sequences: list[Sequence], skip: int = 1) -> bool:
+    """A keyframe log: the median interval between the scans matched (every ``skip``-th) is above
+    ``SPARSE_INTERVAL_S`` (or the stamps say nothing)."""
+    dts = np.concatenate([np.diff(s.timestamps[::skip]) for s in sequences]) if sequences else np.zeros(0)
     interval = float(np.median(dts)) if len(dts) else 0.0
     return interval > SPARSE_INTERVAL_S or interval <= 0
 
 
-def choose_method(sequences: list[Sequence], checkpoint: str | None) -> str:
+def choose_method(sequences: list[Sequence], checkpoint: str | None, skip: int = 1) -> str:
     """What ``--method auto`` runs on these sequences (see the module docstring)."""
     if checkpoint:
         return "hybrid"
     if all(s.odometry is not None for s in sequences):
         return "csm-odom-prior"
-    return "csm-wide" if is_sparse(sequences) else "csm"
+    return "csm-wide" if is_sparse(sequences, skip) else "csm"
 
 
 def build_method(name: str, checkpoint: str | None = None, csm_config: str = CSM_CONFIG, overrides=(),
@@ -173,8 +176,8 @@ def odometry(sequences: list[Sequence], method: str, out, checkpoint: str | None
              csm_config: str = CSM_CONFIG, overrides=(), skip: int = 1, max_steps: int | None = None,
              plots: bool = True, progress: bool = True, log=print):
     """Run ``method`` over ``sequences`` and write the trajectory files into ``out``; the Evaluation."""
-    name = choose_method(sequences, checkpoint) if method == "auto" else method
-    est = build_method(name, checkpoint, csm_config, overrides, sparse=is_sparse(sequences))
+    name = choose_method(sequences, checkpoint, skip) if method == "auto" else method
+    est = build_method(name, checkpoint, csm_config, overrides, sparse=is_sparse(sequences, skip))
     config = {"method": name, "requested": method, "checkpoint": checkpoint, "csm_config": csm_config,
               "overrides": list(overrides)}
     ev = evaluate_and_write(est, sequences, out, config, skip, max_steps, plots=plots, progress=progress, log=log)

@@ -46,6 +46,9 @@ def test_auto_picks_by_odometry_and_scan_interval():
     assert choose_method([seq], None) == ("csm" if np.median(np.diff(seq.timestamps)) <= 0.5 else "csm-wide")
     sparse = type(seq)(seq.name, seq.ranges, seq.angles, seq.timestamps * 20, seq.sensor)
     assert choose_method([sparse], None) == "csm-wide"
+    # every k-th scan of a 10 Hz log is a keyframe log too: the interval counted is that between matched scans
+    skip = int(np.ceil(0.6 / np.median(np.diff(seq.timestamps))))
+    assert choose_method([seq], None, skip=skip) == "csm-wide"
     with_odo = type(seq)(seq.name, seq.ranges, seq.angles, seq.timestamps, seq.sensor, seq.poses, seq.poses)
     assert choose_method([with_odo], None) == "csm-odom-prior"
 

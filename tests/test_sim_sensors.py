@@ -231,3 +231,18 @@ def test_universal_config():
     assert {j.kind for j in jobs} == {"building", "apartment", "office", "warehouse", "hall", "corridor"}
     assert sum(j.kind == "building" for j in jobs) / len(jobs) == pytest.approx(0.5, abs=0.05)
     assert len({j.world_seed for j in jobs}) == len(jobs)  # a world per trajectory: no split shares one
+
+
+def test_long_corridors_config():
+    res = resolve(load_config(SimConfig, CONFIGS / "sim-long-corridors.yaml"))
+    cfg = res.cfg
+    assert cfg.world.kinds == ["building"] and cfg.world.building.perimeter_m[0] >= 120.0
+    assert cfg.world.building.open_door_prob <= 0.1 and cfg.world.building.clutter_per_10m[1] <= 0.5
+    assert cfg.sensor.randomise.enabled and cfg.sensor.randomise.max_range_m[0] >= 20.0
+    jobs = plan_dataset(res)
+    assert [sum(j.split == s for j in jobs) for s in ("train", "val", "test")] == [16, 5, 5]
+    assert len({j.world_seed for j in jobs}) == len(jobs)
+    # the first test trajectory, cut short: a long-range scanner sees down the corridor, beyond the 15 m grid
+    short = resolve(load_config(SimConfig, CONFIGS / "sim-long-corridors.yaml", ["dataset.test.scans=[40,41]"]))
+    seq = simulate_sequence(short, next(j for j in plan_dataset(short) if j.split == "test")).sequence
+    assert 40 <= seq.ranges.shape[0] <= 41 and np.nanmax(np.where(np.isinf(seq.ranges), np.nan, seq.ranges)) > 7.5
