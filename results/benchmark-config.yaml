@@ -344,20 +344,27 @@ methods:
     - - 0.0
       - 0.0
       - 1.22173
+    - - 1.05
+      - 0.0
+      - 0.0
+    - - 1.4
+      - 0.0
+      - 0.0
   checkpoint: pretrained
   train: []
   benchmarks:
   - intel
   - aces
   description: 'the shipped network on keyframe logs as gridodom.odometry runs it
-    there (KEYFRAME_SEARCH): 4 passes from each of 8 starts (no motion and 0.7 m ahead,
-    each turned by 0 / -35 / +35 deg, and in place turned by -70 / +70 deg), each
-    answer checked by 2 backward passes and by the share of scan points that agree
-    under it (gridodom.agreement, agree_weight 50), after 2 passes only the 3 answers
-    the scans and the covariance like best going on (screen_keep), and the same from
-    the previous step''s answer (motion_start, a constant-velocity guess), the most
-    consistent one kept (chosen on intel and the simulator''s val split at keyframe
-    spacing; aces looked at once for the turns in place)'
+    there (KEYFRAME_SEARCH): 4 passes from each of 10 starts (no motion and 0.7 m
+    ahead, each turned by 0 / -35 / +35 deg, in place turned by -70 / +70 deg, and
+    1.05 and 1.4 m ahead), each answer checked by 2 backward passes and by the share
+    of scan points that agree under it (gridodom.agreement, agree_weight 50), after
+    2 passes only the 3 answers the scans and the covariance like best going on (screen_keep),
+    and the same from the previous step''s answer (motion_start, a constant-velocity
+    guess), the most consistent one kept (chosen on intel and the simulator''s val
+    splits at keyframe spacing; aces looked at once for the turns in place, held out
+    for the starts 1.05 and 1.4 m ahead)'
   max_steps: null
 - name: hybrid-universal
   factory: hybrid
@@ -408,6 +415,12 @@ methods:
     - - 0.0
       - 0.0
       - 1.22173
+    - - 1.05
+      - 0.0
+      - 0.0
+    - - 1.4
+      - 0.0
+      - 0.0
     escalate_short_factor: 0.85
     arbitrate_window_m: 0.2
     fallback_coarse:
