@@ -17,7 +17,7 @@ points agree under it.
 Steps: read the input into sequences; choose the method (``auto``: the hybrid
 with ``--checkpoint``; else the matcher with the wheel odometry as its window centre and a prior in its score
 where every sequence has odometry; else the wide-window matcher for sparse
-logs, scans more than ``SPARSE_INTERVAL_S`` apart, and the 10 Hz matcher
+logs, scans matched (every ``--skip``-th) more than ``SPARSE_INTERVAL_S`` apart, and the 10 Hz matcher
 otherwise); run it through the evaluation pipeline (``report.evaluate_and_write``:
 TUM trajectories, PNGs, ``estimates/``, ``metrics.json``); write the per-step
 estimates with their covariances as CSV; print time per scan and the
@@ -42,7 +42,7 @@ from data_tools.carmen import read_carmen
 from data_tools.rosbag import read_rosbag
 from gridodom.checkpoint import PRETRAINED
 from gridodom.cli import load_sequences, run_main
-from gridodom.errors import ConfigError
+from gridodom.errors import ConfigError, ValidationError
 from gridodom.interrupt import graceful_stop
 from gridodom.io import atomic_write_text, load_sequence
 from gridodom.odometer import SEARCH_AGREE_WEIGHT, estimator_from_checkpoint
@@ -117,6 +117,8 @@ def read_input(path, scan_topic: str | None = None, odom_topic: str | None = Non
 def is_sparse(sequences: list[Sequence], skip: int = 1) -> bool:
     """A keyframe log: the median interval between the scans matched (every ``skip``-th) is above
     ``SPARSE_INTERVAL_S`` (or the stamps say nothing)."""
+    if skip < 1:
+        raise ValidationError(f"skip must be >= 1, got {skip}")
     dts = np.concatenate([np.diff(s.timestamps[::skip]) for s in sequences]) if sequences else np.zeros(0)
     interval = float(np.median(dts)) if len(dts) else 0.0
     return interval > SPARSE_INTERVAL_S or interval <= 0

@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+from gridodom.errors import ValidationError
 from gridodom.io import save_sequence, write_dataset
 from gridodom.odometry import choose_method, main, read_input
 from tests.synthetic import make_sequence
@@ -48,7 +49,9 @@ def test_auto_picks_by_odometry_and_scan_interval():
     assert choose_method([sparse], None) == "csm-wide"
     # every k-th scan of a 10 Hz log is a keyframe log too: the interval counted is that between matched scans
     skip = int(np.ceil(0.6 / np.median(np.diff(seq.timestamps))))
-    assert choose_method([seq], None, skip=skip) == "csm-wide"
+    assert skip > 1 and choose_method([seq], None, skip=skip) == "csm-wide"
+    with pytest.raises(ValidationError, match="skip must be >= 1"):
+        choose_method([seq], None, skip=0)
     with_odo = type(seq)(seq.name, seq.ranges, seq.angles, seq.timestamps, seq.sensor, seq.poses, seq.poses)
     assert choose_method([with_odo], None) == "csm-odom-prior"
 
