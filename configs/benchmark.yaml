@@ -107,7 +107,7 @@ methods:
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: gridnet-universal-search
-    description: "the shipped network on keyframe logs as gridodom.odometry runs it there (KEYFRAME_SEARCH): 4 passes from each of 10 starts (no motion and 0.7 m ahead, each turned by 0 / -35 / +35 deg, in place turned by -70 / +70 deg, and 1.05 and 1.4 m ahead), each answer checked by 2 backward passes and by the share of scan points that agree under it (gridodom.agreement, agree_weight 50), after 2 passes only the 3 answers the scans and the covariance like best going on (screen_keep), and the same from the previous step's answer (motion_start, a constant-velocity guess), the most consistent one kept (chosen on intel and the simulator's val splits at keyframe spacing; aces looked at once for the turns in place, held out for the starts 1.05 and 1.4 m ahead)"
+    description: "the shipped network on keyframe logs as gridodom.odometry runs it there (KEYFRAME_SEARCH): 4 passes from each of 10 starts (no motion and 0.7 m ahead, each turned by 0 / -35 / +35 deg, in place turned by -70 / +70 deg, and 1.05 and 1.4 m ahead), each answer checked by 2 backward passes and by the share of scan points that agree under it (gridodom.agreement, agree_weight 50), after 2 passes only the 3 answers the scans and the covariance like best going on (screen_keep), and the same from the previous step's answer (motion_start, a constant-velocity guess), the most consistent one kept, every answer scoring 5 more per metre it lies from the previous step's answer (motion_weight, a motion model) (chosen on intel and the simulator's val splits at keyframe spacing; aces looked at once for the turns in place, held out for the starts 1.05 and 1.4 m ahead and the motion weight, both chosen on the val splits of sim-long-corridors, intel and the universal val split)"
     factory: network
     args:
       precision: auto
@@ -115,6 +115,7 @@ methods:
       passes: 4
       check_passes: 2
       motion_start: true
+      motion_weight: 5.0
       screen_keep: 3
       keyframe_m: 0.0
       starts: [[0.0, 0.0, 0.0], [0.7, 0.0, 0.0], [0.7, 0.0, -0.610865], [0.7, 0.0, 0.610865], [0.0, 0.0, -0.610865], [0.0, 0.0, 0.610865], [0.0, 0.0, -1.221730], [0.0, 0.0, 1.221730], [1.05, 0.0, 0.0], [1.4, 0.0, 0.0]]
@@ -134,6 +135,7 @@ methods:
       passes: 4
       check_passes: 2
       motion_start: true
+      motion_weight: 5.0
       screen_keep: 3
       keyframe_m: 0.0
       starts: [[0.0, 0.0, 0.0], [0.7, 0.0, 0.0], [0.7, 0.0, -0.610865], [0.7, 0.0, 0.610865], [0.0, 0.0, -0.610865], [0.0, 0.0, 0.610865], [0.0, 0.0, -1.221730], [0.0, 0.0, 1.221730], [1.05, 0.0, 0.0], [1.4, 0.0, 0.0]]

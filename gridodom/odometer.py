@@ -121,7 +121,8 @@ def default_batch_size(device) -> int:
 
 
 # how a network is run (NetworkEstimator's arguments a checkpoint's ``inference`` record may set)
-INFERENCE_KEYS = ("passes", "symmetric", "starts", "check_passes", "agree_weight", "motion_start", "screen_keep",
+INFERENCE_KEYS = ("passes", "symmetric", "starts", "check_passes", "agree_weight", "motion_start", "motion_weight",
+                  "screen_keep",
                   "screen_passes", "keyframe_m", "keyframe_deg", "keyframe_passes", "keyframe_fuse",
                   "keyframe_smooth")
 START_CHECK_M = 0.05  # forward-backward disagreement of a start's answer: per this many metres ... (and per degree)
@@ -141,7 +142,10 @@ class NetworkEstimator:
     training envelope (keyframe logs); None: zero motion only.
     ``motion_start`` (with ``starts``): the previous step's answer is one more
     start, a constant-velocity guess (``estimate_pairs``' ``prior``; ``estimate``
-    finds it among consecutive pairs). ``screen_keep`` (with ``starts``; 0:
+    finds it among consecutive pairs); ``motion_weight`` (0: off) adds to
+    every answer's score this much per metre it lies from that guess (a
+    motion model: along a bare corridor the answers score alike, and the
+    robot's motion changes little from one step to the next). ``screen_keep`` (with ``starts``; 0:
     off): after ``screen_passes`` passes from every start only this many go
     on, those the scans and the covariance like best (``_searched``).
     ``symmetric``: the forward-backward average (``estimate_pairs``).
@@ -160,7 +164,7 @@ class NetworkEstimator:
                  device: str = "cpu", precision: str = "fp32", batch_size: int | None = None,
                  min_returns: int = 10, passes: int = 1, symmetric: bool = False, starts=None,
                  check_passes: int = 2, agree_weight: float = SEARCH_AGREE_WEIGHT, motion_start: bool = False,
-                 screen_keep: int = 0, screen_passes: int = 2, keyframe_m: float = 0.0, keyframe_deg: float = 30.0,
+                 motion_weight: float = 0.0, screen_keep: int = 0, screen_passes: int = 2, keyframe_m: float = 0.0, keyframe_deg: float = 30.0,
                  keyframe_passes: int = 2, keyframe_fuse: float = 0.0, keyframe_smooth: bool = False):
         if precision == "auto":
             precision = "bf16" if bf16_supported(device) else "fp32"
@@ -191,6 +195,12 @@ class NetworkEstimator:
             raise ValidationError(f"agree_weight must be finite and >= 0, got {agree_weight}")
         self.agree_weight = float(agree_weight)
         self.motion_start = bool(motion_start)
+        if not (np.isfinite(motion_weight) and motion_weight >= 0):
+            raise ValidationError(f"motion_weight must be finite and >= 0, got {motion_weight}")
+        if motion_weight and not self.motion_start:
+            raise ValidationError("motion_weight weighs answers by their distance from the previous step's: it needs "
+                                  "motion_start")
+        self.motion_weight = float(motion_weight)
         self.screen_keep, self.screen_passes = int(screen_keep), int(screen_passes)
         if self.screen_keep and not 1 <= self.screen_passes < self.passes:
             raise ValidationError(f"screen_passes must be >= 1 and < passes ({self.passes}), got {screen_passes}")
@@ -332,13 +342,13 @@ class NetworkEstimator:
         return poses, covs, np.where(np.isfinite(score), score, np.inf)
 
     def _searched(self, r0, a0, r1, a1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Passes from every one of ``starts``; per pair the answer that scores best (``_candidate``).
+        """Passes from every one of ``starts``, each answer scored (``_candidate``).
 
         With ``screen_keep``, every start first runs ``screen_passes`` passes;
         per pair only the ``screen_keep`` answers with the least half
         log-determinant minus ``agree_weight`` times the scans' agreement run
-        the remaining passes and the backward check. Returns the answers
-        (M, 3), their covariances and scores (M,).
+        the remaining passes and the backward check. Returns the K answers
+        (K, M, 3) per pair, their covariances (K, M, 3, 3) and scores (K, M).
         """
         m, cols = len(r0), np.arange(len(r0))
         inits = [None if not np.any(s) else np.broadcast_to(s, (m, 3)) for s in self.starts]
@@ -351,9 +361,7 @@ class NetworkEstimator:
             found = [self._candidate(r0, a0, r1, a1, ep[k, cols], self.passes - sp) for k in keep]
         else:
             found = [self._candidate(r0, a0, r1, a1, init) for init in inits]
-        poses, covs, score = (np.stack(v) for v in zip(*found))
-        win = np.argmin(score, axis=0)  # the first start where none scores
-        return poses[win, cols], covs[win, cols], score[win, cols]
+        return tuple(np.stack(v) for v in zip(*found))
 
     def _searched_on(self, r0, a0, r1, a1, prior, follows, poses, covs, score) -> tuple[np.ndarray, np.ndarray]:
         """``_searched``'s answers, each pair also searched from its previous step's answer (``estimate_pairs``).
@@ -361,7 +369,9 @@ class NetworkEstimator:
         A pair that ``follows`` another takes that pair's final answer, which
         may itself change when its own guess wins; so the guesses are searched
         in rounds, each only where a guess changed, until none does: the answer
-        of pairs fed one by one, whatever the batch.
+        of pairs fed one by one, whatever the batch. With ``motion_weight``,
+        every answer of a pair with a guess scores that much more per metre
+        it lies from the guess.
         """
         m = len(r0)
         guess = np.full((m, 3), np.nan) if prior is None else np.array(prior, np.float64)
@@ -370,7 +380,8 @@ class NetworkEstimator:
         link = np.full(m, -1, np.int64) if follows is None else np.asarray(follows, np.int64).reshape(-1)
         if len(link) != m or np.any(link >= m) or np.any(link == np.arange(m)):
             raise ValidationError(f"estimate_pairs: follows must be {m} indices of other pairs or -1, got {link}")
-        out_p, out_c, searched = poses.copy(), covs.copy(), np.full((m, 3), np.nan)
+        out_p, out_c = _best(poses, covs, score)[:2]
+        searched = np.full((m, 3), np.nan)
         for _ in range(m + 1):  # a chain settles in at most m rounds; a loop of links must not hang
             guess[link >= 0] = out_p[link[link >= 0]]
             rows = np.flatnonzero(np.all(np.isfinite(guess), axis=1) & np.any(guess != searched, axis=1))
@@ -378,9 +389,12 @@ class NetworkEstimator:
                 break
             p, c, sc = self._candidate(r0[rows], a0[rows], r1[rows], a1[rows], guess[rows])
             searched[rows] = guess[rows]
-            better = sc < score[rows]
-            out_p[rows] = np.where(better[:, None], p, poses[rows])
-            out_c[rows] = np.where(better[:, None, None], c, covs[rows])
+            # the guess's answer last: a tie goes to a fixed start, as without the guess
+            all_p = np.concatenate([poses[:, rows], p[None]])
+            all_s = np.concatenate([score[:, rows], sc[None]])
+            if self.motion_weight:
+                all_s = all_s + self.motion_weight * np.hypot(*np.moveaxis(all_p[..., :2] - guess[rows, :2], -1, 0))
+            out_p[rows], out_c[rows] = _best(all_p, np.concatenate([covs[:, rows], c[None]]), all_s)[:2]
         return out_p, out_c
 
     def estimate_pairs(self, ranges0, angles0, ranges1, angles1, prior=None, follows=None) -> Estimates:
@@ -402,9 +416,11 @@ class NetworkEstimator:
         if self.starts is None:
             poses, covs = self._refined(r0, a0, r1, a1)
         else:
-            poses, covs, score = self._searched(r0, a0, r1, a1)
+            found = self._searched(r0, a0, r1, a1)
             if self.motion_start:
-                poses, covs = self._searched_on(r0, a0, r1, a1, prior, follows, poses, covs, score)
+                poses, covs = self._searched_on(r0, a0, r1, a1, prior, follows, *found)
+            else:
+                poses, covs, _ = _best(*found)
         if self.symmetric:
             # with starts the backward passes begin at the forward answer (zero motion may be out of reach)
             back, cback = self._refined(r1, a1, r0, a0, None if self.starts is None else se2.inverse(poses))
@@ -647,6 +663,13 @@ def as_starts(starts) -> np.ndarray:
     if not len(out) or not np.all(np.isfinite(out)):
         raise ValidationError(f"starts: need at least one finite (dx, dy, dtheta) triple, got {starts!r}")
     return out
+
+
+def _best(poses, covs, score) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per pair the answer of K that scores least: (K, M, 3) poses, (K, M, 3, 3) covariances, (K, M) scores in,
+    (M, 3), (M, 3, 3), (M,) out; the first of equal scores (and where none scores)."""
+    win, cols = np.argmin(score, axis=0), np.arange(score.shape[1])
+    return poses[win, cols], covs[win, cols], score[win, cols]
 
 
 def _logdet(cov: np.ndarray) -> np.ndarray:

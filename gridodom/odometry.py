@@ -75,10 +75,15 @@ WIDE_FINE = ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "m
 # two turns in place, +-70 deg, were added later: aces looked at once; results/universal-network); no keyframe
 # matches (the shipped 10 Hz setting): the steps are about as long as their reach. The starts 1.05 and 1.4 m ahead
 # (added later, chosen on the val split of configs/sim-long-corridors.yaml, intel and the universal val split; aces
-# held out): along a bare corridor the network holds whatever start it is given, so the starts must span the step
+# held out): along a bare corridor the network holds whatever start it is given, so the starts must span the step.
+# A motion model (added later, chosen the same way, aces held out): every answer scores KEYFRAME_MOTION_WEIGHT more
+# per metre it lies from the previous step's answer; along a bare corridor the answers score alike, and a robot's
+# step changes little from one keyframe to the next
 KEYFRAME_STARTS_DEG = ((0.0, 0.0, 0.0), (0.7, 0.0, 0.0), (0.7, 0.0, -35.0), (0.7, 0.0, 35.0), (0.0, 0.0, -35.0),
                        (0.0, 0.0, 35.0), (0.0, 0.0, -70.0), (0.0, 0.0, 70.0), (1.05, 0.0, 0.0), (1.4, 0.0, 0.0))
+KEYFRAME_MOTION_WEIGHT = 5.0
 KEYFRAME_SEARCH = {"passes": 4, "check_passes": 2, "agree_weight": SEARCH_AGREE_WEIGHT, "motion_start": True,
+                   "motion_weight": KEYFRAME_MOTION_WEIGHT,
                    "screen_keep": 3, "screen_passes": 2, "keyframe_m": 0.0,
                    "starts": [(x, y, float(np.radians(t))) for x, y, t in KEYFRAME_STARTS_DEG]}
 # keyframe logs: the hybrid also re-matches with the wide matcher a step shorter than this x the recent median in

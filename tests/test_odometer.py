@@ -294,6 +294,26 @@ def test_where_the_network_cannot_tell_the_scans_choose_the_start(ckpt, monkeypa
         NetworkEstimator.from_checkpoint(ckpt, starts=starts, agree_weight=-1.0)
 
 
+def test_the_motion_weight_pulls_answers_towards_the_previous_step(ckpt, monkeypatch):
+    from tests.synthetic import raycast, room_segments
+    segs = room_segments(12.0, 4.0, seed=3, n_boxes=6)
+    angles = np.radians(np.linspace(-90.0, 90.0, 181))
+    r0, r1 = (np.where(np.isfinite(r), r, np.nan)[None] for r in (raycast([0, 0, 0], angles, segs),
+                                                                      raycast([0.7, 0, 0], angles, segs)))
+    starts, previous = [(0, 0, 0), (0.7, 0, 0)], np.zeros((1, 3))  # the previous step: standing still
+    answers = []
+    for weight in (0.0, 5.0, 1000.0):
+        est = NetworkEstimator.from_checkpoint(ckpt, passes=2, starts=starts, motion_start=True, motion_weight=weight)
+        monkeypatch.setattr(est, "_network_pass", _blind_pass)  # each start's answer is the start itself
+        answers.append(est.estimate_pairs(r0, angles[None], r1, angles[None], prior=previous).poses[0])
+    # the scans' agreement picks the true 0.7 m; a weak motion model only breaks near-ties, a strong one outvotes them
+    np.testing.assert_allclose(answers, [starts[1], starts[1], starts[0]], atol=1e-9)
+    with pytest.raises(ValidationError, match="motion_weight"):
+        NetworkEstimator.from_checkpoint(ckpt, starts=starts, motion_start=True, motion_weight=-1.0)
+    with pytest.raises(ValidationError, match="needs motion_start"):
+        NetworkEstimator.from_checkpoint(ckpt, starts=starts, motion_weight=5.0)
+
+
 def test_compose_jacobians_match_finite_differences():
     from gridodom.odometer import _compose_left_jacobian, _inverse_jacobian
     a, b = np.array([[0.3, -0.2, 0.7]]), np.array([[1.1, 0.4, -0.3]])

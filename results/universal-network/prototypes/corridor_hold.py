@@ -16,7 +16,7 @@ import numpy as np
 from gridodom import se2
 from gridodom.agreement import scan_agreement
 from gridodom.cli import load_sequences
-from gridodom.odometer import _pair_arrays
+from gridodom.odometer import _best, _pair_arrays
 from gridodom.odometry import build_method
 
 ckpt, run, data, split, skip = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4], int(sys.argv[5])
@@ -47,7 +47,7 @@ r0, a0, r1, a1 = _pair_arrays(*padded(scans0), *padded(scans1), "corridor_hold")
 from_truth, _ = est._refined(r0, a0, r1, a1, truth, 4)
 from_zero, _ = est._refined(r0, a0, r1, a1, None, 4)
 _, _, score_truth = est._candidate(r0, a0, r1, a1, truth)
-won, _, score_won = est._searched(r0, a0, r1, a1)
+won, _, score_won = _best(*est._searched(r0, a0, r1, a1))
 agree_truth = scan_agreement(r0, a0, r1, a1, truth[None])[0]
 agree_won = scan_agreement(r0, a0, r1, a1, won[None])[0]
 print(len(truth), "failed steps")
