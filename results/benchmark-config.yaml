@@ -317,6 +317,7 @@ methods:
     passes: 4
     check_passes: 2
     motion_start: true
+    motion_weight: 5.0
     screen_keep: 3
     keyframe_m: 0.0
     starts:
@@ -362,9 +363,12 @@ methods:
     of scan points that agree under it (gridodom.agreement, agree_weight 50), after
     2 passes only the 3 answers the scans and the covariance like best going on (screen_keep),
     and the same from the previous step''s answer (motion_start, a constant-velocity
-    guess), the most consistent one kept (chosen on intel and the simulator''s val
-    splits at keyframe spacing; aces looked at once for the turns in place, held out
-    for the starts 1.05 and 1.4 m ahead)'
+    guess), the most consistent one kept, every answer scoring 5 more per metre it
+    lies from the previous step''s answer (motion_weight, a motion model) (chosen
+    on intel and the simulator''s val splits at keyframe spacing; aces looked at once
+    for the turns in place, held out for the starts 1.05 and 1.4 m ahead and the motion
+    weight, both chosen on the val splits of sim-long-corridors, intel and the universal
+    val split)'
   max_steps: null
 - name: hybrid-universal
   factory: hybrid
@@ -388,6 +392,7 @@ methods:
     passes: 4
     check_passes: 2
     motion_start: true
+    motion_weight: 5.0
     screen_keep: 3
     keyframe_m: 0.0
     starts:
