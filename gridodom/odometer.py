@@ -122,8 +122,7 @@ def default_batch_size(device) -> int:
 
 # how a network is run (NetworkEstimator's arguments a checkpoint's ``inference`` record may set)
 INFERENCE_KEYS = ("passes", "symmetric", "starts", "check_passes", "agree_weight", "motion_start", "motion_weight",
-                  "screen_keep",
-                  "screen_passes", "keyframe_m", "keyframe_deg", "keyframe_passes", "keyframe_fuse",
+                  "screen_keep", "screen_passes", "keyframe_m", "keyframe_deg", "keyframe_passes", "keyframe_fuse",
                   "keyframe_smooth")
 START_CHECK_M = 0.05  # forward-backward disagreement of a start's answer: per this many metres ... (and per degree)
 SEARCH_AGREE_WEIGHT = 50.0  # ... minus this times the share of scan points that agree under it
@@ -144,10 +143,11 @@ class NetworkEstimator:
     start, a constant-velocity guess (``estimate_pairs``' ``prior``; ``estimate``
     finds it among consecutive pairs); ``motion_weight`` (0: off) adds to
     every answer's score this much per metre it lies from that guess (a
-    motion model: along a bare corridor the answers score alike, and the
-    robot's motion changes little from one step to the next). ``screen_keep`` (with ``starts``; 0:
-    off): after ``screen_passes`` passes from every start only this many go
-    on, those the scans and the covariance like best (``_searched``).
+    motion model: along a bare corridor the answers score alike, and a
+    robot's motion changes little from one step to the next).
+    ``screen_keep`` (with ``starts``; 0: off): after ``screen_passes``
+    passes from every start only this many go on, those the scans and the
+    covariance like best (``_searched``).
     ``symmetric``: the forward-backward average (``estimate_pairs``).
     ``keyframe_m`` (0: off) and ``keyframe_deg``: along a chain of consecutive
     pairs, each scan is matched against a keyframe until it lies this far from
@@ -164,8 +164,9 @@ class NetworkEstimator:
                  device: str = "cpu", precision: str = "fp32", batch_size: int | None = None,
                  min_returns: int = 10, passes: int = 1, symmetric: bool = False, starts=None,
                  check_passes: int = 2, agree_weight: float = SEARCH_AGREE_WEIGHT, motion_start: bool = False,
-                 motion_weight: float = 0.0, screen_keep: int = 0, screen_passes: int = 2, keyframe_m: float = 0.0, keyframe_deg: float = 30.0,
-                 keyframe_passes: int = 2, keyframe_fuse: float = 0.0, keyframe_smooth: bool = False):
+                 motion_weight: float = 0.0, screen_keep: int = 0, screen_passes: int = 2, keyframe_m: float = 0.0,
+                 keyframe_deg: float = 30.0, keyframe_passes: int = 2, keyframe_fuse: float = 0.0,
+                 keyframe_smooth: bool = False):
         if precision == "auto":
             precision = "bf16" if bf16_supported(device) else "fp32"
         if precision not in ("fp32", "bf16"):
