@@ -330,17 +330,25 @@ class NetworkEstimator:
         times the agreement; the lowest wins.
         """
         poses, covs = self._refined(r0, a0, r1, a1, start, passes)
+        fb, ld, agree = self._score_parts(r0, a0, r1, a1, poses, covs, agreement=bool(self.agree_weight))
+        score = fb + ld
+        if self.agree_weight:
+            score = score - self.agree_weight * agree
+        return poses, covs, np.where(np.isfinite(score), score, np.inf)
+
+    def _score_parts(self, r0, a0, r1, a1, poses, covs, agreement: bool = True):
+        """``_candidate``'s score in parts, for M answers ``poses`` with covariances ``covs``: the forward-backward
+        disagreement (M,), half the two log-determinants (M,) and the scans' agreement (M,; None unless
+        ``agreement``)."""
         back, cback = np.array(se2.inverse(poses)), None
         for _ in range(self.check_passes):
             r0t, a0t = transform_scans(r0, a0, back)
             res, cback = self._network_pass(r1, a1, r0t, a0t)
             back = se2.compose(res, back)
         d = se2.relative(poses, se2.inverse(back))
-        score = (np.hypot(d[:, 0], d[:, 1]) / START_CHECK_M + np.degrees(np.abs(se2.wrap_angle(d[:, 2])))
-                 + 0.5 * (_logdet(covs) + _logdet(cback)))
-        if self.agree_weight:
-            score = score - self.agree_weight * scan_agreement(r0, a0, r1, a1, poses[None])[0]
-        return poses, covs, np.where(np.isfinite(score), score, np.inf)
+        fb = np.hypot(d[:, 0], d[:, 1]) / START_CHECK_M + np.degrees(np.abs(se2.wrap_angle(d[:, 2])))
+        agree = scan_agreement(r0, a0, r1, a1, poses[None])[0] if agreement else None
+        return fb, 0.5 * (_logdet(covs) + _logdet(cback)), agree
 
     def _searched(self, r0, a0, r1, a1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Passes from every one of ``starts``, each answer scored (``_candidate``).
@@ -394,7 +402,7 @@ class NetworkEstimator:
             all_p = np.concatenate([poses[:, rows], p[None]])
             all_s = np.concatenate([score[:, rows], sc[None]])
             if self.motion_weight:
-                all_s = all_s + self.motion_weight * np.hypot(*np.moveaxis(all_p[..., :2] - guess[rows, :2], -1, 0))
+                all_s = all_s + self.motion_weight * np.linalg.norm(all_p[..., :2] - guess[rows, :2], axis=-1)
             out_p[rows], out_c[rows] = _best(all_p, np.concatenate([covs[:, rows], c[None]]), all_s)[:2]
         return out_p, out_c
 

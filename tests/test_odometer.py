@@ -250,9 +250,9 @@ def test_the_previous_step_is_one_more_start_whatever_the_batches(ckpt, monkeypa
     seq = _corridor_steps(truth)
     prev, cur = np.arange(5), np.arange(1, 6)
 
-    def estimator(motion_start):
+    def estimator(motion_start, motion_weight=0.0):
         est = NetworkEstimator.from_checkpoint(ckpt, passes=2, starts=[(0, 0, 0)], check_passes=1,
-                                               motion_start=motion_start, agree_weight=0.0)
+                                               motion_start=motion_start, motion_weight=motion_weight, agree_weight=0.0)
         monkeypatch.setattr(est, "_network_pass", _short_sighted_pass(reach_m=0.4))
         return est
     alone = estimator(False).estimate(seq, prev, cur).poses
@@ -262,6 +262,11 @@ def test_the_previous_step_is_one_more_start_whatever_the_batches(ckpt, monkeypa
     split = estimator(True)
     parts = [split.estimate(seq, prev[s], cur[s]).poses for s in (slice(0, 2), slice(2, 5))]
     np.testing.assert_allclose(np.concatenate(parts), whole.poses, atol=1e-9)  # the last batch's answer carries over
+    weighed = estimator(True, motion_weight=5.0)  # the motion model weighs every answer in the same rounds
+    together = weighed.estimate(seq, prev, cur).poses
+    weighed = estimator(True, motion_weight=5.0)
+    apart = [weighed.estimate(seq, prev[s], cur[s]).poses for s in (slice(0, 2), slice(2, 5))]
+    np.testing.assert_allclose(np.concatenate(apart), together, atol=1e-9)
     odo = Odometer(estimator(True))
     for r, a in zip(seq.ranges, seq.angles):
         odo.step(Scan(r, a))

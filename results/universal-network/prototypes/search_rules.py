@@ -23,9 +23,8 @@ import numpy as np
 from gridodom import se2
 from gridodom.agreement import scan_agreement
 from gridodom.cli import load_sequences
-from gridodom.odometer import START_CHECK_M, _logdet, _pair_arrays
+from gridodom.odometer import _logdet, _pair_arrays
 from gridodom.odometry import build_method
-from gridodom.pairs import transform_scans
 
 data, split, skip, cache = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
 rules = sys.argv[5:] or ["agree=50"]
@@ -42,15 +41,7 @@ def pairs_of(seq):
 def parts(r0, a0, r1, a1, start, passes):
     """A start's answer, covariance and the parts of ``_candidate``'s score."""
     poses, covs = est._refined(r0, a0, r1, a1, start, passes)
-    back, cback = np.array(se2.inverse(poses)), None
-    for _ in range(est.check_passes):
-        r0t, a0t = transform_scans(r0, a0, back)
-        res, cback = est._network_pass(r1, a1, r0t, a0t)
-        back = se2.compose(res, back)
-    d = se2.relative(poses, se2.inverse(back))
-    fb = np.hypot(d[:, 0], d[:, 1]) / START_CHECK_M + np.degrees(np.abs(se2.wrap_angle(d[:, 2])))
-    ld = 0.5 * (_logdet(covs) + _logdet(cback))
-    return poses, covs, fb, ld, scan_agreement(r0, a0, r1, a1, poses[None])[0]
+    return poses, covs, *est._score_parts(r0, a0, r1, a1, poses, covs)
 
 
 if not os.path.exists(cache):
