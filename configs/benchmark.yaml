@@ -106,6 +106,12 @@ methods:
     args: {precision: auto, name: gridnet-universal}
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, intel, aces, hard-corridor, hard-fastturn, hard-people, hard-fov180]
+  - name: gridnet-universal-smoothed
+    description: "gridnet-universal offline, as `python -m gridodom.evaluate --keyframe-smooth` runs it on a recorded sequence: after the filter, a Rauch-Tung-Striebel pass back along each keyframe's scans, so each pose also hears the matches after it (keyframes and the end stay where the filter put them); a stream (the Odometer) cannot wait for a keyframe's later scans and gives gridnet-universal's row (chosen on the val splits of the 180 deg simulator, the default simulator and freiburg-079: results/universal-network)"
+    factory: network
+    args: {precision: auto, name: gridnet-universal-smoothed, keyframe_smooth: true}
+    checkpoint: pretrained
+    benchmarks: [sim, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: gridnet-universal-search
     description: "the shipped network on keyframe logs as gridodom.odometry runs it there (KEYFRAME_SEARCH): 4 passes from each of 10 starts (no motion and 0.7 m ahead, each turned by 0 / -35 / +35 deg, in place turned by -70 / +70 deg, and 1.05 and 1.4 m ahead), each answer checked by 2 backward passes and by the share of scan points that agree under it (gridodom.agreement, agree_weight 50), after 2 passes only the 3 answers the scans and the covariance like best going on (screen_keep), and the same from the previous step's answer (motion_start, a constant-velocity guess), the most consistent one kept, every answer scoring 5 more per metre it lies from the previous step's answer (motion_weight, a motion model) (chosen on intel and the simulator's val splits at keyframe spacing; aces looked at once for the turns in place, held out for the starts 1.05 and 1.4 m ahead and the motion weight, both chosen on the val splits of sim-long-corridors, intel and the universal val split)"
     factory: network

@@ -12,7 +12,9 @@ is a start too), ``scale`` (with median: that start also scaled by 1 -/+ this), 
 an answer lies from the last answer; ``pmed`` n: from the median of the last n answers instead; ``prot``: a
 penalty per degree of heading; ``pscreen`` 1: the penalty in the screen too; ``cap``: the
 penalty's distance capped at this many metres; ``adapt`` n: the penalty divided by the
-standard deviation of the last n steps' lengths per ``spread`` m where that is larger; ``show``: print every step of this sequence). Starts that depend on earlier answers are searched on the fly (cached per
+standard deviation of the last n steps' lengths per ``spread`` m where that is larger; ``show``: print every step of this sequence; ``exit`` a: where the
+previous answer's start alone gives an answer the scans agree with at least a, and with ``exitfb`` f its forward-backward
+disagreement is at most f, that answer is taken without the other starts, an early exit). Starts that depend on earlier answers are searched on the fly (cached per
 rounded start). Prints the failed steps (0.2 m / 5 deg, as ``gridodom.metrics``) per rule.
 """
 import os
@@ -71,14 +73,27 @@ def on_the_fly(s, k, r, start):
     return fly[key]
 
 
-def replay(agree=50.0, keep=3, motion=1, median=0, scale=0.0, prior=0.0, prot=0.0, pmed=1, pscreen=0, cap=np.inf, show=-1, adapt=0, spread=0.2):
-    fails, total, per = 0, 0, []
+def replay(agree=50.0, keep=3, motion=1, median=0, scale=0.0, prior=0.0, prot=0.0, pmed=1, pscreen=0, cap=np.inf, show=-1, adapt=0, spread=0.2,
+           exit=np.inf, exitfb=np.inf):
+    fails, total, per, exits = 0, 0, [], 0
     for s, seq in enumerate(seqs):
         per.append(fails)
         r, _ = pairs_of(seq)
         truth, n_starts = C[f"{s}_truth"], len(est.starts)
         answers = []
         for k in range(len(truth)):
+            if motion and answers and np.isfinite(exit):  # early exit: the previous answer's start alone, if good
+                c = on_the_fly(s, k, r, answers[-1])
+                if c[3] >= exit and c[1] <= exitfb:
+                    exits += 1
+                    answers.append(c[0])
+                    e = se2.relative(truth[k][None], c[0][None])[0]
+                    bad = np.hypot(e[0], e[1]) > 0.2 or np.degrees(abs(e[2])) > 5
+                    fails += int(bad)
+                    total += 1
+                    if s == show:
+                        print(f"{k} {'FAIL' if bad else 'ok  '} truth {np.round(truth[k], 2)} exit {np.round(c[0], 2)} (fb {c[1]:.1f} ag {c[3]:.3f})")
+                    continue
             sc2 = np.array([C[f"{s}_{q}_ld2"][k] - agree * C[f"{s}_{q}_ag2"][k] for q in range(n_starts)])
             if pscreen and answers:
                 sc2 += prior * np.array([np.hypot(*(C[f"{s}_{q}_p2"][k][:2] - answers[-1][:2]))
@@ -121,11 +136,12 @@ def replay(agree=50.0, keep=3, motion=1, median=0, scale=0.0, prior=0.0, prot=0.
                       + "; ".join(f"{np.round(c[0], 2)} {v:.1f} (fb {c[1]:.1f} ld {c[2]:.1f} ag {c[3]:.3f})"
                                   for c, v in zip(cands, scores)))
             total += 1
-    return fails, total, np.diff([*per, fails])
+    return fails, total, np.diff([*per, fails]), exits
 
 
 for rule in rules:
     kw = {k: float(v) for k, v in (t.split("=") for t in rule.split(",") if t)}
     kw = {k: int(v) if k in ("keep", "motion", "median", "pmed", "pscreen", "show", "adapt") else v for k, v in kw.items()}
-    f, n, per = replay(**kw)
-    print(f"{rule}: failed {f} of {n} ({100 * f / n:.1f} %), per sequence {per.tolist()}", flush=True)
+    f, n, per, ex = replay(**kw)
+    print(f"{rule}: failed {f} of {n} ({100 * f / n:.1f} %), per sequence {per.tolist()}, early exits {ex} "
+          f"({100 * ex / n:.0f} %)", flush=True)
