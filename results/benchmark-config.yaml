@@ -309,6 +309,28 @@ methods:
     labels of freiburg-079''s first 60 %; it never saw intel, aces or freiburg-079''s
     last 30 %, so every real row here is held out'
   max_steps: null
+- name: gridnet-universal-smoothed
+  factory: network
+  args:
+    precision: auto
+    name: gridnet-universal-smoothed
+    keyframe_smooth: true
+  checkpoint: pretrained
+  train: []
+  benchmarks:
+  - sim
+  - freiburg-079-last30
+  - hard-corridor
+  - hard-fastturn
+  - hard-people
+  - hard-fov180
+  description: 'gridnet-universal offline, as `python -m gridodom.evaluate --keyframe-smooth`
+    runs it on a recorded sequence: after the filter, a Rauch-Tung-Striebel pass back
+    along each keyframe''s scans, so each pose also hears the matches after it (keyframes
+    and the end stay where the filter put them); a stream (the Odometer) cannot wait
+    for a keyframe''s later scans and gives gridnet-universal''s row (chosen on the
+    val splits of the 180 deg simulator, the default simulator and freiburg-079: results/universal-network)'
+  max_steps: null
 - name: gridnet-universal-search
   factory: network
   args:
