@@ -25,6 +25,7 @@ import numpy as np
 from gridodom import se2
 from gridodom.agreement import scan_agreement
 from gridodom.cli import load_sequences
+from gridodom.metrics import FAIL_ROT_DEG, FAIL_TRANS_M
 from gridodom.odometer import _logdet, _pair_arrays
 from gridodom.odometry import build_method
 
@@ -73,6 +74,12 @@ def on_the_fly(s, k, r, start):
     return fly[key]
 
 
+def failed(truth, answer) -> bool:
+    """A failed step, as ``gridodom.metrics`` counts one."""
+    e = se2.relative(truth[None], answer[None])[0]
+    return bool(np.hypot(e[0], e[1]) > FAIL_TRANS_M or np.degrees(abs(e[2])) > FAIL_ROT_DEG)
+
+
 def replay(agree=50.0, keep=3, motion=1, median=0, scale=0.0, prior=0.0, prot=0.0, pmed=1, pscreen=0, cap=np.inf, show=-1, adapt=0, spread=0.2,
            exit=np.inf, exitfb=np.inf):
     fails, total, per, exits = 0, 0, [], 0
@@ -87,8 +94,7 @@ def replay(agree=50.0, keep=3, motion=1, median=0, scale=0.0, prior=0.0, prot=0.
                 if c[3] >= exit and c[1] <= exitfb:
                     exits += 1
                     answers.append(c[0])
-                    e = se2.relative(truth[k][None], c[0][None])[0]
-                    bad = np.hypot(e[0], e[1]) > 0.2 or np.degrees(abs(e[2])) > 5
+                    bad = failed(truth[k], c[0])
                     fails += int(bad)
                     total += 1
                     if s == show:
@@ -128,8 +134,7 @@ def replay(agree=50.0, keep=3, motion=1, median=0, scale=0.0, prior=0.0, prot=0.
                 scores.append(v if np.isfinite(v) else np.inf)
             best = cands[int(np.argmin(scores))][0]
             answers.append(best)
-            e = se2.relative(truth[k][None], best[None])[0]
-            bad = np.hypot(e[0], e[1]) > 0.2 or np.degrees(abs(e[2])) > 5
+            bad = failed(truth[k], best)
             fails += int(bad)
             if s == show:
                 print(f"{k} {'FAIL' if bad else 'ok  '} truth {np.round(truth[k], 2)} answer {np.round(best, 2)}; "
