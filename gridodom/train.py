@@ -33,6 +33,7 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import gc
 import io
 import logging
 import math
@@ -45,6 +46,7 @@ from pathlib import Path
 import numpy as np
 import torch
 import torch.distributed as dist
+import torch.distributed.nn  # noqa: F401  (before init_process_group: see _join_process_group)
 from torch.nn.parallel import DistributedDataParallel
 from tqdm import tqdm
 
@@ -520,8 +522,7 @@ def _setup_runtime(cfg: TrainRoot) -> _Runtime:
         if device.startswith("cuda"):
             device = f"cuda:{local_rank}"
             torch.cuda.set_device(local_rank)
-        if not dist.is_initialized():
-            dist.init_process_group(backend="nccl" if device.startswith("cuda") else "gloo")
+        _join_process_group(device)
     tuner = None
     if device == "cpu":
         if cfg.train.threads:
@@ -529,6 +530,27 @@ def _setup_runtime(cfg: TrainRoot) -> _Runtime:
         else:
             tuner = ThreadTuner(max(cpu_cores() // world, 1))
     return _Runtime(world, rank, local_rank, device, cfg.train.amp and bf16_supported(device), tuner)
+
+
+def _join_process_group(device: str) -> None:
+    """Join torchrun's process group (nccl on CUDA, gloo on the CPU), unless this process already has.
+
+    Whatever still holds the group when the run ends keeps gloo's worker threads alive past
+    destroy_process_group, and a worker still freeing a collective's tensor while the interpreter
+    shuts down aborts the process ("terminate called without an active exception") after a run
+    that finished well. Two things hold it: a DDP wrapper left in reference cycles (collected by
+    _leave_process_group), and torch.distributed.nn.functional, which takes the world group as a
+    default argument when first imported after this call (so this module imports it first).
+    """
+    if not dist.is_initialized():
+        dist.init_process_group(backend="nccl" if device.startswith("cuda") else "gloo")
+
+
+def _leave_process_group() -> None:
+    """Destroy the process group while the interpreter is whole (see _join_process_group)."""
+    if dist.is_initialized():
+        gc.collect()  # a trainer and its DDP wrapper in reference cycles
+        dist.destroy_process_group()
 
 
 def _checkpoint_to_resume(resume) -> dict | None:
@@ -955,10 +977,10 @@ def main(argv=None) -> int:
     cfg = resolve_config(args.config, overrides, args.resume)
     log_to_console()
     res = train(cfg, resume=args.resume)
+    if int(os.environ.get("WORLD_SIZE", "1")) > 1:
+        _leave_process_group()  # after a failure the process exits as it is: a peer may be stuck in a collective
     if int(os.environ.get("RANK", "0")) == 0:
         print(f"best checkpoint: {res.best}")
-    if int(os.environ.get("WORLD_SIZE", "1")) > 1 and dist.is_initialized():
-        dist.destroy_process_group()
     return 0
 
 

@@ -215,6 +215,44 @@ def test_two_cpu_processes_with_ddp(tiny_data, tmp_path):
     assert load_checkpoint(tmp_path / "tiny" / "last.pt")["train"]["step"] == 12
 
 
+_GLOO_THREADS = """
+import os, socket, sys
+import torch
+from torch.nn.parallel import DistributedDataParallel
+from gridodom.train import _join_process_group, _leave_process_group
+
+def gloo_threads():
+    names = (open(f"/proc/self/task/{t}/comm").read().strip() for t in os.listdir("/proc/self/task"))
+    return sum(n.startswith("pt_gloo") for n in names)
+
+with socket.socket() as s:
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+os.environ.update(MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port), RANK="0", WORLD_SIZE="1")
+_join_process_group("cpu")
+ddp = DistributedDataParallel(torch.nn.Linear(3, 1))  # imports torch.distributed.nn.functional
+ddp(torch.ones(2, 3)).sum().backward()
+during = gloo_threads()
+trainer = {"ddp": ddp}
+trainer["self"] = trainer  # a reference cycle, as a trainer's run state may hold
+del ddp, trainer
+_leave_process_group()
+print(during, gloo_threads())
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux's /proc to count threads")
+def test_leaving_the_process_group_stops_gloo_worker_threads():
+    # A gloo worker still alive at interpreter shutdown can abort the process after a finished run
+    # (the DDP test failed that way about one run in ten).
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(REPO)}
+    proc = subprocess.run([sys.executable, "-c", _GLOO_THREADS], capture_output=True, text=True, timeout=120,
+                          env=env)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    during, after = map(int, proc.stdout.split())
+    assert during > 0 and after == 0
+
+
 def test_clip_groups_split_off_the_detached_uncertainty_head():
     from gridodom.models import get_model
     from gridodom.train import clip_groups
