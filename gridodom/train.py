@@ -549,7 +549,7 @@ def _join_process_group(device: str) -> None:
 def _leave_process_group() -> None:
     """Destroy the process group while the interpreter is whole (see _join_process_group)."""
     if dist.is_initialized():
-        gc.collect()  # a trainer and its DDP wrapper in reference cycles
+        gc.collect()  # e.g. a caught exception's frames that hold the trainer and its DDP wrapper
         dist.destroy_process_group()
 
 

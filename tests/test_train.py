@@ -230,11 +230,11 @@ with socket.socket() as s:
     port = s.getsockname()[1]
 os.environ.update(MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port), RANK="0", WORLD_SIZE="1")
 _join_process_group("cpu")
-ddp = DistributedDataParallel(torch.nn.Linear(3, 1))  # imports torch.distributed.nn.functional
+ddp = DistributedDataParallel(torch.nn.Linear(3, 1))
 ddp(torch.ones(2, 3)).sum().backward()
 during = gloo_threads()
 trainer = {"ddp": ddp}
-trainer["self"] = trainer  # a reference cycle, as a trainer's run state may hold
+trainer["self"] = trainer  # a cycle: in a real run, a caught exception's frames held the trainer
 del ddp, trainer
 _leave_process_group()
 print(during, gloo_threads())
@@ -244,7 +244,7 @@ print(during, gloo_threads())
 @pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux's /proc to count threads")
 def test_leaving_the_process_group_stops_gloo_worker_threads():
     # A gloo worker still alive at interpreter shutdown can abort the process after a finished run
-    # (the DDP test failed that way about one run in ten).
+    # (the DDP test failed that way now and then).
     env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(REPO)}
     proc = subprocess.run([sys.executable, "-c", _GLOO_THREADS], capture_output=True, text=True, timeout=120,
                           env=env)
