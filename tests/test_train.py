@@ -216,7 +216,7 @@ def test_two_cpu_processes_with_ddp(tiny_data, tmp_path):
 
 
 _GLOO_THREADS = """
-import os, socket, sys
+import os, socket
 import torch
 from torch.nn.parallel import DistributedDataParallel
 from gridodom.train import _join_process_group, _leave_process_group
