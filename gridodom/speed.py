@@ -12,7 +12,7 @@ from gridodom.grid import GridSpec
 from gridodom.odometer import NetworkEstimator
 from gridodom.raster import rasterize
 
-__all__ = ["room_scans", "rate", "bench_raster", "bench_inference"]
+__all__ = ["room_scans", "rate", "bench_raster", "bench_inference", "count_passes"]
 
 
 def room_scans(n: int, beams: int = 360, seed: int = 0, width_m: float = 10.0, height_m: float = 8.0):
@@ -54,3 +54,16 @@ def bench_inference(model, encoder: Encoder, pairs: int = 1024, precision: str =
     est = NetworkEstimator(model, encoder, np.zeros(3), np.ones(3), precision=precision, batch_size=batch_size)
     r, a = room_scans(pairs + 1)
     return rate(lambda: est.estimate_pairs(r[:-1], a[:-1], r[1:], a[1:]), pairs, repeats=2)
+
+
+def count_passes(est) -> dict:
+    """Wrap ``est.predict_encoded`` (a ``NetworkEstimator``'s) so that the rows it runs through the network are
+    counted in the returned ``{"rows": n}``."""
+    seen = {"rows": 0}
+    inner = est.predict_encoded
+
+    def counted(x):
+        seen["rows"] += len(x)
+        return inner(x)
+    est.predict_encoded = counted
+    return seen

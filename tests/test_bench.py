@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from gridodom.commands.bench import _count_passes, peak_gflops
+from gridodom.commands.bench import peak_gflops
 from gridodom.odometer import NetworkEstimator
+from gridodom.speed import count_passes
 from tests.synthetic import make_sequence
 from tests.test_odometer import tiny_checkpoint
 
@@ -21,7 +22,7 @@ def test_the_peak_follows_the_vector_width_and_the_cores():
 @pytest.mark.parametrize("passes, symmetric, per_pair", [(1, False, 1), (3, False, 3), (2, True, 4)])
 def test_passes_are_counted_per_pair(tmp_path, passes, symmetric, per_pair):
     est = NetworkEstimator.from_checkpoint(tiny_checkpoint(tmp_path / "t.pt"), passes=passes, symmetric=symmetric)
-    seen = _count_passes(est)
+    seen = count_passes(est)
     seq = make_sequence(n=6, beams=90, seed=1)
     est.estimate(seq, np.arange(5), np.arange(1, 6))
     assert seen["rows"] == 5 * per_pair

@@ -89,3 +89,20 @@ def test_auto_labels_without_odometry_that_the_scans_contradict(tmp_path, caplog
         label([(corrupt_odometry(seq, scale=0.2), "train")], tmp_path / "scaled")
     lines = [r.getMessage() for r in caplog.records if r.getMessage().startswith("labels by")]
     assert lines[0].startswith("labels by csm-odom-prior (") and lines[1].startswith("labels by csm (wheel odometry")
+
+
+def test_a_step_the_scans_do_not_confirm_is_dropped(seq):
+    """With ``min_agreement_factor`` a consistent match is still dropped where the scans' points agree less than
+    that share of the sequence's median under it: most beams of one scan read clutter close by (the covariance
+    rule is left out here, so that only the agreement can drop it)."""
+    bad = seq.ranges.copy()
+    rng = np.random.default_rng(0)
+    clutter = rng.random(bad.shape[1]) < 0.6
+    bad[15, clutter] = rng.uniform(0.5, 1.5, clutter.sum())
+    odd = dataclasses.replace(seq, ranges=bad)
+    est = build_method("csm")
+    plain = label_steps(est, odd, LabelRules(max_std_factor=np.inf))
+    checked = label_steps(est, odd, LabelRules(max_std_factor=np.inf, min_agreement_factor=0.75))
+    assert plain.counts()["unconfirmed"] == 0 and plain.kept[14:16].all()
+    assert not checked.kept[14:16].any()  # both steps touching scan 15
+    assert checked.counts()["unconfirmed"] == 2 and checked.kept.sum() == plain.kept.sum() - 2

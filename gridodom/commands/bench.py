@@ -45,7 +45,7 @@ from gridodom.odometer import NetworkEstimator, Odometer, bf16_supported, model_
 from gridodom.presets import network_preset
 from gridodom.report import machine_info
 from gridodom.scan import Scan
-from gridodom.speed import bench_inference, bench_raster, room_scans
+from gridodom.speed import bench_inference, bench_raster, count_passes, room_scans
 from gridodom.threads import set_cpu_threads
 
 __all__ = ["bench_training", "bench_busy_neighbour", "main"]
@@ -177,18 +177,6 @@ def peak_gflops(machine: dict, threads: int) -> float:
     return per_cycle * ghz * threads
 
 
-def _count_passes(est) -> dict:
-    """Wrap ``est.predict_encoded`` so that the rows it runs through the network are counted."""
-    seen = {"rows": 0}
-    inner = est.predict_encoded
-
-    def counted(x):
-        seen["rows"] += len(x)
-        return inner(x)
-    est.predict_encoded = counted
-    return seen
-
-
 def bench_regimes(checkpoint: str = "pretrained", keyframe_log: str = "samples/aces-corrected.log.gz",
                   stream_scans: int = 300, keyframe_scans: int = 120) -> dict:
     """The shipped network per regime: network passes per pair and ms per pair over consecutive pairs, on a
@@ -202,7 +190,7 @@ def bench_regimes(checkpoint: str = "pretrained", keyframe_log: str = "samples/a
     out = {}
     for regime, (seq, search) in data.items():
         est = NetworkEstimator.from_checkpoint(checkpoint, precision="auto", **search)
-        seen = _count_passes(est)
+        seen = count_passes(est)
         run_sequence(est, seq, max_steps=8, progress=False)  # warm-up
         seen["rows"] = 0
         r = run_sequence(est, seq, max_steps=scans[regime], progress=False)
@@ -210,7 +198,7 @@ def bench_regimes(checkpoint: str = "pretrained", keyframe_log: str = "samples/a
         out[f"{regime}_ms_per_pair"] = 1000 * r.seconds / r.steps
         out[f"{regime}_pairs"] = r.steps
     single = NetworkEstimator.from_checkpoint(checkpoint, precision="auto", passes=1, keyframe_m=0.0)
-    seen = _count_passes(single)
+    seen = count_passes(single)
     run_sequence(single, stream, max_steps=8, progress=False)
     seen["rows"] = 0
     r = run_sequence(single, stream, max_steps=stream_scans, progress=False)

@@ -42,6 +42,11 @@ def _label(argv):
     return label.main(argv)
 
 
+def _adapt(argv):
+    from gridodom.commands import adapt
+    return adapt.main(argv)
+
+
 def _export(argv):
     from gridodom.commands import export
     return export.main(argv)
@@ -89,6 +94,7 @@ SUBCOMMANDS: dict[str, tuple[str, Callable]] = {
     "evaluate": ("run a checkpoint on sequences with reference poses: trajectories and metrics", _evaluate),
     "compare": ("every method on every benchmark: the tables and plots of results/", _compare),
     "label": ("training labels for a real log from its scans alone (the exact matcher)", _label),
+    "adapt": ("fine-tune the shipped network on your own unlabelled log (labels from its scans)", _adapt),
     "export": ("export a checkpoint (ONNX, torch.export program, release weights)", _export),
     "bench": ("speed of the rasterizer and the network on this machine", _bench),
     "simulate": ("build a simulated data set", _simulate),

@@ -8,7 +8,9 @@ succeed, they agree (the backward estimate is the inverse of the forward one
 within ``max_disagreement_m`` / ``max_disagreement_deg``) and the forward
 covariance is tight (its largest translation deviation at most
 ``max_std_factor`` times the sequence's median: a corridor's long ellipse is not
-a label, whatever the matcher's calibration). The kept steps form segments of consecutive
+a label, whatever the matcher's calibration) and, with ``min_agreement_factor``,
+the scans agree under it (the share of their points the other scan confirms,
+``gridodom.agreement``, at least that factor times the sequence's median). The kept steps form segments of consecutive
 scans; each segment of at least ``min_segment_scans`` scans is written as a
 sequence whose poses are its chained labels, so the trainer's pairs within a
 few frames carry the matcher's relative poses. The log's own reference poses
@@ -33,6 +35,7 @@ import numpy as np
 
 from data_tools.readers import read_input
 from gridodom import se2
+from gridodom.agreement import scan_agreement
 from gridodom.cli import run_main
 from gridodom.commands.odometry import (
     build_method,
@@ -44,7 +47,8 @@ from gridodom.io import load_dataset, load_sequence, write_dataset
 from gridodom.presets import CSM_CONFIG
 from gridodom.scan import Sequence
 
-__all__ = ["LabelRules", "StepLabels", "label_steps", "segments", "labelled_sequences", "label", "main"]
+__all__ = ["LabelRules", "StepLabels", "label_steps", "segments", "labelled_sequences", "labelling_method",
+           "label_sequences", "label", "main"]
 
 logger = logging.getLogger(__name__)
 
@@ -56,6 +60,7 @@ class LabelRules:
     max_disagreement_m: float = 0.05  # forward vs inverse of backward, translation
     max_disagreement_deg: float = 1.0  # and heading
     max_std_factor: float = 2.5  # largest translation deviation of the forward covariance, x the sequence's median
+    min_agreement_factor: float = 0.0  # share of scan points confirmed under the match, x the median (0: not asked)
     min_segment_scans: int = 10  # shorter runs of kept steps are dropped
 
 
@@ -68,10 +73,12 @@ class StepLabels:
     failed: np.ndarray  # (N - 1,) bool: a match of either direction failed
     disagree: np.ndarray  # (N - 1,) bool: both matched, forward and backward disagree
     loose: np.ndarray  # (N - 1,) bool: agreed, covariance too wide
+    unconfirmed: np.ndarray | None = None  # (N - 1,) bool: tight, but the scans' points agree too little under it
 
     def counts(self) -> dict[str, int]:
         return {"steps": len(self.kept), "kept": int(self.kept.sum()), "failed": int(self.failed.sum()),
-                "disagree": int(self.disagree.sum()), "loose": int(self.loose.sum())}
+                "disagree": int(self.disagree.sum()), "loose": int(self.loose.sum()),
+                "unconfirmed": 0 if self.unconfirmed is None else int(self.unconfirmed.sum())}
 
 
 def label_steps(est, seq: Sequence, rules: LabelRules) -> StepLabels:
@@ -92,7 +99,15 @@ def label_steps(est, seq: Sequence, rules: LabelRules) -> StepLabels:
     wide = ~(std <= rules.max_std_factor * typical)
     disagree = ~failed & apart
     loose = ~failed & ~apart & wide
-    return StepLabels(fwd.poses, ~(failed | apart | wide), failed, disagree, loose)
+    kept = ~(failed | apart | wide)
+    unconfirmed = np.zeros(len(i), bool)
+    if rules.min_agreement_factor > 0 and kept.any():
+        k = np.flatnonzero(kept)
+        share = scan_agreement(seq.ranges[k], seq.angles[k], seq.ranges[k + 1], seq.angles[k + 1],
+                               fwd.poses[k][None])[0]
+        unconfirmed[k] = share < rules.min_agreement_factor * np.median(share)
+        kept &= ~unconfirmed
+    return StepLabels(fwd.poses, kept, failed, disagree, loose, unconfirmed)
 
 
 def segments(kept: np.ndarray, min_scans: int) -> list[tuple[int, int]]:
@@ -128,31 +143,49 @@ def _with_splits(path, split: str) -> list[tuple[Sequence, str]]:
     return [(s, wanted[0]) for s in read_input(p)]
 
 
-def label(pairs: list[tuple[Sequence, str]], out, method: str = "auto", rules: LabelRules = LabelRules(),
-          csm_config: str = CSM_CONFIG, score_reference: bool = False) -> list[tuple[Sequence, str]]:
-    """Label every ``(sequence, split)`` and write the kept segments as a data set at ``out``; a line per
-    sequence (what was kept) goes to this module's logger."""
-    seqs = [s for s, _ in pairs]
-    if method == "auto":  # odometry that the scans contradict is not used to label (gridodom odometry's rule)
-        choice = method_choice(seqs, None, odometry=check_wheel_odometry(seqs, csm_config=csm_config))
-        name = choice.name
-        logger.info(f"labels by {name} ({choice.reason})")
-    else:
-        name = method
-    written, report = [], []
+def labelling_method(sequences: list[Sequence], method: str = "auto", csm_config: str = CSM_CONFIG) -> tuple[str, str]:
+    """(the method that labels ``sequences``, why): ``method`` itself, or for ``auto`` what ``gridodom odometry``
+    would run on them, odometry the scans contradict left out."""
+    if method != "auto":
+        return method, "asked for"
+    choice = method_choice(sequences, None, odometry=check_wheel_odometry(sequences, csm_config=csm_config))
+    return choice.name, choice.reason
+
+
+def label_sequences(pairs: list[tuple[Sequence, str]], name: str, rules: LabelRules = LabelRules(),
+                    csm_config: str = CSM_CONFIG, score_reference: bool = False
+                    ) -> tuple[list[tuple[Sequence, str]], dict[str, int], list[str]]:
+    """Label every ``(sequence, split)`` with method ``name``: the labelled segments with their splits, the step
+    counts summed over the sequences (``StepLabels.counts``) and a line per sequence (also logged)."""
+    written, report, total = [], [], {}
     for seq, split in pairs:
         est = build_method(name, None, csm_config)
         steps = label_steps(est, dataclasses.replace(seq, poses=None), rules)  # the reference is not read
         parts = labelled_sequences(seq, steps, rules)
         written += [(s, split) for s in parts]
         c = steps.counts()
+        for k, v in c.items():
+            total[k] = total.get(k, 0) + v
         line = (f"{seq.name} ({split}): kept {c['kept']} of {c['steps']} steps ({100 * c['kept'] / max(c['steps'], 1):.1f} %; "
-                f"failed {c['failed']}, forward/backward disagree {c['disagree']}, covariance too wide {c['loose']}), "
-                f"{len(parts)} segments, {sum(len(s) for s in parts)} scans")
+                f"failed {c['failed']}, forward/backward disagree {c['disagree']}, covariance too wide {c['loose']}"
+                + (f", scans agree too little {c['unconfirmed']}" if rules.min_agreement_factor > 0 else "")
+                + f"), {len(parts)} segments, {sum(len(s) for s in parts)} scans")
         if score_reference and seq.poses is not None:
             line += _reference_score(seq, steps)
         report.append(line)
         logger.info(line)
+    return written, total, report
+
+
+def label(pairs: list[tuple[Sequence, str]], out, method: str = "auto", rules: LabelRules = LabelRules(),
+          csm_config: str = CSM_CONFIG, score_reference: bool = False) -> list[tuple[Sequence, str]]:
+    """Label every ``(sequence, split)`` and write the kept segments as a data set at ``out``; a line per
+    sequence (what was kept) goes to this module's logger."""
+    seqs = [s for s, _ in pairs]
+    name, why = labelling_method(seqs, method, csm_config)
+    if method == "auto":
+        logger.info(f"labels by {name} ({why})")
+    written, _, report = label_sequences(pairs, name, rules, csm_config, score_reference)
     if not written:
         raise DataFormatError(f"label: no usable matches in {', '.join(s.name for s in seqs)} "
                               f"(method {name}; no segment of {rules.min_segment_scans} kept scans); nothing written")
@@ -185,10 +218,14 @@ def main(argv=None) -> int:
     p.add_argument("--max-disagreement-deg", type=float, default=LabelRules.max_disagreement_deg)
     p.add_argument("--max-std-factor", type=float, default=LabelRules.max_std_factor)
     p.add_argument("--min-segment-scans", type=int, default=LabelRules.min_segment_scans)
+    p.add_argument("--min-agreement-factor", type=float, default=LabelRules.min_agreement_factor,
+                   help="also drop steps whose scans agree less than this times the median under the match (0: off)")
     p.add_argument("--score-against-reference", action="store_true",
                    help="print the labels' error against the input's reference poses (never used for the labels)")
     a = p.parse_args(argv)
-    rules = LabelRules(a.max_disagreement_m, a.max_disagreement_deg, a.max_std_factor, a.min_segment_scans)
+    rules = LabelRules(max_disagreement_m=a.max_disagreement_m, max_disagreement_deg=a.max_disagreement_deg,
+                       max_std_factor=a.max_std_factor, min_segment_scans=a.min_segment_scans,
+                       min_agreement_factor=a.min_agreement_factor)
     split = a.split if a.split != "all" or Path(a.input).is_dir() else "train"
     pairs = _with_splits(a.input, split)
     if a.to_split:
