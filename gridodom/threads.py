@@ -9,7 +9,10 @@ other, so on a shared machine the fastest count changes while a run goes on.
 ``ThreadTuner`` times each candidate count for a few steps, keeps the
 fastest, and probes again when the steps of the chosen count get clearly
 slower than they were (a neighbour started) or every ``period`` steps (a
-neighbour may have stopped).
+neighbour may have stopped). The first probe times the first steps of a run,
+which are slow for reasons of their own (allocations, caches, a rasteriser's
+first call), and it sometimes keeps one thread on an idle machine: a second
+probe follows ``settle`` steps after it.
 """
 
 from __future__ import annotations
@@ -60,9 +63,10 @@ class ThreadTuner:
     """
 
     def __init__(self, max_threads: int, period: int = 300, probe: int = 4, window: int = 8,
-                 slow_factor: float = 1.5, setter=set_cpu_threads):
+                 slow_factor: float = 1.5, setter=set_cpu_threads, settle: int = 25):
         self.candidates = list(range(1, max(int(max_threads), 1) + 1))
         self.period, self.probe, self.window, self.slow_factor = period, probe, window, slow_factor
+        self.settle = settle
         self._setter = setter
         self.best = self.candidates[-1]
         self.reference_s = float("inf")  # median step time of ``best`` in its last probe
@@ -110,6 +114,8 @@ class ThreadTuner:
                               f"from {self.reference_s:.3g} s at {self.best} thread(s)")
         elif self._since_probe >= self.period:
             self._start_probe(f"every {self.period} steps")
+        elif self.probes == 1 and self._since_probe >= self.settle:
+            self._start_probe(f"{self.settle} steps after the first probe, past the run's first steps")
 
     def _start_probe(self, why: str) -> None:
         self._probing = len(self.candidates) > 1

@@ -39,9 +39,10 @@ def test_the_tuner_moves_to_one_thread_soon_after_a_neighbour_starts_and_back_af
             return {1: 0.27, 2: 1.7}[n]
         return {1: 0.27, 2: 0.15}[n]
 
-    tuner = ThreadTuner(2, period=200, probe=4, window=8, slow_factor=1.5, setter=lambda n: None)
+    tuner = ThreadTuner(2, period=200, probe=4, window=8, slow_factor=1.5, setter=lambda n: None, settle=25)
     used = _run(tuner, seconds, 700)
-    assert used[8:100].tolist() == [2] * 92  # the first probe (8 steps) found 2 threads faster
+    assert used[8:33].tolist() == [2] * 25  # the first probe (8 steps) found 2 threads faster
+    assert used[33:41].tolist() == [1] * 4 + [2] * 4 and used[41:100].tolist() == [2] * 59  # the settling probe
     first_one = 100 + int(np.argmax(used[100:] == 1))
     assert first_one < 100 + 8  # half a window of slow steps moves the median, then the probe starts with 1
     # in the busy phase 2 threads run only in the steps before the switch and in the probes' 2-thread steps
@@ -55,3 +56,15 @@ def test_the_tuner_moves_to_one_thread_soon_after_a_neighbour_starts_and_back_af
 def test_one_core_means_no_probing():
     tuner = ThreadTuner(1, setter=lambda n: None)
     assert _run(tuner, lambda n, k: 0.1, 50).tolist() == [1] * 50 and tuner.probes == 0
+
+
+def test_a_first_probe_misled_by_the_first_steps_is_corrected_soon():
+    """The run's first steps are slow whatever the count; the 2-thread ones happened to be timed there."""
+    def seconds(n, k):
+        return 1.0 if k < 8 and n == 2 else {1: 0.27, 2: 0.15}[n]
+
+    tuner = ThreadTuner(2, period=300, setter=lambda n: None, settle=25)
+    used = _run(tuner, seconds, 120)
+    assert used[8:33].tolist() == [1] * 25  # misled: one thread
+    assert used[41:].tolist() == [2] * (120 - 41)  # the settling probe put it right, long before period
+    assert tuner.probes == 2

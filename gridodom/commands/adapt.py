@@ -371,17 +371,17 @@ def _train_within(cfg, shipped: dict, out: Path, sim: Path, sparse: bool, run_di
     rate = _probe_rate(cfg, out / "probe")
     spent = time.perf_counter() - t_start
     left = minutes * 60 - spent - RESERVE_S
-    total = int(rate * max(left, 0.0))
+    # the epochs' ends, the tuner's probes and the machine's noise cost some of it: rather early than late
+    total = int(0.85 * rate * max(left, 0.0))
     one_pass = math.ceil(label_pairs / LABEL_SHARE)  # every label once, with the simulator's share
     if total < one_pass:
-        need = (spent + one_pass / rate + RESERVE_S) / 60
+        need = (spent + one_pass / (0.85 * rate) + RESERVE_S) / 60
         raise ConfigError(
             f"--minutes {minutes:g} leaves {max(left, 0) / 60:.1f} min to train after labelling and timing "
             f"({spent / 60:.1f} min), about {total} pairs at {rate:.0f} pairs/s; one pass over the "
             f"{label_pairs} labels (with the simulator's pairs: {one_pass}) needs --minutes {math.ceil(need)} "
             f"or more")
     epochs = int(min(5, total // one_pass))
-    total = int(total * 0.97)  # the epochs' ends (checkpoints) cost a little too
     cfg = adapt_config(shipped["config"], out / "labels", sim, sparse, shipped["path"], run_dir, total, epochs,
                        seed, device, progress, threads)
     logger.info(f"training {total} pairs in {epochs} epochs ({rate:.0f} pairs/s measured; "
