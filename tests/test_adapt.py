@@ -2,6 +2,8 @@
 
 import dataclasses
 import json
+import os
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -10,8 +12,10 @@ import pytest
 from data_tools.readers import read_input
 from gridodom.checkpoint import load_checkpoint
 from gridodom.commands import adapt as adapt_cmd
+from gridodom.commands import train as train_cmd
 from gridodom.commands.adapt import MIN_PAIRS, adapt, split_holdout
 from gridodom.errors import ConfigError, DataFormatError
+from gridodom.interrupt import Interrupted
 from gridodom.search import SearchOptions
 
 SAMPLE = Path(__file__).resolve().parents[1] / "samples" / "aces-corrected.log.gz"
@@ -98,3 +102,23 @@ def test_holdout_table_and_a_second_run_goes_on_from_the_first(aces_head, tiny_d
     assert _same_weights(load_checkpoint(again.checkpoint), load_checkpoint(res.checkpoint))
     with pytest.raises(ConfigError, match="other settings"):
         adapt([seq], tmp_path / "out", **{**kw, "train_pairs": 128})
+
+
+@pytest.mark.slow
+def test_a_stopped_adapt_goes_on_to_the_weights_of_an_unstopped_one(aces_head, tiny_data, tmp_path, monkeypatch):
+    kw = dict(holdout=0.0, train_pairs=192, sim_root=tiny_data, threads=1, progress=False)  # 3 steps
+    whole = adapt([aces_head], tmp_path / "whole", **kw)
+    step = train_cmd._Trainer.train_step
+
+    def sigterm_after_the_first(self, *a, **k):
+        step(self, *a, **k)
+        if self.state.step == 1:
+            os.kill(os.getpid(), signal.SIGTERM)
+    monkeypatch.setattr(train_cmd._Trainer, "train_step", sigterm_after_the_first)
+    with pytest.raises(Interrupted, match="same gridodom adapt command again"):
+        adapt([aces_head], tmp_path / "cut", **kw)
+    assert (tmp_path / "cut" / "run" / "last.pt").is_file() and not (tmp_path / "cut" / "best.pt").exists()
+    assert load_checkpoint(tmp_path / "cut" / "run" / "last.pt")["step"] == 1
+    monkeypatch.undo()
+    again = adapt([aces_head], tmp_path / "cut", **kw)
+    assert _same_weights(load_checkpoint(again.checkpoint), load_checkpoint(whole.checkpoint))

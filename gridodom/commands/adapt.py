@@ -58,6 +58,7 @@ from gridodom.cli import run_main
 from gridodom.commands.label import LabelRules, label_sequences, labelling_method
 from gridodom.commands.odometry import build_method, is_sparse
 from gridodom.errors import ConfigError, DataFormatError
+from gridodom.interrupt import Interrupted
 from gridodom.io import atomic_write_json, atomic_write_text, write_dataset
 from gridodom.presets import CSM_CONFIG
 from gridodom.scan import Sequence
@@ -286,7 +287,6 @@ def adapt(sequences: list[Sequence], out, checkpoint: str = "pretrained", minute
     ``threads``: CPU threads for training (None: the checkpoint config's, 0 there: a tuner follows the load).
     """
     from gridodom.checkpoint import load_checkpoint
-    from gridodom.commands.train import train
 
     t_start = time.perf_counter()
     out = Path(out)
@@ -321,25 +321,12 @@ def adapt(sequences: list[Sequence], out, checkpoint: str = "pretrained", minute
     sim = _simulated(out / "sim", progress) if sim_root is None else Path(sim_root)
     run_dir, best = out / "run", out / "best.pt"
     t_train = time.perf_counter()
-    if (run_dir / "last.pt").is_file() and "train" in load_checkpoint(run_dir / "last.pt"):
-        logger.info(f"going on with the training in {run_dir}, where an earlier run stopped")
-        res = train(_resumed_config(run_dir, progress), resume=run_dir)
-    else:
-        if run_dir.exists():
-            shutil.rmtree(run_dir)  # stopped before its first checkpoint: nothing to keep
-        cfg = adapt_config(shipped["config"], out / "labels", sim, sparse, shipped["path"], run_dir, 1, 1, seed,
-                           device, progress, threads)
-        if train_pairs is not None:
-            if train_pairs < 1:
-                raise ConfigError(f"--pairs must be >= 1, got {train_pairs}")
-            cfg = adapt_config(shipped["config"], out / "labels", sim, sparse, shipped["path"], run_dir,
-                               train_pairs, 1, seed, device, progress, threads)
-            logger.info(f"training {train_pairs} pairs (as asked)")
-            res = train(cfg)
-        else:
-            res = _train_within(cfg, shipped, out, sim, sparse, run_dir, label_pairs, minutes, t_start, seed,
-                                device, progress, threads)
-    train_s = time.perf_counter() - t_train
+    try:
+        res = _train(shipped, out, sim, sparse, run_dir, label_pairs, minutes, t_start, seed, device, progress,
+                     threads, train_pairs)
+    except Interrupted as e:  # the trainer's message names its own command
+        raise Interrupted(e.signum, f"adapt stopped: the training so far is in {run_dir / 'last.pt'}; the same "
+                                    f"gridodom adapt command again goes on from there") from e
     train_s = time.perf_counter() - t_train
     ckpt_path = _release(res.run_dir, shipped, best)
     trained = load_checkpoint(res.run_dir / "last.pt")["config"]["train"]
@@ -361,6 +348,31 @@ def adapt(sequences: list[Sequence], out, checkpoint: str = "pretrained", minute
             "train_pairs": int(trained["pairs_per_epoch"] * trained["epochs"]), "train_s": train_s, "seconds": total_s, "sparse": sparse}
     atomic_write_json(record_path, done)
     return AdaptResult(ckpt_path, name, counts, label_pairs, done["train_pairs"], train_s, rows, total_s)
+
+
+def _train(shipped: dict, out: Path, sim: Path, sparse: bool, run_dir: Path, label_pairs: int, minutes: float,
+           t_start: float, seed: int, device: str, progress: bool, threads, train_pairs):
+    """The training run: an earlier one's ``run_dir/last.pt`` continued, else a new one (``train_pairs``, or sized
+    to the budget)."""
+    from gridodom.checkpoint import load_checkpoint
+    from gridodom.commands.train import train
+
+    if (run_dir / "last.pt").is_file() and "train" in load_checkpoint(run_dir / "last.pt"):
+        logger.info(f"going on with the training in {run_dir}, where an earlier run stopped")
+        return train(_resumed_config(run_dir, progress), resume=run_dir)
+    if run_dir.exists():
+        shutil.rmtree(run_dir)  # stopped before its first checkpoint: nothing to keep
+    if train_pairs is None:
+        cfg = adapt_config(shipped["config"], out / "labels", sim, sparse, shipped["path"], run_dir, 1, 1, seed,
+                           device, progress, threads)
+        return _train_within(cfg, shipped, out, sim, sparse, run_dir, label_pairs, minutes, t_start, seed, device,
+                             progress, threads)
+    if train_pairs < 1:
+        raise ConfigError(f"--pairs must be >= 1, got {train_pairs}")
+    cfg = adapt_config(shipped["config"], out / "labels", sim, sparse, shipped["path"], run_dir, train_pairs, 1,
+                       seed, device, progress, threads)
+    logger.info(f"training {train_pairs} pairs (as asked)")
+    return train(cfg)
 
 
 def _train_within(cfg, shipped: dict, out: Path, sim: Path, sparse: bool, run_dir: Path, label_pairs: int,
