@@ -58,19 +58,25 @@ def pretrained_path() -> Path:
     return p
 
 
-def release_checkpoint(src, dst, inference: dict | None = None) -> Path:
+def release_checkpoint(src, dst, inference: dict | None = None, calibration: dict | None = None,
+                       note: dict | None = None) -> Path:
     """Write ``src`` without its training state (optimizer, RNG, history): weights to ship or share.
 
     ``inference``: how the network is best run (``{"passes": 3, "symmetric": false}``),
-    the defaults of ``NetworkEstimator.from_checkpoint`` for this file.
+    the defaults of ``NetworkEstimator.from_checkpoint`` for this file. ``calibration``: the
+    covariance calibration to ship instead of ``src``'s. ``note``: more of how the file was made,
+    added to its ``release`` record.
     """
     ckpt = load_checkpoint(src)
     keep = {k: v for k, v in ckpt.items() if k not in ("train", "path", "format", "version")}
     if inference is not None:
         keep["inference"] = dict(inference)
+    if calibration is not None:
+        keep["calibration"] = dict(calibration)
     state = ckpt.get("train") or ckpt.get("release") or {}  # a released file keeps its record
     keep["release"] = {k: state.get(k, ckpt.get(k)) for k in ("step", "epoch", "best_score")
                        if state.get(k, ckpt.get(k)) is not None}  # no "train": not resumable
+    keep["release"].update(note or {})
     return save_checkpoint(dst, keep)
 
 

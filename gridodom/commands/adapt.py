@@ -18,7 +18,7 @@ Steps:
    matches agree, the covariance is tight and the scans' points agree under it
    (``ADAPT_RULES``);
 3. simulate a small data set of the built-in simulator's random scanners and
-   worlds (``SIM_CONFIG``), so that the network does not forget what it knew;
+   worlds (``SIM_CONFIG``, ``SIM_OVERRIDES``), so that the network does not forget what it knew;
 4. time a few training steps, and size the run to what is left of ``--minutes``;
 5. fine-tune from the checkpoint on the labels (half the pairs; on a keyframe log
    every label is re-drawn as a search pass sees it, ``gridodom.pairs``) mixed
@@ -184,7 +184,7 @@ def _label(first: list[Sequence], out: Path, method: str, csm_config: str) -> tu
 
 
 def _simulated(root: Path, progress: bool) -> Path:
-    """The simulated data set at ``root`` (built when missing: about 20 s)."""
+    """The simulated data set at ``root`` (built when missing)."""
     if (root / "manifest.json").is_file():
         return root
     from data_tools.simulate import simulate
@@ -219,16 +219,11 @@ def _probe_rate(cfg, probe_dir: Path) -> float:
 
 def _release(run_dir: Path, shipped: dict, out: Path) -> Path:
     """``out``: the run's final weights without training state, with the shipped file's search settings and
-    calibration (the run validates nothing: its pairs are the labels'), and a record of how it was made."""
-    from gridodom.checkpoint import load_checkpoint, save_checkpoint
+    calibration (the run validates nothing: its pairs are the labels'), and where they were adapted from."""
+    from gridodom.checkpoint import release_checkpoint
 
-    ckpt = load_checkpoint(run_dir / "last.pt")
-    keep = {k: v for k, v in ckpt.items() if k not in ("train", "path", "format", "version")}
-    keep["calibration"] = shipped["calibration"]
-    if "inference" in shipped:
-        keep["inference"] = shipped["inference"]
-    keep["release"] = {"step": ckpt.get("step"), "epoch": ckpt.get("epoch"), "adapted_from": shipped["path"]}
-    return save_checkpoint(out, keep)
+    return release_checkpoint(run_dir / "last.pt", out, shipped.get("inference"), shipped["calibration"],
+                              {"adapted_from": shipped["path"]})
 
 
 def _count_rows(est) -> dict:
