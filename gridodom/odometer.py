@@ -32,6 +32,7 @@ from gridodom.checkpoint import PRETRAINED, load_checkpoint
 from gridodom.encoders import Encoder, check_encoder, encoder_from_dict
 from gridodom.errors import CheckpointError, ConfigError, ValidationError
 from gridodom.evaluation import Estimates
+from gridodom.headings import heading_proposals
 from gridodom.models import (
     LOG_DIAG_RANGE,
     get_model,
@@ -115,12 +116,14 @@ def covariance_from_params(params: np.ndarray, poses: np.ndarray, std: np.ndarra
 
 
 def default_batch_size(device) -> int:
-    """Pairs per network call: 64 on a CPU, 256 on a GPU.
+    """Pairs per network call: 24 on a CPU, 256 on a GPU.
 
     On the CPU smaller batches keep each layer's activations closer to the
-    caches, which makes a pair cheaper (rasterisation included).
+    caches, which makes a pair cheaper: on a 2-core AVX2 CPU (1 MiB of L2 a
+    core) 12 to 32 pairs a call ran the grid networks 30-35 % faster than 64
+    (results/cost/README.md).
     """
-    return 256 if torch.device(device).type == "cuda" else 64
+    return 256 if torch.device(device).type == "cuda" else 24
 
 
 # how a network is run: the fields of ``SearchOptions``, which a checkpoint's ``inference`` record may set
@@ -168,6 +171,10 @@ class NetworkEstimator:
     ``screen_keep`` (with ``starts``; 0: off): after ``screen_passes``
     passes from every start only this many go on, those the scans and the
     covariance like best (``_searched``).
+    ``heading_proposals`` (with ``starts``; 0: off): every start is searched
+    turned by each of this many headings the pair's wall directions propose
+    (``gridodom.headings``; ``_starts``), so the starts need span only the
+    step's translation.
     ``symmetric``: the forward-backward average (``estimate_pairs``).
     ``keyframe_m`` (0: off) and ``keyframe_deg``: along a chain of consecutive
     pairs, each scan is matched against a keyframe until it lies this far from
@@ -189,6 +196,7 @@ class NetworkEstimator:
     motion_weight = _SearchOption()
     screen_keep = _SearchOption()
     screen_passes = _SearchOption()
+    heading_proposals = _SearchOption()
     keyframe_m = _SearchOption()
     keyframe_deg = _SearchOption()
     keyframe_passes = _SearchOption()
@@ -264,9 +272,9 @@ class NetworkEstimator:
             raise CheckpointError(f"{self.name}: input of shape {tuple(x.shape[1:])}, the model was "
                                   f"trained on {tuple(self.encoder.input_shape)}")
         t = torch.from_numpy(np.ascontiguousarray(x)).to(self.device)
-        if t.ndim == 4:
-            t = t.contiguous(memory_format=torch.channels_last)
-        out = self.net(t.to(self.dtype)).float().cpu()
+        # uint8 grids to the network's dtype and layout in one copy: 5-10 % of a pass less than two copies
+        fmt = torch.channels_last if t.ndim == 4 else torch.contiguous_format
+        out = self.net(t.to(dtype=self.dtype, memory_format=fmt)).float().cpu()
         mean, params = split_output(out, self.uncertainty)
         return mean.numpy().astype(np.float64), None if params is None else params.numpy().astype(np.float64)
 
@@ -368,9 +376,9 @@ class NetworkEstimator:
         the remaining passes and the backward check. Returns the K answers
         (K, M, 3) per pair, their covariances (K, M, 3, 3) and scores (K, M).
         """
-        m, cols = len(r0), np.arange(len(r0))
-        inits = [None if not np.any(s) else np.broadcast_to(s, (m, 3)) for s in self.starts]
-        if 0 < self.screen_keep < len(self.starts):
+        cols = np.arange(len(r0))
+        inits = self._starts(r0, a0, r1, a1)
+        if 0 < self.screen_keep < len(inits):
             sp = self.screen_passes
             early = [self._refined(r0, a0, r1, a1, init, sp) for init in inits]
             ep, ec = np.stack([e[0] for e in early]), np.stack([e[1] for e in early])
@@ -380,6 +388,27 @@ class NetworkEstimator:
         else:
             found = [self._candidate(r0, a0, r1, a1, init) for init in inits]
         return tuple(np.stack(v) for v in zip(*found))
+
+    def _starts(self, r0, a0, r1, a1) -> list[np.ndarray | None]:
+        """``_searched``'s starting estimates of M pairs, (M, 3) each (None: zero motion, the plain pair).
+
+        Each of ``starts``; with ``heading_proposals``, each of them turned by
+        each of the pair's proposed headings (``gridodom.headings``), the best
+        proposal's first: a pair with fewer proposals repeats its best, one
+        whose scans show too few walls keeps the starts as they are.
+        """
+        m = len(r0)
+        if not self.heading_proposals:
+            return [None if not np.any(s) else np.broadcast_to(s, (m, 3)) for s in self.starts]
+        turns = heading_proposals(r0, a0, r1, a1, self.heading_proposals)
+        turns = np.nan_to_num(np.where(np.isnan(turns), turns[:, :1], turns), nan=0.0)
+        inits = []
+        for turn in turns.T:
+            for s in self.starts:
+                init = np.tile(np.asarray(s, np.float64), (m, 1))
+                init[:, 2] = se2.wrap_angle(init[:, 2] + turn)
+                inits.append(init)
+        return inits
 
     def _searched_on(self, r0, a0, r1, a1, prior, follows, poses, covs, score) -> tuple[np.ndarray, np.ndarray]:
         """``_searched``'s answers, each pair also searched from its previous step's answer (``estimate_pairs``).

@@ -48,6 +48,9 @@ class SearchOptions:
     motion_weight: float = 0.0  # (with motion_start) score per metre an answer lies from that guess (0: off)
     screen_keep: int = 0  # (with starts) answers that go on after screen_passes passes from every start (0: all)
     screen_passes: int = 2  # (with screen_keep) passes before the screen, >= 1 and < passes
+    # (with starts; 0: off) each start is searched turned by each of this many heading proposals of the pair, from
+    # its scans' wall directions (gridodom.headings): the starts then span the step's translation, not its turn
+    heading_proposals: int = 0
     keyframe_m: float = 0.0  # along a chain, match scans against a keyframe until this far from it, m (0: off)
     keyframe_deg: float = 30.0  # ... or this far in heading, deg (> 0)
     keyframe_passes: int = 2  # passes of a keyframe match, from the chained steps (>= 1)
@@ -55,7 +58,7 @@ class SearchOptions:
     keyframe_smooth: bool = False  # (with keyframe_fuse) smooth the fused matches offline (the Odometer filters)
 
     def __post_init__(self):
-        for name in ("passes", "check_passes", "screen_keep", "screen_passes", "keyframe_passes"):
+        for name in ("passes", "check_passes", "screen_keep", "screen_passes", "heading_proposals", "keyframe_passes"):
             self._set(name, _whole(name, getattr(self, name)))
         for name in ("agree_weight", "motion_weight", "keyframe_m", "keyframe_deg", "keyframe_fuse"):
             self._set(name, _real(name, getattr(self, name)))
@@ -78,6 +81,10 @@ class SearchOptions:
             raise ValidationError(f"screen_keep must be >= 0 (0: off), got {self.screen_keep}")
         if self.screen_passes < 1 or (self.screen_keep and self.screen_passes >= self.passes):
             raise ValidationError(f"screen_passes must be >= 1 and < passes ({self.passes}), got {self.screen_passes}")
+        if self.heading_proposals < 0:
+            raise ValidationError(f"heading_proposals must be >= 0 (0: off), got {self.heading_proposals}")
+        if self.heading_proposals and self.starts is None:
+            raise ValidationError("heading_proposals turns the search's starts: it needs starts")
         if not (math.isfinite(self.keyframe_m) and self.keyframe_m >= 0 and math.isfinite(self.keyframe_deg)
                 and self.keyframe_deg > 0):
             raise ValidationError(f"keyframe_m must be finite and >= 0 and keyframe_deg finite and > 0, "

@@ -14,7 +14,7 @@ from gridodom.evaluation import Estimates, PairEstimator
 from gridodom.models import get_model
 from gridodom.odometer import NetworkEstimator, Odometer, covariance_from_params
 from gridodom.scan import Scan
-from tests.synthetic import make_sequence
+from tests.synthetic import make_sequence, room_segments
 
 ARGS = {"channels": [4, 8, 8], "head_hidden": [16], "input_shape": [2, 64, 64]}
 STD = [0.1, 0.08, 0.05]
@@ -226,6 +226,29 @@ def test_search_from_starts_finds_a_step_beyond_the_reach_of_zero_motion(ckpt, m
         NetworkEstimator.from_checkpoint(ckpt, starts=[(0.0, np.nan, 0.0)])
     with pytest.raises(ValidationError, match="starts"):
         NetworkEstimator.from_checkpoint(ckpt, starts=[(0.0, 1.0)])
+
+
+def test_heading_proposals_turn_the_starts_towards_the_scans_turn(ckpt, monkeypatch):
+    """Turns beyond the pass's reach: zero motion alone misses them; the same single start turned by the pairs'
+    heading proposals (gridodom.headings) finds them, at one start per proposal."""
+    u = np.linspace(0.0, 1.0, 25)[None, :, None]
+    segs = room_segments(seed=1)
+    world = (segs[:, None, :2] + u * (segs[:, None, 2:] - segs[:, None, :2])).reshape(-1, 2)  # wall by wall
+    truth = np.array([[0.3, 0.1, np.radians(55.0)], [0.2, -0.1, np.radians(-40.0)]])
+    r0 = np.hypot(world[:, 0], world[:, 1])[None].repeat(2, 0)
+    a0 = np.arctan2(world[:, 1], world[:, 0])[None].repeat(2, 0)
+    p1 = np.stack([se2.transform_points(se2.inverse(t), world) for t in truth])
+    r1, a1 = np.hypot(p1[..., 0], p1[..., 1]), np.arctan2(p1[..., 1], p1[..., 0])
+    kw = {"passes": 3, "starts": [(0.0, 0.0, 0.0)], "check_passes": 1}
+    plain = NetworkEstimator.from_checkpoint(ckpt, **kw)
+    monkeypatch.setattr(plain, "_network_pass", _short_sighted_pass())
+    assert np.abs(se2.relative(plain.estimate_pairs(r0, a0, r1, a1).poses, truth)).max() > 0.5
+    turned = NetworkEstimator.from_checkpoint(ckpt, **kw, heading_proposals=2)
+    monkeypatch.setattr(turned, "_network_pass", _short_sighted_pass())
+    inits = turned._starts(r0, a0, r1, a1)
+    assert len(inits) == 2 and all(i.shape == (2, 3) for i in inits)
+    out = turned.estimate_pairs(r0, a0, r1, a1)
+    np.testing.assert_allclose(se2.relative(out.poses, truth), 0.0, atol=1e-3)
 
 
 def _counted(fn, calls):

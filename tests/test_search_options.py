@@ -25,8 +25,8 @@ def ckpt(tmp_path_factory):
 def test_defaults_are_one_pass_from_zero_motion():
     assert SearchOptions().to_dict() == {
         "passes": 1, "symmetric": False, "starts": None, "check_passes": 2, "agree_weight": 50.0,
-        "motion_start": False, "motion_weight": 0.0, "screen_keep": 0, "screen_passes": 2, "keyframe_m": 0.0,
-        "keyframe_deg": 30.0, "keyframe_passes": 2, "keyframe_fuse": 0.0, "keyframe_smooth": False}
+        "motion_start": False, "motion_weight": 0.0, "screen_keep": 0, "screen_passes": 2, "heading_proposals": 0,
+        "keyframe_m": 0.0, "keyframe_deg": 30.0, "keyframe_passes": 2, "keyframe_fuse": 0.0, "keyframe_smooth": False}
     assert SEARCH_AGREE_WEIGHT == 50.0 and SEARCH_FIELDS == tuple(SearchOptions().to_dict())
 
 
@@ -78,6 +78,8 @@ def test_an_unknown_key_is_named_with_the_known_ones():
     ({"screen_keep": -1}, "screen_keep must be >= 0"),
     ({"screen_keep": 1, "passes": 2, "screen_passes": 2}, r"screen_passes must be >= 1 and < passes \(2\), got 2"),
     ({"screen_passes": 0}, "screen_passes must be >= 1"),
+    ({"heading_proposals": -1, "starts": [(0, 0, 0)]}, "heading_proposals must be >= 0"),
+    ({"heading_proposals": 2}, "heading_proposals .* needs starts"),
     ({"keyframe_m": -1.0}, "keyframe_m must be finite and >= 0"),
     ({"keyframe_m": float("nan")}, "keyframe_m must be finite"),
     ({"keyframe_deg": 0.0}, "keyframe_deg finite and > 0"),
