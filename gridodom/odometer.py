@@ -232,6 +232,7 @@ class NetworkEstimator:
         self.min_returns = int(min_returns)
         self._keyframe: tuple[str | None, KeyframeState | None] = (None, None)  # where the last batch's chain stands
         self._buf = None
+        self._inputs: tuple[torch.Tensor, torch.Tensor] | None = None  # _network_input's buffers
         self._answers: tuple[str | None, dict[int, np.ndarray]] = (None, {})  # the last batch's, by its scans 1
 
     @classmethod
@@ -271,12 +272,29 @@ class NetworkEstimator:
         if tuple(x.shape[1:]) != tuple(self.encoder.input_shape):
             raise CheckpointError(f"{self.name}: input of shape {tuple(x.shape[1:])}, the model was "
                                   f"trained on {tuple(self.encoder.input_shape)}")
-        t = torch.from_numpy(np.ascontiguousarray(x)).to(self.device)
-        # uint8 grids to the network's dtype and layout in one copy: 5-10 % of a pass less than two copies
-        fmt = torch.channels_last if t.ndim == 4 else torch.contiguous_format
-        out = self.net(t.to(dtype=self.dtype, memory_format=fmt)).float().cpu()
+        out = self.net(self._network_input(torch.from_numpy(np.ascontiguousarray(x)))).float().cpu()
         mean, params = split_output(out, self.uncertainty)
         return mean.numpy().astype(np.float64), None if params is None else params.numpy().astype(np.float64)
+
+    def _network_input(self, t: torch.Tensor) -> torch.Tensor:
+        """Encoded pairs (uint8, on the CPU) as the network takes them: its dtype, device and (4D) channels-last.
+
+        On a CPU through two buffers kept from call to call, the dtype first
+        and then the layout: a fresh tensor of a batch's grids is tens of MB of
+        new pages on every call, and PyTorch's conversion and transposition in
+        one copy is the slowest of the ways (together 16 % of a half-width
+        network's pass, measured in results/cost/README.md).
+        """
+        if t.ndim != 4 or self.device.type != "cpu":
+            fmt = torch.channels_last if t.ndim == 4 else torch.contiguous_format
+            return t.to(self.device).to(dtype=self.dtype, memory_format=fmt)
+        n = len(t)
+        if self._inputs is None or tuple(self._inputs[0].shape[1:]) != tuple(t.shape[1:]) or len(self._inputs[0]) < n:
+            shape = (max(n, self.batch_size), *t.shape[1:])  # the searches' calls vary in size: the largest, once
+            self._inputs = (torch.empty(shape, dtype=self.dtype),
+                            torch.empty(shape, dtype=self.dtype, memory_format=torch.channels_last))
+        plain, last = self._inputs
+        return last[:n].copy_(plain[:n].copy_(t))
 
     def outputs_to_estimates(self, mean_std: np.ndarray, params: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """Standardised network outputs -> (M, 3) relative poses and (M, 3, 3) covariances."""

@@ -156,6 +156,20 @@ def _kabsch_pass(shrink):
     return run
 
 
+def test_calls_of_any_size_give_what_the_network_gives(ckpt):
+    """The input buffers kept between calls (``_network_input``): calls smaller, larger and again smaller than
+    the batch each answer as the network on those grids alone."""
+    est = NetworkEstimator.from_checkpoint(ckpt, batch_size=4)
+    rng = np.random.default_rng(0)
+    for n in (3, 4, 9, 2):
+        x = (rng.random((n, *est.encoder.input_shape)) < 0.1).astype(np.uint8)
+        mean, params = est.predict_encoded(x)
+        with torch.inference_mode():
+            want = est.net(torch.from_numpy(x).float()).numpy()
+        np.testing.assert_allclose(mean, want[:, :3], rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(params, want[:, 3:], rtol=1e-5, atol=1e-6)
+
+
 def test_refinement_passes_shrink_a_proportional_bias(ckpt, monkeypatch):
     """Each pass re-draws scan 1 through the estimate: a net that finds half the motion converges as 1/2^passes."""
     rng = np.random.default_rng(3)
