@@ -142,6 +142,13 @@ methods:
     args: {name: hybrid-universal-wide, preset: keyframe-wide}
     checkpoint: pretrained
     benchmarks: [intel, aces]
+  - name: hybrid-universal-lean
+    description: "the keyframe hybrid asking the network less (preset keyframe-lean): two starts turned by the pair's heading proposal, 8 passes a pair instead of ~40"
+    family: hybrid
+    factory: hybrid
+    args: {name: hybrid-universal-lean, preset: keyframe-lean}
+    checkpoint: pretrained
+    benchmarks: [intel, aces]
   - name: csm-bnb
     description: "correlative scan matcher, exact branch and bound at 0.02 m, +-0.4 m / +-20 deg around zero motion, sub-cell refinement"
     family: matcher
