@@ -10,8 +10,10 @@ wall behind it that only the first scan saw.
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
-from scipy.spatial import cKDTree
 
 from gridodom import se2
 from gridodom.errors import ValidationError
@@ -40,12 +42,6 @@ def _points(ranges, angles):
     return np.column_stack([r * np.cos(a), r * np.sin(a)]), (float(r.max()) if len(r) else 0.0)
 
 
-def _visible(points, fov, max_range) -> np.ndarray:
-    start, width = fov
-    bearing = np.mod(np.arctan2(points[:, 1], points[:, 0]) - start, 2 * np.pi)
-    return (bearing <= width) & (np.hypot(points[:, 0], points[:, 1]) <= max_range)
-
-
 def scan_agreement(ranges0, angles0, ranges1, angles1, poses, tol_m: float = AGREE_M) -> np.ndarray:
     """(K, M) share of the visible points of both scans of M pairs confirmed under K candidate poses each.
 
@@ -61,21 +57,79 @@ def scan_agreement(ranges0, angles0, ranges1, angles1, poses, tol_m: float = AGR
     if poses.ndim != 3 or poses.shape[1:] != (m, 3) or len(ranges1) != m:
         raise ValidationError(f"scan_agreement: need (K, {m}, 3) poses for {m} pairs, got {poses.shape} "
                               f"for {len(ranges0)} / {len(ranges1)} scans")
+    if not (math.isfinite(tol_m) and tol_m > 0):
+        raise ValidationError(f"scan_agreement: tol_m must be finite and > 0, got {tol_m}")
     out = np.zeros(poses.shape[:2])
     for j in range(m):
         p0, far0 = _points(ranges0[j], angles0[j])
         p1, far1 = _points(ranges1[j], angles1[j])
         if not len(p0) or not len(p1):
             continue
-        t0, t1 = cKDTree(p0), cKDTree(p1)
-        fov0, fov1 = field_of_view(angles0[j]), field_of_view(angles1[j])
-        for i, pose in enumerate(poses[:, j]):
-            q1 = se2.transform_points(pose, p1)  # scan 1 in scan 0's frame
-            q0 = se2.transform_points(se2.inverse(pose), p0)  # scan 0 in scan 1's frame
-            v1, v0 = q1[_visible(q1, fov0, far0)], q0[_visible(q0, fov1, far1)]
-            if not len(v1) + len(v0):
-                continue
-            d1 = t0.query(v1, distance_upper_bound=tol_m)[0] if len(v1) else np.zeros(0)
-            d0 = t1.query(v0, distance_upper_bound=tol_m)[0] if len(v0) else np.zeros(0)
-            out[i, j] = (np.sum(d1 < tol_m) + np.sum(d0 < tol_m)) / (len(v1) + len(v0))
+        (s0, w0), (s1, w1) = field_of_view(angles0[j]), field_of_view(angles1[j])
+        cells0, cells1 = _cells(p0, tol_m), _cells(p1, tol_m)
+        forward = np.ascontiguousarray(poses[:, j])
+        # scan 1 in scan 0's frame checked against scan 0, and scan 0 in scan 1's frame against scan 1
+        c1, v1 = _confirmed(p0, *cells0, tol_m, p1, forward, s0, w0, far0)
+        c0, v0 = _confirmed(p1, *cells1, tol_m, p0, np.ascontiguousarray(se2.inverse(forward)), s1, w1, far1)
+        seen = v1 + v0
+        out[:, j] = np.where(seen > 0, (c1 + c0) / np.maximum(seen, 1), 0.0)
     return out
+
+
+@numba.njit(cache=True)
+def _cells(points, cell):
+    """Points (N, 2) sorted into square cells of ``cell`` metres: (order, starts, x0, y0, ny); cell k's points
+    are ``order[starts[k]:starts[k + 1]]``, k = ix * ny + iy from the lower-left corner (x0, y0)."""
+    n = len(points)
+    x0, y0 = points[:, 0].min(), points[:, 1].min()
+    nx = int((points[:, 0].max() - x0) / cell) + 1
+    ny = int((points[:, 1].max() - y0) / cell) + 1
+    key = np.empty(n, np.int64)
+    starts = np.zeros(nx * ny + 1, np.int64)
+    for i in range(n):
+        key[i] = int((points[i, 0] - x0) / cell) * ny + int((points[i, 1] - y0) / cell)
+        starts[key[i] + 1] += 1
+    starts = np.cumsum(starts)
+    fill = starts[:-1].copy()
+    order = np.empty(n, np.int64)
+    for i in range(n):
+        order[fill[key[i]]] = i
+        fill[key[i]] += 1
+    return order, starts, x0, y0, ny
+
+
+@numba.njit(cache=True)
+def _confirmed(ref, order, starts, x0, y0, ny, tol, qry, poses, fov_start, fov_width, far):
+    """For each of K poses (K, 3): how many points of ``qry`` mapped by it into ``ref``'s frame are visible
+    (bearing within ``ref``'s field of view, ``fov_start`` + [0, ``fov_width``], and range within its farthest
+    return ``far``) and how many of those have a point of ``ref`` closer than ``tol`` (its cells, ``_cells``, of
+    ``tol`` metres: the 3 x 3 around a point hold every neighbour that close). (K,) and (K,) counts."""
+    nx = (len(starts) - 1) // ny
+    conf = np.zeros(len(poses), np.int64)
+    vis = np.zeros(len(poses), np.int64)
+    two_pi = 2.0 * np.pi
+    for k in range(len(poses)):
+        c, s = math.cos(poses[k, 2]), math.sin(poses[k, 2])
+        for i in range(len(qry)):
+            x = c * qry[i, 0] - s * qry[i, 1] + poses[k, 0]
+            y = s * qry[i, 0] + c * qry[i, 1] + poses[k, 1]
+            if not ((math.atan2(y, x) - fov_start) % two_pi <= fov_width and math.hypot(x, y) <= far):
+                continue
+            vis[k] += 1
+            ix, iy = int(math.floor((x - x0) / tol)), int(math.floor((y - y0) / tol))
+            found = False
+            for cx in range(max(ix - 1, 0), min(ix + 2, nx)):
+                for cy in range(max(iy - 1, 0), min(iy + 2, ny)):
+                    cell = cx * ny + cy
+                    for t in range(starts[cell], starts[cell + 1]):
+                        j = order[t]
+                        dx, dy = ref[j, 0] - x, ref[j, 1] - y
+                        if dx * dx + dy * dy < tol * tol:
+                            found = True
+                            break
+                    if found:
+                        break
+                if found:
+                    break
+            conf[k] += found
+    return conf, vis
