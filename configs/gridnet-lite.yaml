@@ -1,8 +1,8 @@
 # A study for the cost issue (results/cost/README.md), not the shipped network: the shipped network's input and
 # data (gridnet-universal-context.yaml's mix: the simulator's three scanners, 10 Hz pairs and wide re-drawn ones, and
 # CSM labels of freiburg-079's first 60 %, made from its scans alone) on a trunk of half the width, (8, 16, 32, 64,
-# 128) channels: a quarter of the multiply-adds and 0.58 ms a pass against 2.06 on a 2-core AVX2 CPU (batch 33,
-# fp32). Trained from scratch in one stage; the data as at the top of gridnet-universal.yaml, then
+# 128) channels: a quarter of the multiply-adds (its cost and figures in results/cost/README.md). Trained from
+# scratch in one stage; the data as at the top of gridnet-universal.yaml, then
 #   python -m gridodom.train --config configs/gridnet-lite.yaml
 grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
 model:

@@ -119,9 +119,7 @@ def default_batch_size(device) -> int:
     """Pairs per network call: 24 on a CPU, 256 on a GPU.
 
     On the CPU smaller batches keep each layer's activations closer to the
-    caches, which makes a pair cheaper: on a 2-core AVX2 CPU (1 MiB of L2 a
-    core) 12 to 32 pairs a call ran the grid networks 30-35 % faster than 64
-    (results/cost/README.md).
+    caches, which makes a pair cheaper (results/cost/README.md measures it).
     """
     return 256 if torch.device(device).type == "cuda" else 24
 
@@ -279,18 +277,17 @@ class NetworkEstimator:
     def _network_input(self, t: torch.Tensor) -> torch.Tensor:
         """Encoded pairs (uint8, on the CPU) as the network takes them: its dtype, device and (4D) channels-last.
 
-        On a CPU through two buffers kept from call to call, the dtype first
-        and then the layout: a fresh tensor of a batch's grids is tens of MB of
-        new pages on every call, and PyTorch's conversion and transposition in
-        one copy is the slowest of the ways (together 16 % of a half-width
-        network's pass, measured in results/cost/README.md).
+        On a CPU through two buffers kept from call to call (the dtype first,
+        then the layout), sized once for the largest call: a fresh tensor of a
+        batch's grids is tens of MB of new pages on every call, and a search's
+        calls vary in size from one to the next.
         """
         if t.ndim != 4 or self.device.type != "cpu":
             fmt = torch.channels_last if t.ndim == 4 else torch.contiguous_format
             return t.to(self.device).to(dtype=self.dtype, memory_format=fmt)
         n = len(t)
         if self._inputs is None or tuple(self._inputs[0].shape[1:]) != tuple(t.shape[1:]) or len(self._inputs[0]) < n:
-            shape = (max(n, self.batch_size), *t.shape[1:])  # the searches' calls vary in size: the largest, once
+            shape = (max(n, self.batch_size), *t.shape[1:])
             self._inputs = (torch.empty(shape, dtype=self.dtype),
                             torch.empty(shape, dtype=self.dtype, memory_format=torch.channels_last))
         plain, last = self._inputs

@@ -60,22 +60,21 @@ NETWORK_PRESETS: dict[str, dict] = {
     "keyframe-search": KEYFRAME_SEARCH,
 }
 
+# keyframe logs: escalations go to the wide coarse-to-fine matcher; a step shorter than 0.85 x the recent median in
+# translation and heading is re-matched by it (the corridor alias near zero motion); where the network's covariance
+# opens the small window to >= 0.2 m, the wide matcher matches the pair too and the answer more scan points agree
+# under stays
+_KEYFRAME_HYBRID = {"fallback_coarse": MATCHER_PRESETS["wide-coarse"], "fallback_fine": MATCHER_PRESETS["wide-fine"],
+                    "escalate_short_factor": 0.85, "arbitrate_window_m": 0.2}
 HYBRID_PRESETS: dict[str, dict] = {
     "stream": {},
-    # keyframe logs: escalations go to the wide coarse-to-fine matcher; a step shorter than 0.85 x the recent median
-    # in translation and heading is re-matched by it (the corridor alias near zero motion); where the network's
-    # covariance opens the small window to >= 0.2 m, the wide matcher matches the pair too and the answer more scan
-    # points agree under stays; the network searches as on keyframe logs alone
-    "keyframe-wide": {"fallback_coarse": MATCHER_PRESETS["wide-coarse"], "fallback_fine": MATCHER_PRESETS["wide-fine"],
-                      "escalate_short_factor": 0.85, "arbitrate_window_m": 0.2, **KEYFRAME_SEARCH},
-    # keyframe-wide asking the network less: two starts (zero motion and 0.7 m ahead) turned by the pair's best
-    # heading proposal, 3 passes and 1 backward check each, no previous-step start (its rounds cost more passes
-    # than the rest of the search): 8 passes a pair instead of ~40; the small window, the escalations and the
-    # arbitration stay as they are
-    "keyframe-lean": {"fallback_coarse": MATCHER_PRESETS["wide-coarse"], "fallback_fine": MATCHER_PRESETS["wide-fine"],
-                      "escalate_short_factor": 0.85, "arbitrate_window_m": 0.2, "passes": 3, "check_passes": 1,
-                      "agree_weight": SEARCH_AGREE_WEIGHT, "starts": [(0.0, 0.0, 0.0), (0.7, 0.0, 0.0)],
-                      "heading_proposals": 1, "keyframe_m": 0.0},
+    # the network searches as on keyframe logs alone
+    "keyframe-wide": {**_KEYFRAME_HYBRID, **KEYFRAME_SEARCH},
+    # the network asked less: two starts (zero motion and 0.7 m ahead) turned by the pair's best heading proposal,
+    # 3 passes and 1 backward check each, no previous-step start (its rounds of re-searches cost more passes than
+    # the rest): 8 passes a pair instead of ~40
+    "keyframe-lean": {**_KEYFRAME_HYBRID, "passes": 3, "check_passes": 1, "starts": [(0.0, 0.0, 0.0), (0.7, 0.0, 0.0)],
+                      "heading_proposals": 1},
 }
 
 

@@ -340,15 +340,16 @@ def adapt(sequences: list[Sequence], out, checkpoint: str = "pretrained", minute
     total_s = time.perf_counter() - t_start
     done = {"digest": digest, "settings": settings, "checkpoint": str(ckpt_path), "labelled_by": name,
             "labelled_because": why, "label_counts": counts, "label_pairs": label_pairs,
-            "train_pairs": int(trained["pairs_per_epoch"] * trained["epochs"]), "train_s": train_s, "seconds": total_s, "sparse": sparse}
+            "train_pairs": int(trained["pairs_per_epoch"] * trained["epochs"]), "train_s": train_s,
+            "seconds": total_s, "sparse": sparse}
     atomic_write_json(record_path, done)
     return AdaptResult(ckpt_path, name, counts, label_pairs, done["train_pairs"], train_s, rows, total_s)
 
 
 def _train(shipped: dict, out: Path, sim: Path, sparse: bool, run_dir: Path, label_pairs: int, minutes: float,
            t_start: float, seed: int, device: str, progress: bool, threads, train_pairs):
-    """The training run: an earlier one's ``run_dir/last.pt`` continued, else a new one (``train_pairs``, or sized
-    to the budget)."""
+    """The training run: an earlier one's ``run_dir/last.pt`` continued, else a new one of ``train_pairs`` pairs
+    in one epoch, or of as many as what is left of ``minutes`` allows (``_budget``)."""
     from gridodom.checkpoint import load_checkpoint
     from gridodom.commands.train import train
 
@@ -357,26 +358,25 @@ def _train(shipped: dict, out: Path, sim: Path, sparse: bool, run_dir: Path, lab
         return train(_resumed_config(run_dir, progress), resume=run_dir)
     if run_dir.exists():
         shutil.rmtree(run_dir)  # stopped before its first checkpoint: nothing to keep
-    if train_pairs is None:
-        cfg = adapt_config(shipped["config"], out / "labels", sim, sparse, shipped["path"], run_dir, 1, 1, seed,
-                           device, progress, threads)
-        return _train_within(cfg, shipped, out, sim, sparse, run_dir, label_pairs, minutes, t_start, seed, device,
-                             progress, threads)
-    if train_pairs < 1:
-        raise ConfigError(f"--pairs must be >= 1, got {train_pairs}")
-    cfg = adapt_config(shipped["config"], out / "labels", sim, sparse, shipped["path"], run_dir, train_pairs, 1,
-                       seed, device, progress, threads)
-    logger.info(f"training {train_pairs} pairs (as asked)")
-    return train(cfg)
+
+    def config(total, epochs):
+        return adapt_config(shipped["config"], out / "labels", sim, sparse, shipped["path"], run_dir, total, epochs,
+                            seed, device, progress, threads)
+    if train_pairs is not None:
+        if train_pairs < 1:
+            raise ConfigError(f"--pairs must be >= 1, got {train_pairs}")
+        logger.info(f"training {train_pairs} pairs (as asked)")
+        return train(config(train_pairs, 1))
+    rate = _probe_rate(config(1, 1), out / "probe")
+    total, epochs, left = _budget(rate, label_pairs, minutes, time.perf_counter() - t_start)
+    logger.info(f"training {total} pairs in {epochs} epochs ({rate:.0f} pairs/s measured; "
+                f"{left / 60:.1f} min of the budget left)")
+    return train(config(total, epochs))
 
 
-def _train_within(cfg, shipped: dict, out: Path, sim: Path, sparse: bool, run_dir: Path, label_pairs: int,
-                  minutes: float, t_start: float, seed: int, device: str, progress: bool, threads):
-    """Time ``cfg``'s training steps, size the run to what is left of ``minutes`` and train it."""
-    from gridodom.commands.train import train
-
-    rate = _probe_rate(cfg, out / "probe")
-    spent = time.perf_counter() - t_start
+def _budget(rate: float, label_pairs: int, minutes: float, spent: float) -> tuple[int, int, float]:
+    """(pairs, epochs, seconds left) of a run trained at ``rate`` pairs/s in what ``minutes`` leaves after
+    ``spent`` seconds; ConfigError where that is less than one pass over the labels."""
     left = minutes * 60 - spent - RESERVE_S
     # the epochs' ends, the tuner's probes and the machine's noise cost some of it: rather early than late
     total = int(0.85 * rate * max(left, 0.0))
@@ -388,12 +388,7 @@ def _train_within(cfg, shipped: dict, out: Path, sim: Path, sparse: bool, run_di
             f"({spent / 60:.1f} min), about {total} pairs at {rate:.0f} pairs/s; one pass over the "
             f"{label_pairs} labels (with the simulator's pairs: {one_pass}) needs --minutes {math.ceil(need)} "
             f"or more")
-    epochs = int(min(5, total // one_pass))
-    cfg = adapt_config(shipped["config"], out / "labels", sim, sparse, shipped["path"], run_dir, total, epochs,
-                       seed, device, progress, threads)
-    logger.info(f"training {total} pairs in {epochs} epochs ({rate:.0f} pairs/s measured; "
-                f"{left / 60:.1f} min of the budget left)")
-    return train(cfg)
+    return total, int(min(5, total // one_pass)), left
 
 
 def _resumed_config(run_dir: Path, progress: bool):

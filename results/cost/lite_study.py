@@ -20,7 +20,6 @@ from gridodom.evaluation import evaluate
 from gridodom.report import machine_info
 from gridodom.speed import count_passes
 
-
 THREADS = int(os.environ.get("THREADS", "0"))  # CPU threads (0: follow the machine's load, gridodom.threads)
 
 

@@ -1,46 +1,54 @@
 """How the encoded uint8 grids become the network's float channels-last input, in place (3 passes over 240 pairs of
-a simulated val trajectory, each variant run 3 times interleaved, the best kept): conversion then layout in one
-copy (PyTorch's ``to(dtype, memory_format)``), through two buffers kept between calls, or NCHW as it is.
+a simulated val trajectory, each variant run 3 times interleaved, the best kept): layout then conversion (as until
+2026-12-22), conversion then layout, both in one copy (PyTorch's ``to(dtype, memory_format)``), NCHW as it is, or
+through two buffers kept between calls (``NetworkEstimator._network_input`` since).
 python results/cost/prototypes/input_copies.py CHECKPOINT [CHECKPOINT ...]
 """
-import time, numpy as np, torch, sys
-from gridodom.odometer import NetworkEstimator, split_output
+import sys
+import time
+
+import numpy as np
+import torch
+
 from gridodom.io import load_dataset
-ds = load_dataset("data/sim-default"); s = ds.load(ds.names("val")[0])
-M = 240
-r0, a0, r1, a1 = s.ranges[:M], s.angles[:M], s.ranges[1:M+1], s.angles[1:M+1]
-def make(variant):
+from gridodom.models import split_output
+from gridodom.odometer import NetworkEstimator
+
+CL = torch.channels_last
+VARIANTS = {
+    "cl-then-float": lambda est, t: t.contiguous(memory_format=CL).to(est.dtype),
+    "float-then-cl": lambda est, t: t.to(est.dtype).contiguous(memory_format=CL),
+    "one-op": lambda est, t: t.to(dtype=est.dtype, memory_format=CL),
+    "nchw": lambda est, t: t.to(est.dtype),
+    "buffers": lambda est, t: est._network_input(t),
+}
+
+
+def predictor(variant):
     def predict(self, x):
-        t = torch.from_numpy(np.ascontiguousarray(x))
         with torch.inference_mode():
-            if variant == "cl-then-float":
-                t = t.contiguous(memory_format=torch.channels_last).to(self.dtype)
-            elif variant == "float-then-cl":
-                t = t.to(self.dtype).contiguous(memory_format=torch.channels_last)
-            elif variant == "one-op":
-                t = t.to(dtype=self.dtype, memory_format=torch.channels_last)
-            elif variant == "nchw":
-                t = t.to(self.dtype)
-            elif variant == "buffers":
-                key = tuple(t.shape)
-                if getattr(self, "_bk", None) != key:
-                    self._bk = key
-                    self._fb = torch.empty(key, dtype=self.dtype)
-                    self._cb = torch.empty(key, dtype=self.dtype).contiguous(memory_format=torch.channels_last)
-                self._fb.copy_(t)
-                t = self._cb.copy_(self._fb)
-            out = self.net(t).float()
+            out = self.net(VARIANTS[variant](self, torch.from_numpy(np.ascontiguousarray(x)))).float()
         mean, params = split_output(out, self.uncertainty)
         return mean.numpy().astype(np.float64), params.numpy().astype(np.float64)
     return predict
-for ck in sys.argv[1:]:
-    for bs in (24,):
-        est = NetworkEstimator.from_checkpoint(ck, passes=3, batch_size=bs)
-        res = {}
-        for rep in range(3):
-            for v in ("one-op", "buffers", "nchw", "one-op", "buffers"):
-                est.predict_encoded = make(v).__get__(est)
+
+
+def main(checkpoints, pairs: int = 240, passes: int = 3):
+    ds = load_dataset("data/sim-default")
+    s = ds.load(ds.names("val")[0])
+    r0, a0, r1, a1 = s.ranges[:pairs], s.angles[:pairs], s.ranges[1:pairs + 1], s.angles[1:pairs + 1]
+    for ck in checkpoints:
+        est = NetworkEstimator.from_checkpoint(ck, passes=passes, batch_size=24)
+        best = {}
+        for _ in range(3):
+            for v in VARIANTS:
+                est.predict_encoded = predictor(v).__get__(est)
                 est.estimate_pairs(r0, a0, r1, a1)
-                t = time.perf_counter(); est.estimate_pairs(r0, a0, r1, a1)
-                res.setdefault(v, []).append(1e3 * (time.perf_counter() - t) / M / 3)
-        print(ck, "batch", bs, "ms per pass-pair (best of 3):", {k: round(min(v), 3) for k, v in res.items()})
+                t = time.perf_counter()
+                est.estimate_pairs(r0, a0, r1, a1)
+                best[v] = min(best.get(v, np.inf), 1e3 * (time.perf_counter() - t) / pairs / passes)
+        print(ck, "batch 24 ms per pass-pair (best of 3):", {k: round(v, 3) for k, v in best.items()})
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -96,7 +96,7 @@ def main():
             xb = x[:batch]
             xc = xb.contiguous(memory_format=torch.channels_last)
             row = []
-            for name, fn in (("fp32", lambda: fp32(xc)), ("int8", lambda: q(xb))):
+            for name, fn in (("fp32", lambda xc=xc: fp32(xc)), ("int8", lambda xb=xb: q(xb))):
                 fn()
                 best = 1e9
                 for _ in range(5):
