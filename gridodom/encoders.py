@@ -34,7 +34,7 @@ import numpy as np
 
 from gridodom.errors import CheckpointError, ConfigError, ValidationError
 from gridodom.grid import GridSpec
-from gridodom.raster import rasterize_pairs
+from gridodom.raster import rasterize, rasterize_pairs
 
 __all__ = [
     "Encoder",
@@ -184,6 +184,11 @@ class GridEncoder(Encoder):
     def encode(self, ranges0, angles0, ranges1, angles1, out=None) -> np.ndarray:
         return rasterize_pairs(ranges0, angles0, ranges1, angles1, self.spec, out=out)
 
+    def encode_scans(self, ranges, angles) -> np.ndarray:
+        """M scans on their own, (M, B) -> (M, 1, S, S) uint8: the grid a model that encodes each scan once takes
+        (channel k of a scan's grids is channel 2k of a pair's, the pair's two scans taking turns)."""
+        return rasterize(ranges, angles, self.spec)[:, None]
+
 
 @register_encoder("grid-context")
 class GridContextEncoder(GridEncoder):
@@ -223,3 +228,7 @@ class GridContextEncoder(GridEncoder):
         out[:, :2] = rasterize_pairs(ranges0, angles0, ranges1, angles1, self.spec)
         out[:, 2:] = rasterize_pairs(ranges0, angles0, ranges1, angles1, self.context)
         return out
+
+    def encode_scans(self, ranges, angles) -> np.ndarray:
+        """M scans on their own: (M, 2, S, S) uint8, the ``span_m`` grid and the ``context_span_m`` one."""
+        return np.stack([rasterize(ranges, angles, self.spec), rasterize(ranges, angles, self.context)], 1)

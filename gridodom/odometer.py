@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import hashlib
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -113,6 +114,9 @@ def covariance_from_params(params: np.ndarray, poses: np.ndarray, std: np.ndarra
     J = np.zeros((m, 3, 3))
     J[:, 0, 0], J[:, 0, 1], J[:, 1, 0], J[:, 1, 1], J[:, 2, 2] = c, s, -s, c, 1.0  # R(-theta)
     return J @ sigma @ np.swapaxes(J, 1, 2)
+
+
+MAP_CACHE_SCANS = 1024  # scans whose maps a warping model's estimator keeps (NetworkEstimator._scan_maps)
 
 
 def default_batch_size(device) -> int:
@@ -231,6 +235,11 @@ class NetworkEstimator:
         self._keyframe: tuple[str | None, KeyframeState | None] = (None, None)  # where the last batch's chain stands
         self._buf = None
         self._inputs: tuple[torch.Tensor, torch.Tensor] | None = None  # _network_input's buffers
+        self.warps = bool(getattr(model, "warps", False))  # encodes each scan once, a pass warps its maps
+        if self.warps:
+            _check_spans(model, encoder, name)
+        self._maps: dict[bytes, tuple[torch.Tensor, torch.Tensor]] = {}  # a warping model's maps, by scan
+        self._maps_of: list[tuple] = []  # ... and the last arrays' gathered maps
         self._answers: tuple[str | None, dict[int, np.ndarray]] = (None, {})  # the last batch's, by its scans 1
 
     @classmethod
@@ -271,6 +280,16 @@ class NetworkEstimator:
             raise CheckpointError(f"{self.name}: input of shape {tuple(x.shape[1:])}, the model was "
                                   f"trained on {tuple(self.encoder.input_shape)}")
         out = self.net(self._network_input(torch.from_numpy(np.ascontiguousarray(x)))).float().cpu()
+        mean, params = split_output(out, self.uncertainty)
+        return mean.numpy().astype(np.float64), None if params is None else params.numpy().astype(np.float64)
+
+    @torch.inference_mode()
+    def predict_warped(self, a0: torch.Tensor, b1: torch.Tensor, start: np.ndarray | None
+                       ) -> tuple[np.ndarray, np.ndarray | None]:
+        """A warping model's outputs for M pairs given as its projected maps (``_scan_maps``) and the estimates so
+        far ``start`` (M, 3; None: zero motion): standardised residual (M, 3), params or None."""
+        st = None if start is None else torch.from_numpy(np.asarray(start, np.float32)).to(self.device)
+        out = self.net.head(a0, b1, st).float().cpu()
         mean, params = split_output(out, self.uncertainty)
         return mean.numpy().astype(np.float64), None if params is None else params.numpy().astype(np.float64)
 
@@ -319,6 +338,50 @@ class NetworkEstimator:
             poses[sl], covs[sl] = self.outputs_to_estimates(*self.predict_encoded(x))
         return poses, covs
 
+    def _pass(self, r0, a0, r1, a1, poses=None) -> tuple[np.ndarray, np.ndarray]:
+        """One pass on M pairs with scan 2 moved by the estimates so far ``poses`` (M, 3; None: as they are): the
+        residuals (M, 3) and their covariances. A stacked-pair model sees scan 2 re-drawn through ``poses``; a
+        warping one, scan 2's maps warped by them (each scan encoded once: ``_scan_maps``)."""
+        if not self.warps:
+            if poses is not None:
+                r1, a1 = transform_scans(r1, a1, poses)
+            return self._network_pass(r0, a0, r1, a1)
+        m = len(r0)
+        (first, _), (_, second) = self._scan_maps(r0, a0), self._scan_maps(r1, a1)
+        res, cres = np.zeros((m, 3)), np.zeros((m, 3, 3))
+        for s in range(0, m, self.batch_size):
+            sl = slice(s, min(s + self.batch_size, m))
+            start = None if poses is None else poses[sl]
+            res[sl], cres[sl] = self.outputs_to_estimates(*self.predict_warped(first[sl], second[sl], start))
+        return res, cres
+
+    @torch.inference_mode()
+    def _scan_maps(self, r, a) -> tuple[torch.Tensor, torch.Tensor]:
+        """A warping model's maps of M scans (M, B) as a pair's first scan and as its second (``project``).
+
+        Each scan is encoded once: the maps are kept by the scan's content
+        (the last ``MAP_CACHE_SCANS`` scans), so the scan two consecutive
+        pairs share, and every pass, start and check of a search, reuse them;
+        the last few arrays asked for are answered without hashing again.
+        """
+        for entry in self._maps_of:
+            if entry[0] is r and entry[1] is a:
+                return entry[2]
+        keys = [hashlib.blake2b(r[i].tobytes() + a[i].tobytes(), digest_size=16).digest() for i in range(len(r))]
+        found = {k: self._maps[k] for k in keys if k in self._maps}
+        rows = list({k: i for i, k in reversed(list(enumerate(keys))) if k not in found}.values())
+        for s in range(0, len(rows), self.batch_size):
+            sub = rows[s:s + self.batch_size]
+            grids = torch.from_numpy(self.encoder.encode_scans(r[sub], a[sub]))
+            first, second = self.net.project(self.net.encode(self._network_input(grids)))
+            found.update((keys[i], (first[n], second[n])) for n, i in enumerate(sub))
+        maps = (torch.stack([found[k][0] for k in keys]), torch.stack([found[k][1] for k in keys]))
+        self._maps.update(found)
+        for k in list(self._maps)[: max(len(self._maps) - MAP_CACHE_SCANS, 0)]:
+            del self._maps[k]
+        self._maps_of = [(r, a, maps), *self._maps_of[:3]]
+        return maps
+
     def _refined(self, r0, a0, r1, a1, start=None, passes=None) -> tuple[np.ndarray, np.ndarray]:
         """``passes`` network passes: each re-draws scan 1 through the estimate so far and adds the residual.
 
@@ -334,13 +397,12 @@ class NetworkEstimator:
         """
         passes = self.passes if passes is None else int(passes)
         if start is None:
-            poses, covs = self._network_pass(r0, a0, r1, a1)
+            poses, covs = self._pass(r0, a0, r1, a1)
             todo = passes - 1
         else:
             poses, covs, todo = np.array(start, np.float64), None, passes
         for _ in range(todo):
-            r1t, a1t = transform_scans(r1, a1, poses)
-            res, cres = self._network_pass(r0, a0, r1t, a1t)
+            res, cres = self._pass(r0, a0, r1, a1, poses)
             j = _compose_left_jacobian(res, poses)
             poses = se2.compose(res, poses)
             covs = j @ cres @ np.swapaxes(j, 1, 2)
@@ -374,8 +436,7 @@ class NetworkEstimator:
         ``agreement``)."""
         back, cback = np.array(se2.inverse(poses)), None
         for _ in range(self.check_passes):
-            r0t, a0t = transform_scans(r0, a0, back)
-            res, cback = self._network_pass(r1, a1, r0t, a0t)
+            res, cback = self._pass(r1, a1, r0, a0, back)
             back = se2.compose(res, back)
         d = se2.relative(poses, se2.inverse(back))
         fb = np.hypot(d[:, 0], d[:, 1]) / START_CHECK_M + np.degrees(np.abs(se2.wrap_angle(d[:, 2])))
@@ -714,6 +775,14 @@ def fuse_keyframe_matches(prev, kf, steps, step_cov, poses, cov, scale: float,
             pc = out_cov[n - 1] + gain @ (out_cov[n] - pp) @ gain.T
             out_cov[n - 1] = 0.5 * (pc + pc.T)
     return out, out_cov
+
+
+def _check_spans(model, encoder: Encoder, name: str) -> None:
+    """CheckpointError unless a warping model's metres per grid match the encoder's grids, scale by scale."""
+    grids = [encoder.spec.span_m] + ([encoder.context.span_m] if hasattr(encoder, "context") else [])
+    if [float(v) for v in model.spans_m] != [float(v) for v in grids]:
+        raise CheckpointError(f"{name}: the model warps grids of {list(model.spans_m)} m, the encoder draws "
+                              f"{grids} m")
 
 
 def _recorded_search(ckpt: dict) -> SearchOptions:

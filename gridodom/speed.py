@@ -57,13 +57,16 @@ def bench_inference(model, encoder: Encoder, pairs: int = 1024, precision: str =
 
 
 def count_passes(est) -> dict:
-    """Wrap ``est.predict_encoded`` (a ``NetworkEstimator``'s) so that the rows it runs through the network are
-    counted in the returned ``{"rows": n}``."""
+    """Wrap ``est.predict_encoded`` and ``est.predict_warped`` (a ``NetworkEstimator``'s) so that the rows of
+    pairs they run through the network are counted in the returned ``{"rows": n}`` (a warping model's pass
+    counts as one, though it costs a head, not the whole network)."""
     seen = {"rows": 0}
-    inner = est.predict_encoded
 
-    def counted(x):
-        seen["rows"] += len(x)
-        return inner(x)
-    est.predict_encoded = counted
+    def counting(inner):
+        def counted(x, *rest):
+            seen["rows"] += len(x)
+            return inner(x, *rest)
+        return counted
+    est.predict_encoded = counting(est.predict_encoded)
+    est.predict_warped = counting(est.predict_warped)
     return seen

@@ -85,6 +85,7 @@ from gridodom.models import (
     model_entry,
     split_output,
 )
+from gridodom.models.gridwarp import draw_starts
 from gridodom.odometer import NetworkEstimator, bf16_supported
 from gridodom.pairs import Augment, PairLoader, PairSet
 from gridodom.scan import Sequence
@@ -774,11 +775,17 @@ class _Trainer:
         x = torch.from_numpy(xb).to(rt.device, non_blocking=True)
         if x.ndim == 4:
             x = x.contiguous(memory_format=torch.channels_last)
+        start = None
+        if getattr(net.model, "warps", False):
+            # a model that warps scan 2's features by the estimate so far learns from drawn estimates: its target
+            # is the residual, the same draw on a resumed run (seeded by the step)
+            starts, yb = draw_starts(yb, np.random.default_rng([cfg.seed, s.step]))
+            start = torch.from_numpy(starts.astype(np.float32)).to(rt.device)
         y = torch.from_numpy(((yb - net.mean) / net.std).astype(np.float32)).to(rt.device)  # (B, 3)
         if self.groups is None:
             self.groups = clip_groups(net.model, x)
         with torch.autocast(rt.dev_type, dtype=torch.bfloat16, enabled=rt.amp):
-            out = self.ddp(x)  # (B, 3 + U)
+            out = self.ddp(x) if start is None else self.ddp(x, start)  # (B, 3 + U)
         loss, l1 = _loss(out, y, net.model.uncertainty, cfg.loss)
         if not torch.isfinite(loss):
             raise GridodomError(f"loss became {loss.item()} at step {s.step}; lower train.lr")

@@ -186,4 +186,5 @@ def prepare_for_inference(model: nn.Module, dtype: torch.dtype = torch.float32,
 
 # the built-in models register themselves
 from gridodom.models import gridnet as _gridnet  # noqa: E402,F401
+from gridodom.models import gridwarp as _gridwarp  # noqa: E402,F401
 from gridodom.models import seed001 as _seed001  # noqa: E402,F401

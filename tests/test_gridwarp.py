@@ -1,0 +1,132 @@
+"""gridwarp, the encode-once network: the warp's geometry, the trainer's drawn starts, the estimator's cached maps."""
+
+import numpy as np
+import pytest
+import torch
+
+from gridodom import se2
+from gridodom.checkpoint import load_checkpoint
+from gridodom.commands.train import resolve_config, train
+from gridodom.encoders import GridContextEncoder, GridEncoder
+from gridodom.errors import CheckpointError
+from gridodom.io import load_dataset
+from gridodom.models import get_model
+from gridodom.models.gridnet import trunk_output_size
+from gridodom.models.gridwarp import draw_starts, feature_centres_cells
+from gridodom.odometer import NetworkEstimator
+from gridodom.presets import network_preset
+from gridodom.search import SearchOptions
+from gridodom.speed import count_passes
+from tests.test_train import tiny_cfg
+
+# a gridwarp for 64-cell grids: trunks 64 -> 30 -> 13, warped there, head 13 -> 5 -> 1
+TINY = {"input_shape": (4, 64, 64), "spans_m": (15.0, 45.0), "channels": (4, 8, 8, 8), "context_channels": (2, 4),
+        "warp_after": 2, "fuse": (4, 2), "head_hidden": (16,)}
+TINY_SET = ["model.name=gridwarp", "model.encoder=grid-context", "model.encoder_args={context_span_m: 45.0}",
+            "model.args={channels: [4, 8, 8, 8], context_channels: [2, 4], warp_after: 2, fuse: [4, 2], "
+            "head_hidden: [16]}"]
+
+
+def test_feature_centres_follow_the_unpadded_convolutions():
+    c = feature_centres_cells(224, 3)
+    assert len(c) == trunk_output_size(224, 3) == 25
+    assert c[0] == 14.5 and np.all(np.diff(c) == 8.0)  # conv k sees cells 2i .. 2i + 4 of the layer before
+    assert np.array_equal(feature_centres_cells(64, 0), np.arange(64) + 0.5)
+
+
+@pytest.mark.parametrize("pose", [(0.5, -0.3, 0.2), (-1.0, 0.4, -0.9), (0.0, 0.0, 0.0)])
+def test_warp_moves_scan_2s_maps_to_where_scan_1_sees_them(pose):
+    """Maps that hold each cell's own metric position in scan 2's frame, warped by T, hold inv(T) p at the cell at
+    p of scan 1's frame, for both scales (their own metres per cell)."""
+    m = get_model("gridwarp", **TINY).eval()
+    maps = []
+    for k, width in enumerate(m.fuse_split):
+        xy = m._cell_xy[k]  # (N, N, 2) metric positions of the cells of scale k
+        maps += [xy[..., j % 2] for j in range(width)]
+    out = m.warp(torch.stack(maps)[None], torch.tensor([pose]))[0].numpy()
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    at = 0
+    for k, width in enumerate(m.fuse_split):
+        p = m._cell_xy[k].numpy() - np.array(pose[:2])
+        q = np.stack([c * p[..., 0] + s * p[..., 1], -s * p[..., 0] + c * p[..., 1]], -1)
+        half = float(m._cell_xy[k][..., 0].max())
+        inside = np.all(np.abs(q) < half, -1)  # sampled within the map, no zero padding mixed in
+        assert inside.sum() > 20
+        for j in range(width):
+            np.testing.assert_allclose(out[at + j][inside], q[..., j % 2][inside], atol=1e-4)
+        at += width
+
+
+def test_drawn_starts_compose_to_the_labels_and_repeat_with_the_seed():
+    rng = np.random.default_rng(0)
+    poses = np.column_stack([rng.uniform(-0.4, 0.4, (500, 2)), rng.uniform(-0.2, 0.2, 500)])
+    starts, res = draw_starts(poses, np.random.default_rng(7))
+    np.testing.assert_allclose(se2.compose(res, starts), poses, atol=1e-12)
+    zero = np.all(starts == 0, axis=1)
+    assert 0.25 < zero.mean() < 0.45 and np.array_equal(res[zero], poses[zero])
+    near = ~zero & (np.abs(res[:, 0]) < 0.12) & (np.abs(res[:, 2]) < np.radians(4))
+    assert near.mean() > 0.3  # the last passes' residuals
+    assert np.abs(res[~zero][:, :2]).max() <= 0.3 and np.abs(res[~zero][:, 2]).max() <= np.radians(12.0)
+    again = draw_starts(poses, np.random.default_rng(7))
+    assert np.array_equal(again[0], starts) and np.array_equal(again[1], res)
+
+
+def _estimator(seed=0, **kw) -> NetworkEstimator:
+    torch.manual_seed(seed)
+    model = get_model("gridwarp", **TINY).eval()
+    return NetworkEstimator(model, GridContextEncoder(64, 15.0, 0.2, 45.0), np.zeros(3), np.full(3, 0.1), **kw)
+
+
+def test_a_plain_pass_through_cached_maps_is_the_stacked_forward(tiny_data):
+    seq = load_dataset(tiny_data).load("room5")
+    est = _estimator()
+    r, a = seq.ranges[:9], seq.angles[:9]
+    poses, cov = est._pass(r[:-1], a[:-1], r[1:], a[1:])
+    x = est.encoder.encode(r[:-1], a[:-1], r[1:], a[1:])
+    want, wcov = est.outputs_to_estimates(*est.predict_encoded(x))
+    np.testing.assert_allclose(poses, want, atol=1e-6)
+    np.testing.assert_allclose(cov, wcov, rtol=1e-4, atol=1e-12)
+
+
+def test_a_search_encodes_each_scan_once_and_answers_alike_in_any_batch(tiny_data, monkeypatch):
+    seq = load_dataset(tiny_data).load("room5")
+    est = _estimator(search=SearchOptions.from_dict(network_preset("keyframe-search")))
+    encoded = []
+    inner = est.net.encode
+    monkeypatch.setattr(est.net, "encode", lambda g: (encoded.append(len(g)), inner(g))[1])
+    seen = count_passes(est)
+    n = 12
+    whole = est.estimate(seq, np.arange(n), np.arange(1, n + 1))
+    assert sum(encoded) == n + 1  # consecutive pairs share a scan: 13 scans, whatever the passes
+    assert seen["rows"] / n > 20  # ... though the search ran > 20 passes a pair
+    est._maps.clear()
+    est._maps_of.clear()
+    parts = np.concatenate([est.estimate(seq, np.arange(k, k + 4), np.arange(k + 1, k + 5)).poses
+                            for k in range(0, n, 4)])
+    np.testing.assert_allclose(parts, whole.poses, atol=1e-6)
+
+
+def test_a_warping_model_on_other_grids_is_refused():
+    torch.manual_seed(0)
+    model = get_model("gridwarp", **TINY).eval()
+    with pytest.raises(CheckpointError, match=r"warps grids of \[15.0, 45.0\] m.*\[15.0, 30.0\]"):
+        NetworkEstimator(model, GridContextEncoder(64, 15.0, 0.2, 30.0), np.zeros(3), np.ones(3))
+    with pytest.raises(CheckpointError, match="warps grids"):
+        NetworkEstimator(get_model("gridwarp", **{**TINY, "input_shape": (2, 64, 64), "spans_m": (20.0,), "fuse": (4,)}),
+                         GridEncoder(64, 15.0, 0.2), np.zeros(3), np.ones(3))
+
+
+@pytest.mark.parametrize("stop_at", [8])
+def test_gridwarp_trains_resumes_exactly_and_loads(tiny_data, tmp_path, stop_at):
+    cfg = [*TINY_SET, "train.eval_test=false"]
+    whole = train(tiny_cfg(tiny_data, tmp_path / "a", *cfg))
+    cut = train(tiny_cfg(tiny_data, tmp_path / "b", *cfg), stop_after_step=stop_at)
+    resumed = train(resolve_config(resume=cut.run_dir), resume=cut.run_dir)
+    a, b = load_checkpoint(whole.last)["state_dict"], load_checkpoint(resumed.last)["state_dict"]
+    for k in a:
+        assert torch.equal(a[k], b[k]), k  # the starts drawn again on resume are the same
+    est = NetworkEstimator.from_checkpoint(whole.best, passes=3)
+    assert est.warps
+    seq = load_dataset(tiny_data).load("room5")
+    got = est.estimate(seq, np.arange(5), np.arange(1, 6))
+    assert got.poses.shape == (5, 3) and np.all(np.isfinite(got.poses)) and got.ok.all()
