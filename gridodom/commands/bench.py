@@ -177,6 +177,18 @@ def peak_gflops(machine: dict, threads: int) -> float:
     return per_cycle * ghz * threads
 
 
+def _warp_flops(est: NetworkEstimator) -> tuple[int, int]:
+    """FLOPs of a warping model's encoding of one scan and of one pass (a head on warped maps)."""
+    grids = torch.zeros((1, *est.encoder.encode_scans(np.full((1, 4), np.nan), np.zeros((1, 4))).shape[1:]),
+                        dtype=est.dtype).contiguous(memory_format=torch.channels_last)
+    with torch.inference_mode():
+        with FlopCounterMode(display=False) as enc:
+            a, b = est.net.project(est.net.encode(grids))
+        with FlopCounterMode(display=False) as head:
+            est.net.head(a, b, torch.zeros(1, 3))
+    return enc.get_total_flops(), head.get_total_flops()
+
+
 def bench_regimes(checkpoint: str = "pretrained", keyframe_log: str = "samples/aces-corrected.log.gz",
                   stream_scans: int = 300, keyframe_scans: int = 120) -> dict:
     """The shipped network per regime: network passes per pair and ms per pair over consecutive pairs, on a
@@ -203,12 +215,18 @@ def bench_regimes(checkpoint: str = "pretrained", keyframe_log: str = "samples/a
     seen["rows"] = 0
     r = run_sequence(single, stream, max_steps=stream_scans, progress=False)
     out["single_pass_pairs_per_s"] = r.steps / r.seconds
-    with FlopCounterMode(display=False) as flops:
-        x = torch.zeros((1, *single.encoder.input_shape), dtype=single.dtype)
-        with torch.inference_mode():
-            single.net(x.contiguous(memory_format=torch.channels_last) if x.ndim == 4 else x)
-    out["gflop_per_pass"] = flops.get_total_flops() / 1e9
-    out["achieved_gflops"] = out["gflop_per_pass"] * out["single_pass_pairs_per_s"] * seen["rows"] / r.steps
+    passes = seen["rows"] / r.steps
+    if single.warps:  # a pass is a head on warped maps; each scan of the stream is encoded once
+        out["gflop_per_scan"], out["gflop_per_pass"] = (v / 1e9 for v in _warp_flops(single))
+        per_pair = out["gflop_per_scan"] + out["gflop_per_pass"] * passes
+    else:
+        with FlopCounterMode(display=False) as flops:
+            x = torch.zeros((1, *single.encoder.input_shape), dtype=single.dtype)
+            with torch.inference_mode():
+                single.net(x.contiguous(memory_format=torch.channels_last) if x.ndim == 4 else x)
+        out["gflop_per_pass"] = flops.get_total_flops() / 1e9
+        per_pair = out["gflop_per_pass"] * passes
+    out["achieved_gflops"] = per_pair * out["single_pass_pairs_per_s"]
     out["peak_gflops"] = peak_gflops(machine_info("cpu"), torch.get_num_threads())
     out["share_of_peak"] = out["achieved_gflops"] / out["peak_gflops"]
     out["precision"] = single.precision

@@ -32,7 +32,7 @@ from torch import nn
 from gridodom.models import UNCERTAINTY_DIMS, register
 from gridodom.models.gridnet import conv_trunk, trunk_output_size
 
-__all__ = ["GridWarp", "feature_centres_cells", "draw_starts", "gridwarp"]
+__all__ = ["GridWarp", "feature_centres_cells", "draw_starts", "turn_grids", "gridwarp"]
 
 
 def feature_centres_cells(size: int, layers: int, kernel_size: int = 5, stride: int = 2) -> np.ndarray:
@@ -48,29 +48,49 @@ def feature_centres_cells(size: int, layers: int, kernel_size: int = 5, stride: 
 
 def draw_starts(poses: np.ndarray, rng: np.random.Generator, zero_share: float = 0.35,
                 near_share: float = 0.35, near_m: float = 0.03, near_deg: float = 1.0,
-                wide_m: float = 0.3, wide_deg: float = 12.0) -> tuple[np.ndarray, np.ndarray]:
-    """Training starts for pairs whose scan 2 lies at ``poses`` (B, 3) in scan 1's frame, and the residuals the
-    network answers from them: (starts, residuals), each (B, 3), with ``poses = residuals * starts``.
+                wide_m: float = 0.3, wide_deg: float = 12.0, turn_share: float = 0.0
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Training starts for pairs whose scan 2 lies at ``poses`` (B, 3) in scan 1's frame, the residuals the
+    network answers from them and the turns of scan 2's grids: (starts, residuals, turns), (B, 3), (B, 3), (B,),
+    with ``poses * (0, 0, -turn) = residuals * starts``.
 
     A share of the pairs starts at zero motion (a search's first pass), a share near the truth (the last
     passes: residuals of a few cm and a degree, Gaussian), the rest anywhere within ``wide_m`` and
-    ``wide_deg`` of it (a start of a search, or an early pass): uniform residuals.
+    ``wide_deg`` of it (a start of a search, or an early pass): uniform residuals. ``turn_share`` of the
+    pairs that do not start at zero have scan 2's grids drawn turned by a uniform angle (``turn_grids``): a
+    search warps scan 2's maps by starts of any heading, and a CNN's maps turned are not the maps of the scan
+    turned, so the head must have seen them.
     """
     from gridodom import se2
 
     poses = np.asarray(poses, np.float64).reshape(-1, 3)
     b = len(poses)
-    kind = rng.random(b)
+    kind, turned = rng.random(b), rng.random(b)
     res = poses.copy()
-    near = (kind >= zero_share) & (kind < zero_share + near_share)
-    wide = kind >= zero_share + near_share
+    zero = kind < zero_share
+    near = ~zero & (kind < zero_share + near_share)
+    wide = ~zero & ~near
+    turns = np.where(~zero & (turned < turn_share), rng.uniform(-np.pi, np.pi, b), 0.0)
+    seen = se2.compose(poses, np.column_stack([np.zeros((b, 2)), -turns]))
     scale = np.array([near_m, near_m, np.radians(near_deg)])
     res[near] = rng.normal(size=(int(near.sum()), 3)) * scale
     span = np.array([wide_m, wide_m, np.radians(wide_deg)])
     res[wide] = rng.uniform(-1.0, 1.0, size=(int(wide.sum()), 3)) * span
-    starts = se2.compose(se2.inverse(res), poses)
-    starts[~(near | wide)] = 0.0
-    return starts, res
+    starts = se2.compose(se2.inverse(res), seen)
+    starts[zero] = 0.0
+    return starts, res, turns
+
+
+def turn_grids(grids: torch.Tensor, turns: np.ndarray) -> torch.Tensor:
+    """Grids (B, K, S, S) centred on the robot, each drawn as if its scan's points were turned by ``turns`` (B,)
+    rad about it (nearest cell, zero outside): the grids of scan 2 in a frame turned by ``-turns``."""
+    c, s = np.cos(turns), np.sin(turns)
+    # a cell at p shows the input's cell at R(-turn) p; rows grow with -y, which turns the sign of the sine
+    theta = torch.tensor(np.stack([np.stack([c, -s, 0 * c], 1), np.stack([s, c, 0 * c], 1)], 1),
+                         dtype=torch.float32, device=grids.device)
+    g = grids.float()
+    grid = F.affine_grid(theta, list(g.shape), align_corners=False)
+    return F.grid_sample(g, grid, mode="nearest", padding_mode="zeros", align_corners=False).to(grids.dtype)
 
 
 class GridWarp(nn.Module):
