@@ -362,7 +362,9 @@ class NetworkEstimator:
         Each scan is encoded once: the maps are kept by the scan's content
         (the last ``MAP_CACHE_SCANS`` scans), so the scan two consecutive
         pairs share, and every pass, start and check of a search, reuse them;
-        the last few arrays asked for are answered without hashing again.
+        the last few arrays asked for are answered without hashing again (an
+        array must not change while the estimator holds it: the search's own
+        arrays do not).
         """
         for entry in self._maps_of:
             if entry[0] is r and entry[1] is a:

@@ -12,7 +12,7 @@ from gridodom.errors import CheckpointError
 from gridodom.io import load_dataset
 from gridodom.models import get_model
 from gridodom.models.gridnet import trunk_output_size
-from gridodom.models.gridwarp import draw_starts, feature_centres_cells, turn_grids
+from gridodom.models.gridwarp import draw_starts, feature_centres_cells, move_grids
 from gridodom.odometer import NetworkEstimator
 from gridodom.presets import network_preset
 from gridodom.search import SearchOptions
@@ -60,8 +60,8 @@ def test_warp_moves_scan_2s_maps_to_where_scan_1_sees_them(pose):
 def test_drawn_starts_compose_to_the_labels_and_repeat_with_the_seed():
     rng = np.random.default_rng(0)
     poses = np.column_stack([rng.uniform(-0.4, 0.4, (500, 2)), rng.uniform(-0.2, 0.2, 500)])
-    starts, res, turns = draw_starts(poses, np.random.default_rng(7))
-    assert not turns.any()
+    starts, res, moves = draw_starts(poses, np.random.default_rng(7))
+    assert not moves.any()
     np.testing.assert_allclose(se2.compose(res, starts), poses, atol=1e-12)
     zero = np.all(starts == 0, axis=1)
     assert 0.25 < zero.mean() < 0.45 and np.array_equal(res[zero], poses[zero])
@@ -69,18 +69,20 @@ def test_drawn_starts_compose_to_the_labels_and_repeat_with_the_seed():
     assert near.mean() > 0.3  # the last passes' residuals
     assert np.abs(res[~zero][:, :2]).max() <= 0.3 and np.abs(res[~zero][:, 2]).max() <= np.radians(12.0)
     again = draw_starts(poses, np.random.default_rng(7))
-    assert all(np.array_equal(x, y) for x, y in zip(again, (starts, res, turns)))
-    # turned: scan 2 drawn in a frame turned by -turn, which the start carries; zero-motion starts never turn
-    starts, res, turns = draw_starts(poses, np.random.default_rng(7), turn_share=0.5)
+    assert all(np.array_equal(x, y) for x, y in zip(again, (starts, res, moves)))
+    # moved: scan 2 drawn in a frame moved by inv(move), which the start carries; zero-motion starts never move
+    starts, res, moves = draw_starts(poses, np.random.default_rng(7), move_share=0.5)
     zero = np.all(starts == 0, axis=1)
-    assert not turns[zero].any() and 0.4 < np.mean(turns[~zero] != 0) < 0.6
-    seen = se2.compose(poses, np.column_stack([np.zeros((500, 2)), -turns]))
+    moved = np.any(moves != 0, axis=1)
+    assert not moved[zero].any() and 0.4 < moved[~zero].mean() < 0.6
+    seen = se2.compose(poses, se2.inverse(moves))
     np.testing.assert_allclose(se2.compose(res[~zero], starts[~zero]), seen[~zero], atol=1e-12)
-    assert np.abs(starts[turns != 0, 2]).max() > np.radians(150)
+    assert np.abs(starts[moved, 2]).max() > np.radians(150) and np.abs(starts[moved, :2]).max() > 1.0
 
 
-@pytest.mark.parametrize("turn", [0.6, -2.0])
-def test_turned_grids_are_the_grids_of_the_turned_scans(turn):
+@pytest.mark.parametrize("move", [(0.6, -0.4, 0.6), (-1.0, 0.3, -2.0)])
+def test_moved_grids_are_the_grids_of_the_moved_scans(move):
+    from gridodom.pairs import transform_scans
     from tests.synthetic import make_sequence
     seq = make_sequence(n=2, beams=360, seed=3)
     enc = GridContextEncoder(64, 15.0, 0.2, 45.0)
@@ -88,9 +90,10 @@ def test_turned_grids_are_the_grids_of_the_turned_scans(turn):
 
     def iou(x, y):
         return (x & y).sum() / (x | y).sum()
-    got = turn_grids(torch.from_numpy(enc.encode_scans(r, a)), np.array([turn])).numpy()[0]
-    want = enc.encode_scans(r, a + turn)[0]  # each beam's angle turned: the points turned about the robot
-    wrong = turn_grids(torch.from_numpy(enc.encode_scans(r, a)), np.array([-turn])).numpy()[0]
+    got = move_grids(torch.from_numpy(enc.encode_scans(r, a)), np.array([move]), (15.0, 45.0)).numpy()[0]
+    want = enc.encode_scans(*transform_scans(r, a, np.array([move])))[0]
+    wrong = move_grids(torch.from_numpy(enc.encode_scans(r, a)), se2.inverse(np.array([move])),
+                       (15.0, 45.0)).numpy()[0]
     for k in range(2):
         assert iou(got[k], want[k]) > 0.5 > 0.2 > iou(wrong[k], want[k])
 
@@ -142,13 +145,13 @@ def test_a_warping_model_on_other_grids_is_refused():
 
 @pytest.mark.parametrize("stop_at", [8])
 def test_gridwarp_trains_resumes_exactly_and_loads(tiny_data, tmp_path, stop_at):
-    cfg = [*TINY_SET, "train.eval_test=false", "train.warp_turn_share=0.5"]
+    cfg = [*TINY_SET, "train.eval_test=false", "train.warp_move_share=0.5"]
     whole = train(tiny_cfg(tiny_data, tmp_path / "a", *cfg))
     cut = train(tiny_cfg(tiny_data, tmp_path / "b", *cfg), stop_after_step=stop_at)
     resumed = train(resolve_config(resume=cut.run_dir), resume=cut.run_dir)
     a, b = load_checkpoint(whole.last)["state_dict"], load_checkpoint(resumed.last)["state_dict"]
     for k in a:
-        assert torch.equal(a[k], b[k]), k  # the starts and turns drawn again on resume are the same
+        assert torch.equal(a[k], b[k]), k  # the starts and moves drawn again on resume are the same
     est = NetworkEstimator.from_checkpoint(whole.best, passes=3)
     assert est.warps
     seq = load_dataset(tiny_data).load("room5")

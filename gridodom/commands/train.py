@@ -85,7 +85,7 @@ from gridodom.models import (
     model_entry,
     split_output,
 )
-from gridodom.models.gridwarp import draw_starts, turn_grids
+from gridodom.models.gridwarp import draw_starts, move_grids
 from gridodom.odometer import NetworkEstimator, bf16_supported
 from gridodom.pairs import Augment, PairLoader, PairSet
 from gridodom.scan import Sequence
@@ -186,7 +186,7 @@ class TrainConfig:
     eval_test: bool = True  # evaluate the best checkpoint on the test split at the end
     init_from: str = ""  # checkpoint (or run folder) whose weights and target scaling start a new run (fine-tuning)
     init_widen: bool = False  # init_from's model takes fewer input channels: the new ones start at zero weights
-    warp_turn_share: float = 0.0  # (a warping model) share of its drawn starts with scan 2's grids turned, any heading
+    warp_move_share: float = 0.0  # (a warping model) share of its drawn starts with scan 2's grids moved (draw_starts)
     score_lever_m: float = 2.0  # val score = rms_trans_m + lever * rms_rot_rad (picks the best checkpoint)
     progress: bool = True  # progress bar
 
@@ -780,12 +780,12 @@ class _Trainer:
         if getattr(net.model, "warps", False):
             # a model that warps scan 2's features by the estimate so far learns from drawn estimates: its target
             # is the residual, the same draw on a resumed run (seeded by the step)
-            starts, yb, turns = draw_starts(yb, np.random.default_rng([cfg.seed, s.step]),
-                                            turn_share=cfg.warp_turn_share)
+            starts, yb, moves = draw_starts(yb, np.random.default_rng([cfg.seed, s.step]),
+                                            move_share=cfg.warp_move_share)
             start = torch.from_numpy(starts.astype(np.float32)).to(rt.device)
-            if np.any(turns):
+            if np.any(moves):
                 x = x.clone()
-                x[:, 1::2] = turn_grids(x[:, 1::2], turns)
+                x[:, 1::2] = move_grids(x[:, 1::2], moves, net.model.spans_m)
         y = torch.from_numpy(((yb - net.mean) / net.std).astype(np.float32)).to(rt.device)  # (B, 3)
         if self.groups is None:
             self.groups = clip_groups(net.model, x)

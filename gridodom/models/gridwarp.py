@@ -32,7 +32,7 @@ from torch import nn
 from gridodom.models import UNCERTAINTY_DIMS, register
 from gridodom.models.gridnet import conv_trunk, trunk_output_size
 
-__all__ = ["GridWarp", "feature_centres_cells", "draw_starts", "turn_grids", "gridwarp"]
+__all__ = ["GridWarp", "feature_centres_cells", "draw_starts", "move_grids", "gridwarp"]
 
 
 def feature_centres_cells(size: int, layers: int, kernel_size: int = 5, stride: int = 2) -> np.ndarray:
@@ -48,49 +48,57 @@ def feature_centres_cells(size: int, layers: int, kernel_size: int = 5, stride: 
 
 def draw_starts(poses: np.ndarray, rng: np.random.Generator, zero_share: float = 0.35,
                 near_share: float = 0.35, near_m: float = 0.03, near_deg: float = 1.0,
-                wide_m: float = 0.3, wide_deg: float = 12.0, turn_share: float = 0.0
+                wide_m: float = 0.3, wide_deg: float = 12.0, move_share: float = 0.0, move_m: float = 1.2
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Training starts for pairs whose scan 2 lies at ``poses`` (B, 3) in scan 1's frame, the residuals the
-    network answers from them and the turns of scan 2's grids: (starts, residuals, turns), (B, 3), (B, 3), (B,),
-    with ``poses * (0, 0, -turn) = residuals * starts``.
+    network answers from them and the moves of scan 2's grids: (starts, residuals, moves), each (B, 3), with
+    ``poses * inv(moves) = residuals * starts``.
 
     A share of the pairs starts at zero motion (a search's first pass), a share near the truth (the last
     passes: residuals of a few cm and a degree, Gaussian), the rest anywhere within ``wide_m`` and
-    ``wide_deg`` of it (a start of a search, or an early pass): uniform residuals. ``turn_share`` of the
-    pairs that do not start at zero have scan 2's grids drawn turned by a uniform angle (``turn_grids``): a
-    search warps scan 2's maps by starts of any heading, and a CNN's maps turned are not the maps of the scan
-    turned, so the head must have seen them.
+    ``wide_deg`` of it (a start of a search, or an early pass): uniform residuals. ``move_share`` of the
+    pairs that do not start at zero have scan 2's grids drawn moved (``move_grids``) by up to ``move_m`` in x
+    and y and turned by any heading: a keyframe search warps scan 2's maps by starts a metre and 70 deg
+    away, and a CNN's maps moved so far are not the maps of the moved scan, so the head must have seen them.
     """
     from gridodom import se2
 
     poses = np.asarray(poses, np.float64).reshape(-1, 3)
     b = len(poses)
-    kind, turned = rng.random(b), rng.random(b)
+    kind, moved = rng.random(b), rng.random(b)
     res = poses.copy()
     zero = kind < zero_share
     near = ~zero & (kind < zero_share + near_share)
     wide = ~zero & ~near
-    turns = np.where(~zero & (turned < turn_share), rng.uniform(-np.pi, np.pi, b), 0.0)
-    seen = se2.compose(poses, np.column_stack([np.zeros((b, 2)), -turns]))
+    span = np.array([move_m, move_m, np.pi])
+    moves = np.where((~zero & (moved < move_share))[:, None], rng.uniform(-1.0, 1.0, (b, 3)) * span, 0.0)
+    seen = se2.compose(poses, se2.inverse(moves))
     scale = np.array([near_m, near_m, np.radians(near_deg)])
     res[near] = rng.normal(size=(int(near.sum()), 3)) * scale
     span = np.array([wide_m, wide_m, np.radians(wide_deg)])
     res[wide] = rng.uniform(-1.0, 1.0, size=(int(wide.sum()), 3)) * span
     starts = se2.compose(se2.inverse(res), seen)
     starts[zero] = 0.0
-    return starts, res, turns
+    return starts, res, moves
 
 
-def turn_grids(grids: torch.Tensor, turns: np.ndarray) -> torch.Tensor:
-    """Grids (B, K, S, S) centred on the robot, each drawn as if its scan's points were turned by ``turns`` (B,)
-    rad about it (nearest cell, zero outside): the grids of scan 2 in a frame turned by ``-turns``."""
-    c, s = np.cos(turns), np.sin(turns)
-    # a cell at p shows the input's cell at R(-turn) p; rows grow with -y, which turns the sign of the sine
-    theta = torch.tensor(np.stack([np.stack([c, -s, 0 * c], 1), np.stack([s, c, 0 * c], 1)], 1),
-                         dtype=torch.float32, device=grids.device)
+def move_grids(grids: torch.Tensor, moves: np.ndarray, spans_m) -> torch.Tensor:
+    """Grids (B, K, S, S) centred on the robot, channel k spanning ``spans_m[k]`` metres, each drawn as if its
+    scan's points were moved by ``moves`` (B, 3) (nearest cell, empty where the grid saw nothing)."""
+    c, s = np.cos(moves[:, 2]), np.sin(moves[:, 2])
     g = grids.float()
-    grid = F.affine_grid(theta, list(g.shape), align_corners=False)
-    return F.grid_sample(g, grid, mode="nearest", padding_mode="zeros", align_corners=False).to(grids.dtype)
+    out = []
+    for k, span in enumerate(spans_m):
+        h = float(span) / 2  # grid coordinates: u = x / h, v = -y / h
+        # a cell at p shows the input's cell at inv(M) p = R(-theta) (p - t)
+        tu = -(c * moves[:, 0] + s * moves[:, 1]) / h
+        tv = (c * moves[:, 1] - s * moves[:, 0]) / h
+        theta = torch.tensor(np.stack([np.stack([c, -s, tu], 1), np.stack([s, c, tv], 1)], 1), dtype=torch.float32,
+                             device=grids.device)
+        part = g[:, k:k + 1]
+        grid = F.affine_grid(theta, list(part.shape), align_corners=False)
+        out.append(F.grid_sample(part, grid, mode="nearest", padding_mode="zeros", align_corners=False))
+    return torch.cat(out, 1).to(grids.dtype)
 
 
 class GridWarp(nn.Module):

@@ -1,9 +1,10 @@
 # gridwarp.yaml's network trained on, with half the pairs that do not start at zero motion drawn with scan 2's
-# grids turned by any heading (gridodom.models.gridwarp.draw_starts, train.warp_turn_share): a keyframe search warps scan 2's maps by starts
-# of up to 70 deg, and turned CNN maps are not the maps of a turned scan (results/cost/README.md). The data as
-# at the top of gridnet-universal.yaml, then
+# grids moved by up to 1.2 m in x and y and turned by any heading (gridodom.models.gridwarp.draw_starts,
+# train.warp_move_share): a keyframe search warps scan 2's maps by starts a metre and 70 deg away, and CNN maps
+# moved so far are not the maps of a moved scan (results/cost/README.md). The data as at the top of
+# gridnet-universal.yaml, then
 #   python -m gridodom.train --config configs/gridwarp.yaml
-#   python -m gridodom.train --config configs/gridwarp-turn.yaml
+#   python -m gridodom.train --config configs/gridwarp-move.yaml
 grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
 model:
   name: gridwarp
@@ -30,9 +31,9 @@ augment:
   redraw_m: 0.3
   redraw_deg: 12.0
 train:
-  name: gridwarp-turn
+  name: gridwarp-move
   init_from: runs/gridwarp  # configs/gridwarp.yaml's network, trained first
-  warp_turn_share: 0.5
+  warp_move_share: 0.5
   epochs: 6
   pairs_per_epoch: 24000  # 144,000 pairs
   lr: 0.0005
