@@ -26,7 +26,7 @@ from torchvision.ops import Conv2dNormActivation
 
 from gridodom.models import UNCERTAINTY_DIMS, register
 
-__all__ = ["GridNet", "conv_trunk", "trunk_output_size", "gridnet"]
+__all__ = ["GridNet", "conv_trunk", "pose_outputs", "trunk_output_size", "gridnet"]
 
 
 def trunk_output_size(size: int, layers: int, kernel_size: int = 5, stride: int = 2) -> int:
@@ -45,6 +45,22 @@ def conv_trunk(in_channels: int, channels: Sequence[int], kernel_size: int = 5,
                                            norm_layer=nn.BatchNorm2d, activation_layer=nn.ReLU))
         c = c_out
     return nn.Sequential(*blocks)
+
+
+def pose_outputs(width: int, uncertainty: str, uncertainty_hidden: int) -> tuple[nn.Linear, nn.Sequential | None]:
+    """The pose output (``width`` -> 3) and the covariance head (``width`` -> ``uncertainty_hidden`` -> 6, None
+    without one), initialised to start near the mean motion and unit variance."""
+    out, unc = nn.Linear(width, 3), None
+    if UNCERTAINTY_DIMS[uncertainty]:
+        unc = nn.Sequential(nn.Linear(width, uncertainty_hidden), nn.ReLU(inplace=True),
+                            nn.Linear(uncertainty_hidden, UNCERTAINTY_DIMS[uncertainty]))
+        nn.init.zeros_(unc[-1].bias)
+    nn.init.zeros_(out.bias)
+    with torch.no_grad():
+        out.weight.mul_(0.1)  # start near the mean motion
+        if unc is not None:
+            unc[-1].weight.mul_(0.1)  # ... and unit variance
+    return out, unc
 
 
 class GridNet(nn.Module):
@@ -75,18 +91,8 @@ class GridNet(nn.Module):
                 layers.append(nn.Dropout(dropout))
             width = h
         self.head = nn.Sequential(*layers)
-        self.out = nn.Linear(width, 3)
+        self.out, self.unc = pose_outputs(width, uncertainty, uncertainty_hidden)
         self.detach = bool(uncertainty_detach)
-        self.unc = None
-        if UNCERTAINTY_DIMS[uncertainty]:
-            self.unc = nn.Sequential(nn.Linear(width, uncertainty_hidden), nn.ReLU(inplace=True),
-                                     nn.Linear(uncertainty_hidden, UNCERTAINTY_DIMS[uncertainty]))
-            nn.init.zeros_(self.unc[-1].bias)
-        nn.init.zeros_(self.out.bias)
-        with torch.no_grad():
-            self.out.weight.mul_(0.1)  # start near the mean motion
-            if self.unc is not None:
-                self.unc[-1].weight.mul_(0.1)  # ... and unit variance
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         x = x.to(self.out.weight.dtype)  # uint8 grids -> float       (B, 2, S, S)

@@ -30,7 +30,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from gridodom.models import UNCERTAINTY_DIMS, register
-from gridodom.models.gridnet import conv_trunk, trunk_output_size
+from gridodom.models.gridnet import conv_trunk, pose_outputs, trunk_output_size
 
 __all__ = ["GridWarp", "feature_centres_cells", "draw_starts", "move_grids", "gridwarp"]
 
@@ -163,18 +163,8 @@ class GridWarp(nn.Module):
             layers += [nn.Linear(width, h), nn.ReLU(inplace=True)]
             width = h
         self.mlp = nn.Sequential(*layers)
-        self.out = nn.Linear(width, 3)
+        self.out, self.unc = pose_outputs(width, uncertainty, uncertainty_hidden)
         self.detach = bool(uncertainty_detach)
-        self.unc = None
-        if UNCERTAINTY_DIMS[uncertainty]:
-            self.unc = nn.Sequential(nn.Linear(width, uncertainty_hidden), nn.ReLU(inplace=True),
-                                     nn.Linear(uncertainty_hidden, UNCERTAINTY_DIMS[uncertainty]))
-            nn.init.zeros_(self.unc[-1].bias)
-        nn.init.zeros_(self.out.bias)
-        with torch.no_grad():
-            self.out.weight.mul_(0.1)
-            if self.unc is not None:
-                self.unc[-1].weight.mul_(0.1)
 
     def encode(self, grids: torch.Tensor) -> torch.Tensor:
         """One scan's grids (B, K, S, S), a scale a channel -> its feature maps (B, C, N, N), the scales stacked."""
