@@ -179,8 +179,8 @@ def peak_gflops(machine: dict, threads: int) -> float:
 
 def _warp_flops(est: NetworkEstimator) -> tuple[int, int]:
     """FLOPs of a warping model's encoding of one scan and of one pass (a head on warped maps)."""
-    grids = torch.zeros((1, *est.encoder.encode_scans(np.full((1, 4), np.nan), np.zeros((1, 4))).shape[1:]),
-                        dtype=est.dtype).contiguous(memory_format=torch.channels_last)
+    k, size = est.encoder.input_shape[0] // 2, est.encoder.input_shape[1]  # a pair's grids are two a scale
+    grids = torch.zeros((1, k, size, size), dtype=est.dtype).contiguous(memory_format=torch.channels_last)
     with torch.inference_mode():
         with FlopCounterMode(display=False) as enc:
             a, b = est.net.project(est.net.encode(grids))

@@ -8,8 +8,8 @@ convolutions of ``channels``); a pass moves scan 2's feature maps by the
 estimate so far (``warp``: bilinear sampling at the metric position of each
 feature cell, each scale with its own metres per cell), stacks them with
 scan 1's, and runs a 1 x 1 fusion, the rest of the convolutions and the
-fully connected head (``head``): a tenth of the multiply-adds of a pass of
-the stacked network of the same width.
+fully connected head (``head``): a small part of the multiply-adds of a
+pass of the stacked network of the same width.
 
 ``forward(x, start)`` takes a stacked pair as ``gridnet`` does (the
 encoder's layout: scan 1's and scan 2's grid of each scale in turn) and
@@ -29,6 +29,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from gridodom import se2
 from gridodom.models import UNCERTAINTY_DIMS, register
 from gridodom.models.gridnet import conv_trunk, pose_outputs, trunk_output_size
 
@@ -61,8 +62,6 @@ def draw_starts(poses: np.ndarray, rng: np.random.Generator, zero_share: float =
     and y and turned by any heading: a keyframe search warps scan 2's maps by starts a metre and 70 deg
     away, and a CNN's maps moved so far are not the maps of the moved scan, so the head must have seen them.
     """
-    from gridodom import se2
-
     poses = np.asarray(poses, np.float64).reshape(-1, 3)
     b = len(poses)
     kind, moved = rng.random(b), rng.random(b)
@@ -128,13 +127,11 @@ class GridWarp(nn.Module):
         if out < 1:
             raise ValueError(f"gridwarp: a {size}-cell grid is too small for {len(channels)} conv layers")
         self.uncertainty = uncertainty
-        self.scales = scales
         self.spans_m = tuple(float(v) for v in spans_m)
         widths = [list(channels[:warp_after])] + [list(context_channels)] * (scales - 1)
         self.trunks = nn.ModuleList(conv_trunk(1, w, kernel_size, stride) for w in widths)
         self.split = [w[-1] for w in widths]  # feature channels of each scale
         centres = feature_centres_cells(size, warp_after, kernel_size, stride)
-        self.n = len(centres)
         # metric (x, y) of each feature cell per scale, and metres -> sampling coordinates in [-1, 1]
         xy, to_unit = [], []
         for span in spans_m:
@@ -173,8 +170,11 @@ class GridWarp(nn.Module):
 
     def project(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """A scan's feature maps as the pair's first scan and as its second (warped later): (B, F, N, N) each."""
+        return self.proj_a(features), self._as_second(features)
+
+    def _as_second(self, features: torch.Tensor) -> torch.Tensor:
         parts = torch.split(features, self.split, 1)
-        return self.proj_a(features), torch.cat([p(x) for p, x in zip(self.proj_b, parts)], 1)
+        return torch.cat([p(x) for p, x in zip(self.proj_b, parts)], 1)
 
     def warp(self, maps: torch.Tensor, poses: torch.Tensor) -> torch.Tensor:
         """Scan 2's projected maps (B, F, N, N) as scan 1's frame sees them when scan 2 lies at ``poses`` (B, 3)."""
@@ -206,9 +206,7 @@ class GridWarp(nn.Module):
         return torch.cat([mean, self.unc(h.detach() if self.detach else h)], dim=1)
 
     def forward(self, x: torch.Tensor, start: torch.Tensor | None = None) -> torch.Tensor:
-        a0, _ = self.project(self.encode(x[:, 0::2]))
-        _, b1 = self.project(self.encode(x[:, 1::2]))
-        return self.head(a0, b1, start)
+        return self.head(self.proj_a(self.encode(x[:, 0::2])), self._as_second(self.encode(x[:, 1::2])), start)
 
 
 @register("gridwarp", encoder="grid-context",
