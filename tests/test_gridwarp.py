@@ -157,3 +157,11 @@ def test_gridwarp_trains_resumes_exactly_and_loads(tiny_data, tmp_path, stop_at)
     seq = load_dataset(tiny_data).load("room5")
     got = est.estimate(seq, np.arange(5), np.arange(1, 6))
     assert got.poses.shape == (5, 3) and np.all(np.isfinite(got.poses)) and got.ok.all()
+
+
+def test_moving_grids_is_refused_for_a_model_that_does_not_warp(tiny_data, tmp_path):
+    from gridodom.errors import ConfigError
+    with pytest.raises(ConfigError, match="does not warp"):
+        train(tiny_cfg(tiny_data, tmp_path, "train.warp_move_share=0.5", "train.epochs=1"))
+    with pytest.raises(ConfigError, match=r"warp_move_share must be in \[0, 1\]"):
+        tiny_cfg(tiny_data, tmp_path, *TINY_SET, "train.warp_move_share=1.5")

@@ -207,6 +207,8 @@ class TrainRoot:
         for k in ("epochs", "batch_size"):
             if getattr(self.train, k) < 1:
                 raise ConfigError(f"train.{k} must be >= 1, got {getattr(self.train, k)}")
+        if not 0.0 <= self.train.warp_move_share <= 1.0:
+            raise ConfigError(f"train.warp_move_share must be in [0, 1], got {self.train.warp_move_share}")
 
 
 @dataclass
@@ -678,6 +680,9 @@ def _build_model(cfg: TrainRoot, data: _TrainData, device: str, ckpt: dict | Non
     if cfg.train.loss != "l1" and model.uncertainty == "none":
         raise ConfigError(f"train.loss={cfg.train.loss!r} needs an uncertainty head; model "
                           f"{cfg.model.name!r} has none (use train.loss=l1)")
+    if cfg.train.warp_move_share and not getattr(model, "warps", False):
+        raise ConfigError(f"train.warp_move_share moves scan 2's grids under a warping model's drawn starts; model "
+                          f"{cfg.model.name!r} does not warp (use 0)")
     model.to(device)
     if len(encoder.input_shape) == 3:  # images: channels-last runs the convolutions faster
         model = model.to(memory_format=torch.channels_last)
