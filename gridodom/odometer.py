@@ -177,6 +177,11 @@ class NetworkEstimator:
     turned by each of this many headings the pair's wall directions propose
     (``gridodom.headings``; ``_starts``), so the starts need span only the
     step's translation.
+    ``warp_anchor_m`` (a warping model; 0: off) and ``warp_anchor_deg``: a
+    pass draws scan 2 anew at the estimate so far snapped to a lattice of that
+    many metres and degrees, encodes it (kept by content, like every scan) and
+    warps its maps only by what is left (``_pass``): a warp of a metre and tens
+    of degrees is biased, one within a lattice cell is not (results/cost).
     ``symmetric``: the forward-backward average (``estimate_pairs``).
     ``keyframe_m`` (0: off) and ``keyframe_deg``: along a chain of consecutive
     pairs, each scan is matched against a keyframe until it lies this far from
@@ -204,6 +209,8 @@ class NetworkEstimator:
     keyframe_passes = _SearchOption()
     keyframe_fuse = _SearchOption()
     keyframe_smooth = _SearchOption()
+    warp_anchor_m = _SearchOption()
+    warp_anchor_deg = _SearchOption()
 
     def __init__(self, model: torch.nn.Module, encoder: Encoder, target_mean, target_std, *,
                  cov_scale: float = 1.0, cov_const=None, search: SearchOptions | None = None, name: str = "gridnet",
@@ -215,10 +222,6 @@ class NetworkEstimator:
             raise ValidationError(f"precision must be fp32, bf16 or auto, got {precision!r}")
         if search is None:
             search = SearchOptions()
-        if not isinstance(search, SearchOptions):
-            raise ValidationError(f"search must be a SearchOptions (SearchOptions.from_dict for a mapping), "
-                                  f"got {type(search).__name__}")
-        self.search = search
         self.name = name
         self.encoder = encoder
         self.device = torch.device(device)
@@ -236,11 +239,27 @@ class NetworkEstimator:
         self._buf = None
         self._inputs: tuple[torch.Tensor, torch.Tensor] | None = None  # _network_input's buffers
         self.warps = bool(getattr(model, "warps", False))  # encodes each scan once, a pass warps its maps
+        self.search = search
         if self.warps:
             _check_spans(model, encoder, name)
         self._maps: dict[bytes, tuple[torch.Tensor, torch.Tensor]] = {}  # a warping model's maps, by scan
         self._maps_of: list[tuple] = []  # ... and the last arrays' gathered maps
         self._answers: tuple[str | None, dict[int, np.ndarray]] = (None, {})  # the last batch's, by its scans 1
+
+    @property
+    def search(self) -> SearchOptions:
+        """The search options; set a new record (``est.search.replace(...)``), checked against the model."""
+        return self._search
+
+    @search.setter
+    def search(self, search: SearchOptions) -> None:
+        if not isinstance(search, SearchOptions):
+            raise ValidationError(f"search must be a SearchOptions (SearchOptions.from_dict for a mapping), "
+                                  f"got {type(search).__name__}")
+        if search.warp_anchor_m and not self.warps:
+            raise ValidationError(f"{self.name}: warp_anchor_m anchors the warp of a model that warps scan 2's "
+                                  f"feature maps (gridwarp); this model re-draws scan 2 itself: leave it 0")
+        self._search = search
 
     @classmethod
     def from_checkpoint(cls, path, device: str = "cpu", precision: str = "fp32", batch_size: int | None = None,
@@ -341,12 +360,21 @@ class NetworkEstimator:
     def _pass(self, r0, a0, r1, a1, poses=None) -> tuple[np.ndarray, np.ndarray]:
         """One pass on M pairs with scan 2 moved by the estimates so far ``poses`` (M, 3; None: as they are): the
         residuals (M, 3) and their covariances. A stacked-pair model sees scan 2 re-drawn through ``poses``; a
-        warping one, scan 2's maps warped by them (each scan encoded once: ``_scan_maps``)."""
+        warping one, scan 2's maps warped by them (each scan encoded once: ``_scan_maps``); with
+        ``warp_anchor_m``, scan 2 re-drawn at the estimates' lattice nodes ``A`` and its maps warped by
+        ``poses * inv(A)``."""
         if not self.warps:
             if poses is not None:
                 r1, a1 = transform_scans(r1, a1, poses)
             return self._network_pass(r0, a0, r1, a1)
         m = len(r0)
+        if poses is not None and self.warp_anchor_m:
+            anchor = _snapped(poses, self.warp_anchor_m, np.radians(self.warp_anchor_deg))
+            moved = np.any(anchor != 0.0, axis=1)  # the rest keep their scan (and its encoding) as it is
+            if moved.any():
+                r1, a1 = r1.copy(), a1.copy()
+                r1[moved], a1[moved] = transform_scans(r1[moved], a1[moved], anchor[moved])
+            poses = se2.compose(poses, se2.inverse(anchor))
         (first, _), (_, second) = self._scan_maps(r0, a0), self._scan_maps(r1, a1)
         res, cres = np.zeros((m, 3)), np.zeros((m, 3, 3))
         for s in range(0, m, self.batch_size):
@@ -794,6 +822,12 @@ def _recorded_search(ckpt: dict) -> SearchOptions:
         return SearchOptions.from_dict(ckpt.get("inference") or {})
     except (ConfigError, ValidationError) as e:
         raise CheckpointError(f"{ckpt.get('path', 'checkpoint')}: inference record: {e}") from e
+
+
+def _snapped(poses: np.ndarray, step_m: float, step_rad: float) -> np.ndarray:
+    """(M, 3) poses rounded to the nearest node of a lattice of ``step_m`` metres and ``step_rad`` radians."""
+    p = np.asarray(poses, np.float64)
+    return np.column_stack([np.round(p[:, :2] / step_m) * step_m, np.round(p[:, 2] / step_rad) * step_rad])
 
 
 def _best(poses, covs, score) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -56,11 +56,16 @@ class SearchOptions:
     keyframe_passes: int = 2  # passes of a keyframe match, from the chained steps (>= 1)
     keyframe_fuse: float = 0.0  # fuse the direct steps into the keyframe matches, their covariances x this (0: off)
     keyframe_smooth: bool = False  # (with keyframe_fuse) smooth the fused matches offline (the Odometer filters)
+    # (a warping model; 0: off) a pass draws scan 2 anew at the estimate snapped to a lattice of this many metres
+    # and warp_anchor_deg degrees and warps its maps only by the rest (NetworkEstimator._pass)
+    warp_anchor_m: float = 0.0
+    warp_anchor_deg: float = 10.0
 
     def __post_init__(self):
         for name in ("passes", "check_passes", "screen_keep", "screen_passes", "heading_proposals", "keyframe_passes"):
             self._set(name, _whole(name, getattr(self, name)))
-        for name in ("agree_weight", "motion_weight", "keyframe_m", "keyframe_deg", "keyframe_fuse"):
+        for name in ("agree_weight", "motion_weight", "keyframe_m", "keyframe_deg", "keyframe_fuse", "warp_anchor_m",
+                     "warp_anchor_deg"):
             self._set(name, _real(name, getattr(self, name)))
         for name in ("symmetric", "motion_start", "keyframe_smooth"):
             self._set(name, _flag(name, getattr(self, name)))
@@ -93,6 +98,10 @@ class SearchOptions:
             raise ValidationError(f"keyframe_passes must be >= 1, got {self.keyframe_passes}")
         if not (math.isfinite(self.keyframe_fuse) and self.keyframe_fuse >= 0):
             raise ValidationError(f"keyframe_fuse must be finite and >= 0, got {self.keyframe_fuse}")
+        if not (math.isfinite(self.warp_anchor_m) and self.warp_anchor_m >= 0 and math.isfinite(self.warp_anchor_deg)
+                and self.warp_anchor_deg > 0):
+            raise ValidationError(f"warp_anchor_m must be finite and >= 0 and warp_anchor_deg finite and > 0, "
+                                  f"got {self.warp_anchor_m}, {self.warp_anchor_deg}")
         if self.keyframe_smooth and not self.keyframe_fuse:
             raise ValidationError("keyframe_smooth smooths the fused keyframe matches: it needs keyframe_fuse > 0")
 

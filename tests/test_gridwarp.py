@@ -165,3 +165,41 @@ def test_moving_grids_is_refused_for_a_model_that_does_not_warp(tiny_data, tmp_p
         train(tiny_cfg(tiny_data, tmp_path, "train.warp_move_share=0.5", "train.epochs=1"))
     with pytest.raises(ConfigError, match=r"warp_move_share must be in \[0, 1\]"):
         tiny_cfg(tiny_data, tmp_path, *TINY_SET, "train.warp_move_share=1.5")
+
+
+def test_an_anchored_pass_warps_scan_2_redrawn_at_the_lattice_node_by_the_rest(tiny_data):
+    """With warp_anchor_m, a pass from T sees scan 2 re-drawn through T's lattice node A and warped by T inv(A): at a
+    node that is the plain pass on the re-drawn pair; off it, the warp of the re-drawn scan by what is left."""
+    from gridodom.pairs import transform_scans
+    seq = load_dataset(tiny_data).load("room5")
+    r, a = seq.ranges[:5], seq.angles[:5]
+    est = _estimator(search=SearchOptions(warp_anchor_m=0.25, warp_anchor_deg=10.0))
+    node = np.array([[0.5, -0.25, np.radians(20.0)]] * 4)
+    got, _ = est._pass(r[:-1], a[:-1], r[1:], a[1:], node)
+    r2, a2 = transform_scans(r[1:], a[1:], node)
+    plain = _estimator()
+    want, _ = plain._pass(r[:-1], a[:-1], r2, a2)
+    np.testing.assert_allclose(got, want, atol=1e-6)
+    off = node + [0.06, 0.04, np.radians(3.0)]
+    got, _ = est._pass(r[:-1], a[:-1], r[1:], a[1:], off)
+    want, _ = plain._pass(r[:-1], a[:-1], r2, a2, se2.compose(off, se2.inverse(node)))
+    np.testing.assert_allclose(got, want, atol=1e-6)
+    seen = []
+    est.predict_warped = lambda a0, b1, start: (seen.append(np.asarray(start)), plain.predict_warped(a0, b1, start))[1]
+    est._pass(r[:-1], a[:-1], r[1:], a[1:], off)
+    np.testing.assert_allclose(seen[0], se2.compose(off, se2.inverse(node)), atol=1e-6)  # the head warps the rest
+    assert np.abs(seen[0]).max() < 0.1 < np.abs(off).max()
+
+
+def test_a_warp_anchor_is_refused_for_a_model_that_redraws_scan_2():
+    from gridodom.errors import ValidationError
+    torch.manual_seed(0)
+    model = get_model("gridnet", input_shape=(2, 64, 64), channels=(4, 8, 8), head_hidden=(16,)).eval()
+    with pytest.raises(ValidationError, match="warp_anchor_m"):
+        NetworkEstimator(model, GridEncoder(64, 15.0, 0.2), np.zeros(3), np.ones(3),
+                         search=SearchOptions(warp_anchor_m=0.2))
+    est = NetworkEstimator(model, GridEncoder(64, 15.0, 0.2), np.zeros(3), np.ones(3))
+    with pytest.raises(ValidationError, match="warp_anchor_m"):
+        est.search = est.search.replace(warp_anchor_m=0.2)
+    with pytest.raises(ValidationError, match="warp_anchor_deg"):
+        SearchOptions(warp_anchor_m=0.2, warp_anchor_deg=0.0)
