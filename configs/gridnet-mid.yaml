@@ -1,0 +1,37 @@
+# A study for the cost issue (results/cost/README.md), not the shipped network: gridnet-lite.yaml's data and input
+# layout (15 m grid + 45 m context grid per scan) at 160 cells (0.094 m and 0.28 m a cell), on gridnet-lite's five
+# convolutions of (8, 16, 32, 64, 128) channels: between gridnet-coarse.yaml (112 cells, four convolutions) and
+# gridnet-lite.yaml (224 cells) in multiply-adds, to see where precision and price meet. 600,000 pairs. The data as at
+# the top of gridnet-universal.yaml, then
+#   python -m gridodom.train --config configs/gridnet-mid.yaml
+grid: {size_cells: 160, span_m: 15.0, robot_radius_m: 0.2}
+model:
+  name: gridnet
+  encoder: grid-context
+  encoder_args: {context_span_m: 45.0}
+  args: {channels: [8, 16, 32, 64, 128]}
+data:
+  root: data/sim-universal
+  build_default: false
+  max_gap_frames: 3
+  max_dist_m: 0.5
+  max_angle_deg: 10.0
+  weight: 1.0
+  mix:
+    - {root: data/sim-universal, weight: 0.75, max_gap_frames: 40, max_dist_m: 2.0, max_angle_deg: 90.0, redraw_prob: 1.0}
+    - {root: data/sim-sick, weight: 0.75}
+    - {root: data/sim-sick, weight: 0.5, max_gap_frames: 40, max_dist_m: 2.0, max_angle_deg: 90.0, redraw_prob: 1.0}
+    - {root: data/sim-default, weight: 0.5}
+    - {root: data/labels/freiburg-079-cut, weight: 0.75, splits: [train]}
+    - {root: data/labels/freiburg-079-cut, weight: 0.75, splits: [train], max_gap_frames: 40, max_dist_m: 2.0, max_angle_deg: 90.0, redraw_prob: 1.0}
+augment:
+  redraw_prob: 0.5
+  redraw_m: 0.3
+  redraw_deg: 12.0
+train:
+  name: gridnet-mid
+  epochs: 24
+  pairs_per_epoch: 25000  # 600,000 pairs
+  lr: 0.001
+  warmup_steps: 300
+  eval_test: false
