@@ -4,7 +4,7 @@
 # failures are wrong basins, not centimetres; the question is whether a coarse network finds the basins as well, at a
 # quarter of the half-width network's price. The data as at the top of gridnet-universal.yaml, then
 #   python -m gridodom.train --config configs/gridnet-coarse-long.yaml
-# (gridnet-coarse.yaml trained three times as long: 900,000 pairs, ~20 min on two cores)
+# (gridnet-coarse.yaml trained three times as long: 900,000 pairs)
 grid: {size_cells: 112, span_m: 15.0, robot_radius_m: 0.2}
 model:
   name: gridnet

@@ -69,13 +69,13 @@ def draw_starts(poses: np.ndarray, rng: np.random.Generator, zero_share: float =
     zero = kind < zero_share
     near = ~zero & (kind < zero_share + near_share)
     wide = ~zero & ~near
-    span = np.array([move_m, move_m, np.pi])
-    moves = np.where((~zero & (moved < move_share))[:, None], rng.uniform(-1.0, 1.0, (b, 3)) * span, 0.0)
+    move_span = np.array([move_m, move_m, np.pi])
+    moves = np.where((~zero & (moved < move_share))[:, None], rng.uniform(-1.0, 1.0, (b, 3)) * move_span, 0.0)
     seen = se2.compose(poses, se2.inverse(moves))
     scale = np.array([near_m, near_m, np.radians(near_deg)])
     res[near] = rng.normal(size=(int(near.sum()), 3)) * scale
-    span = np.array([wide_m, wide_m, np.radians(wide_deg)])
-    res[wide] = rng.uniform(-1.0, 1.0, size=(int(wide.sum()), 3)) * span
+    wide_span = np.array([wide_m, wide_m, np.radians(wide_deg)])
+    res[wide] = rng.uniform(-1.0, 1.0, size=(int(wide.sum()), 3)) * wide_span
     starts = se2.compose(se2.inverse(res), seen)
     starts[zero] = 0.0
     return starts, res, moves
