@@ -209,6 +209,30 @@ def test_coarse_to_fine_finds_a_large_motion_and_refines_it_with_the_fine_match(
     np.testing.assert_allclose(out.cov[0], again.covariance)
 
 
+@pytest.mark.parametrize("search", ["window", "neighbourhood"])
+def test_a_match_without_its_covariance_finds_the_same_pose(search):
+    seq = make_sequence(n=2, beams=360, seed=5, step_m=0.6, turn_deg=15.0)
+    cfg = MatcherConfig(resolution_m=0.03, sigma_m=0.08, linear_window_m=1.0, angular_window_deg=30.0,
+                        covariance_search=search)
+    full, bare = (match(seq.scan(0), seq.scan(1), None, cfg, covariance=c) for c in (True, False))
+    assert full.ok and bare.ok and full.lattice_index == bare.lattice_index
+    np.testing.assert_array_equal(full.pose, bare.pose)
+    assert np.all(np.diag(bare.covariance) > np.diag(full.covariance))  # the window's "don't know"
+
+
+def test_coarse_to_fine_keeps_the_coarse_covariance_where_the_fine_match_fails():
+    from baselines.csm import CoarseToFineCSM
+
+    seq = make_sequence(n=2, beams=360, seed=5, step_m=0.6, turn_deg=15.0)
+    coarse = MatcherConfig(resolution_m=0.03, sigma_m=0.08, linear_window_m=1.0, angular_window_deg=30.0)
+    fine = MatcherConfig(linear_window_m=0.15, angular_window_deg=5.0, min_score_ratio=0.999)  # never accepts
+    out = CoarseToFineCSM(coarse, fine).estimate(seq, np.array([0]), np.array([1]))
+    want = match(seq.scan(0), seq.scan(1), None, coarse)
+    assert out.ok[0]
+    np.testing.assert_array_equal(out.poses[0], want.pose)
+    np.testing.assert_array_equal(out.cov[0], want.covariance)  # searched, not the window's uniform one
+
+
 @pytest.mark.parametrize("method", ["bnb", "exhaustive"])
 def test_prior_in_the_score_decides_along_a_corridor(method):
     """Along a corridor the score is flat: the prior picks the place and the covariance along it is the

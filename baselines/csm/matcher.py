@@ -140,25 +140,29 @@ def _failed(reason: str, init, window: SearchWindow | None, n: int = 0, score=0.
                  window=window, **kw)
 
 
-def match(reference, query, init=None, config: MatcherConfig | None = None, prior: PosePrior | None = None) -> Match:
+def match(reference, query, init=None, config: MatcherConfig | None = None, prior: PosePrior | None = None,
+          covariance: bool = True) -> Match:
     """Match ``query`` against ``reference`` (Scans or (M, 2) points in their robot frames).
 
     ``init`` (3,) centres the search window (e.g. an odometry increment); None
     means zero motion. ``prior``: score x prior is maximised instead of the score. Returns the
-    query's pose in the reference frame.
+    query's pose in the reference frame. ``covariance=False``: the pose only (``match_points``).
     """
     cfg = config or MatcherConfig()
     ref = scan_points(reference, cfg, query=False, name="reference")
     qry = scan_points(query, cfg, query=True, name="query")
-    return match_points(ref, qry, init, cfg, prior=prior)
+    return match_points(ref, qry, init, cfg, prior=prior, covariance=covariance)
 
 
 def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherConfig | None = None,
-                 size=None, prior: PosePrior | None = None) -> Match:
+                 size=None, prior: PosePrior | None = None, covariance: bool = True) -> Match:
     """``match`` on prepared points: ``scan_points`` of the reference and of the query.
 
     ``size``: the window's (linear_window_m, angular_window_deg[, angular_step_deg])
     in place of the config's (the hybrid sizes one per pair; ``window_of``).
+    ``covariance=False``: the same pose, without the covariance's search (the window's uniform
+    covariance stands in): for a match that only centres another one (``CoarseToFineCSM``'s coarse
+    stage), where that search can cost as much as the match.
     """
     cfg = config or MatcherConfig()
     init = np.zeros(3) if init is None else se2.as_pose(init, "match: init").reshape(3).copy()
@@ -176,6 +180,7 @@ def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherCon
     vol = leaves = None
     complete = False  # whether leaves holds every candidate above the covariance's cut
     drop = cv.score_drop(cfg.covariance_beta, cfg.covariance_truncation)  # the covariance's cut
+    basin = cfg.covariance_search == "neighbourhood" or not covariance  # no leaves to collect in the search
     prior_of = _prior_on(prior, cfg)
     pen = prior_of(window) if prior_of is not None else None
     if cfg.method == "exhaustive":
@@ -186,7 +191,6 @@ def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherCon
         evaluated = window.num_candidates
     else:
         pyr = box_max(fld, window, reuse=True)  # used up below, before any other match
-        basin = cfg.covariance_search == "neighbourhood"
         best, idx, evaluated, leaves, complete = branch_and_bound(
             pyr, qry, window, fld, -1 if basin else drop, cfg.covariance_max_candidates, prior=pen)
     best_score = best + (pen.penalty(idx) if pen is not None else 0)  # the likelihood part of the objective
@@ -197,7 +201,9 @@ def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherCon
         return _failed(f"no overlap: best mean likelihood {ratio:.3f} < {cfg.min_score_ratio}", init, window,
                        len(qry), ratio, lattice_index=idx, lattice_score=best_score,
                        candidates=window.num_candidates, evaluated=evaluated)
-    if vol is not None:
+    if not covariance:
+        cov = cv.uniform_covariance(window)
+    elif vol is not None:
         cov, _ = cv.volume_covariance(vol, idx, best - drop, cfg.covariance_max_candidates, window,
                                       cfg.covariance_beta)
     elif cfg.covariance_search == "neighbourhood":

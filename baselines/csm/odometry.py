@@ -75,8 +75,10 @@ class CSMOdometry:
 class CoarseToFineCSM:
     """Two matches per pair: ``coarse`` (a wide window on a blurred likelihood field: it finds the basin of a
     large motion) centres ``fine`` (a small window on the sharp field: it gives the pose and covariance).
-
     A pair whose fine match fails keeps the coarse one; a failed coarse match is a failed pair.
+
+    The coarse match's covariance is searched only for a pair that keeps it (its fine match failed): elsewhere it
+    would be thrown away, and on keyframe logs that search cost about a quarter of the pair's time.
     """
 
     def __init__(self, coarse: MatcherConfig, fine: MatcherConfig, name: str = "csm-coarse-to-fine"):
@@ -85,15 +87,26 @@ class CoarseToFineCSM:
         self.name = name
 
     def estimate(self, seq: Sequence, prev, cur) -> Estimates:
-        first = self.coarse.estimate(seq, prev, cur)
-        poses, cov, ok = first.poses.copy(), first.cov.copy(), first.ok.copy()
-        for n, (i, j) in enumerate(zip(np.asarray(prev), np.asarray(cur))):
-            if not ok[n]:
-                continue
+        prev = np.asarray(prev, np.int64).reshape(-1)
+        cur = np.asarray(cur, np.int64).reshape(-1)
+        poses = np.zeros((len(prev), 3))
+        cov = np.zeros((len(prev), 3, 3))
+        ok = np.zeros(len(prev), bool)
+        coarse, fine = self.coarse, self.fine
+        for n, (i, j) in enumerate(zip(prev, cur)):
             i, j = int(i), int(j)
-            m = match(seq.scan(i), seq.scan(j), first.poses[n], self.fine.config, self.fine.prior(seq, i, j))
-            if m.ok:
-                poses[n], cov[n] = m.pose, m.covariance
+            ref, qry = seq.scan(i), seq.scan(j)
+            guess, prior = coarse.initial_guess(seq, i, j), coarse.prior(seq, i, j)
+            first = match(ref, qry, guess, coarse.config, prior, covariance=False)
+            interrupt.check()
+            coarse._remember(seq, i, j, first)
+            if not first.ok:
+                poses[n], cov[n] = first.pose, first.covariance
+                continue
+            m = match(ref, qry, first.pose, fine.config, fine.prior(seq, i, j))
+            if not m.ok:  # the pair keeps the coarse match: now its covariance is wanted
+                m = match(ref, qry, guess, coarse.config, prior)
+            poses[n], cov[n], ok[n] = m.pose, m.covariance, True
         return Estimates(poses, cov, ok)
 
 
