@@ -142,6 +142,13 @@ methods:
     args: {name: hybrid-universal-wide, preset: keyframe-wide}
     checkpoint: pretrained
     benchmarks: [intel, aces]
+  - name: hybrid-coarse-wide
+    description: "the keyframe hybrid of gridodom odometry (preset keyframe-coarse): the shipped coarse network's 6-pass search centres a small window; failed, border, poor, short or unsure steps go to csm-bnb-wide"
+    family: hybrid
+    factory: hybrid
+    args: {name: hybrid-coarse-wide, preset: keyframe-coarse}
+    checkpoint: pretrained-coarse
+    benchmarks: [intel, aces]
   - name: hybrid-universal-lean
     description: "the keyframe hybrid asking the network less (preset keyframe-lean): two starts turned by the pair's heading proposal, 8 passes a pair instead of ~40"
     family: hybrid

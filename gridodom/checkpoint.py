@@ -15,7 +15,8 @@ training exactly:
 - ``config``: the resolved training config as a plain dict
 - ``release``: ``{"step", "epoch", "best_score"}`` in a released file (``release_checkpoint``:
   the weights without the training state; the shipped ``gridodom/weights/gridnet-universal.pt``
-  is one, found under the name ``"pretrained"`` wherever a checkpoint is taken)
+  is one, found under the name ``"pretrained"`` wherever a checkpoint is taken, and the keyframe
+  hybrid's coarse proposer ``gridodom/weights/gridnet-coarse.pt`` another, ``"pretrained-coarse"``)
 
 Only tensors, numbers, strings, lists and dicts, so that loading cannot run
 code (``weights_only=True`` refuses anything else).
@@ -31,14 +32,15 @@ import torch
 from gridodom.errors import CheckpointError
 from gridodom.io import atomic_write_bytes
 
-__all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_VERSION", "PRETRAINED", "save_checkpoint", "load_checkpoint",
+__all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_VERSION", "PRETRAINED", "PRETRAINED_COARSE", "SHIPPED", "save_checkpoint", "load_checkpoint",
            "check_same_model", "check_widening", "widen_state_dict", "resolve_checkpoint", "pretrained_path", "release_checkpoint"]
 
 CHECKPOINT_FORMAT = "gridodom-checkpoint"
 CHECKPOINT_VERSION = 1
 _REQUIRED = ("model", "encoder", "state_dict", "scaling", "calibration")
 PRETRAINED = "pretrained"  # the name that means the shipped weights wherever a checkpoint is taken
-_PRETRAINED_FILE = "gridnet-universal.pt"  # in the package folder gridodom/weights/
+PRETRAINED_COARSE = "pretrained-coarse"  # the shipped coarse network: the keyframe hybrid's proposer
+SHIPPED = {PRETRAINED: "gridnet-universal.pt", PRETRAINED_COARSE: "gridnet-coarse.pt"}  # in gridodom/weights/
 
 
 def save_checkpoint(path, ckpt: dict) -> Path:
@@ -49,9 +51,11 @@ def save_checkpoint(path, ckpt: dict) -> Path:
     return atomic_write_bytes(path, buf.getvalue())
 
 
-def pretrained_path() -> Path:
-    """The shipped weights (package data ``gridodom/weights/gridnet-universal.pt``)."""
-    p = Path(__file__).resolve().parent / "weights" / _PRETRAINED_FILE
+def pretrained_path(name: str = PRETRAINED) -> Path:
+    """The shipped weights of ``name`` (one of ``SHIPPED``: package data in ``gridodom/weights/``)."""
+    if name not in SHIPPED:
+        raise CheckpointError(f"no shipped weights named {name!r}; one of {', '.join(SHIPPED)}")
+    p = Path(__file__).resolve().parent / "weights" / SHIPPED[name]
     if not p.is_file():
         raise CheckpointError(f"this install of gridodom has no shipped weights ({p} is missing); "
                               f"train a network with python -m gridodom.train and give its run folder instead")
@@ -81,9 +85,10 @@ def release_checkpoint(src, dst, inference: dict | None = None, calibration: dic
 
 
 def resolve_checkpoint(path) -> Path:
-    """A checkpoint file, a run folder (its ``best.pt``, else ``last.pt``), or ``"pretrained"`` (the shipped one)."""
-    if str(path) == PRETRAINED:
-        return pretrained_path()
+    """A checkpoint file, a run folder (its ``best.pt``, else ``last.pt``), or a shipped network's name
+    (``SHIPPED``: ``"pretrained"``, ``"pretrained-coarse"``)."""
+    if str(path) in SHIPPED:
+        return pretrained_path(str(path))
     p = Path(path)
     if p.is_dir():
         for name in ("best.pt", "last.pt"):

@@ -75,6 +75,13 @@ HYBRID_PRESETS: dict[str, dict] = {
     # the rest): 8 passes a pair instead of ~40
     "keyframe-lean": {**_KEYFRAME_HYBRID, "passes": 3, "check_passes": 1, "starts": [(0.0, 0.0, 0.0), (0.7, 0.0, 0.0)],
                       "heading_proposals": 1},
+    # the shipped coarse network's (``pretrained-coarse``): each start turned by the pair's two best heading
+    # proposals, one pass from all four, then 1 more and a backward check from the one the scans and covariance
+    # like best (6 passes a pair); the small window capped at 0.15 m / 5 deg, and where the network's covariance
+    # reaches that cap the wide matcher matches the pair too (chosen on intel, aces held out: results/cost)
+    "keyframe-coarse": {**_KEYFRAME_HYBRID, "passes": 2, "check_passes": 1, "starts": [(0.0, 0.0, 0.0), (0.7, 0.0, 0.0)],
+                        "heading_proposals": 2, "screen_keep": 1, "screen_passes": 1, "arbitrate_window_m": 0.15,
+                        "max_window_m": 0.15, "max_window_deg": 5.0},
 }
 
 

@@ -53,11 +53,35 @@ def test_export_command_releases(tmp_path, capsys):
 
 
 def test_pretrained_without_shipped_weights_says_so(tmp_path, monkeypatch):
-    monkeypatch.setattr(checkpoint, "_PRETRAINED_FILE", "no-such-weights.pt")
+    monkeypatch.setitem(checkpoint.SHIPPED, PRETRAINED, "no-such-weights.pt")
     with pytest.raises(CheckpointError, match="no shipped weights"):
         resolve_checkpoint(PRETRAINED)
     with pytest.raises(CheckpointError, match="no shipped weights"):
         NetworkEstimator.from_pretrained()
+    with pytest.raises(CheckpointError, match="no shipped weights named 'pretrained-fine'; one of pretrained, "):
+        checkpoint.pretrained_path("pretrained-fine")
+
+
+def test_the_shipped_coarse_proposer_loads_safely_and_is_the_keyframe_hybrids_default():
+    from baselines.hybrid import HybridOdometry
+    from gridodom.commands.odometry import build_method
+    from gridodom.presets import hybrid_preset
+
+    path = checkpoint.pretrained_path(checkpoint.PRETRAINED_COARSE)
+    assert path.stat().st_size <= 4 * 2**20 and path.parent == checkpoint.pretrained_path().parent
+    ckpt = load_checkpoint(checkpoint.PRETRAINED_COARSE)  # weights only
+    assert "train" not in ckpt and ckpt["encoder"]["args"]["size_cells"] < 224  # the coarse grids
+    want = hybrid_preset("keyframe-coarse")
+    hyb = build_method("hybrid", None, sparse=True)  # the default on a keyframe log
+    assert isinstance(hyb, HybridOdometry) and hyb.network.encoder.spec.size_cells == ckpt["encoder"]["args"]["size_cells"]
+    assert hyb.max_window_m == want["max_window_m"] and hyb.network.heading_proposals == want["heading_proposals"] == 2
+    assert hyb.network.screen_keep == 1 and hyb.fallback is not None and hyb.escalate_short_factor > 0
+    # another network runs the full search; the 10 Hz hybrid keeps the universal network
+    assert len(build_method("hybrid", PRETRAINED, sparse=True).network.starts) == len(hybrid_preset("keyframe-wide")["starts"])
+    assert build_method("hybrid", None, sparse=False).network.encoder.spec.size_cells == 224
+    seq = make_sequence(n=3, beams=360, seed=1, step_m=0.6, turn_deg=20.0)
+    est = hyb.estimate(seq, np.array([0, 1]), np.array([1, 2]))
+    assert est.ok.all() and np.all(np.isfinite(est.poses))
 
 
 def test_shipped_weights_load_safely_and_run():

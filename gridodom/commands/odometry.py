@@ -142,8 +142,12 @@ def choose_method(sequences: list[Sequence], checkpoint: str | None, skip: int =
     return method_choice(sequences, checkpoint, skip).name
 
 
-def method_presets(name: str, sparse: bool = False) -> dict[str, dict]:
-    """The presets (``gridodom.presets``) that method ``name`` runs with: ``{kind: {preset name: values}}``."""
+def method_presets(name: str, sparse: bool = False, checkpoint: str | None = None) -> dict[str, dict]:
+    """The presets (``gridodom.presets``) that method ``name`` runs with: ``{kind: {preset name: values}}``.
+
+    The keyframe hybrid (``sparse``) runs the shipped coarse network's preset where ``checkpoint`` is that network
+    or None (its default), and the full search of ``keyframe-wide`` with any other network.
+    """
     if name in CSM_METHODS or name == "fused":
         return {"matcher": {name: matcher_preset(name)}}
     if name == "csm-wide":
@@ -152,26 +156,37 @@ def method_presets(name: str, sparse: bool = False) -> dict[str, dict]:
         preset = "keyframe-search" if sparse else "stream"
         return {"network": {preset: network_preset(preset)}}
     if name == "hybrid":
-        preset = "keyframe-wide" if sparse else "stream"
+        preset = ("keyframe-coarse" if _network_checkpoint(checkpoint, name, sparse) == _coarse() else "keyframe-wide") \
+            if sparse else "stream"
         return {"hybrid": {preset: hybrid_preset(preset)}}
     raise ConfigError(f"unknown method {name!r}; one of {', '.join(METHODS)}")
 
 
-def _network_checkpoint(checkpoint: str | None) -> str:
-    """``checkpoint``, or the name of the shipped weights (gridodom.checkpoint imports torch: imported here)."""
+def _network_checkpoint(checkpoint: str | None, name: str = "network", sparse: bool = False) -> str:
+    """``checkpoint``, or the name of the shipped weights method ``name`` runs by default: the coarse proposer for
+    the keyframe hybrid, else the universal network (gridodom.checkpoint imports torch: imported here)."""
     from gridodom.checkpoint import PRETRAINED
 
-    return str(checkpoint or PRETRAINED)
+    if checkpoint:
+        return str(checkpoint)
+    return _coarse() if name == "hybrid" and sparse else PRETRAINED
+
+
+def _coarse() -> str:
+    from gridodom.checkpoint import PRETRAINED_COARSE
+
+    return PRETRAINED_COARSE
 
 
 def build_method(name: str, checkpoint: str | None = None, csm_config: str = CSM_CONFIG, overrides=(),
                  sparse: bool = False):
     """The ``PairEstimator`` of ``name`` (one of ``METHODS`` but auto).
 
-    ``network`` and ``hybrid`` take ``checkpoint`` (default: the shipped weights, ``"pretrained"``);
-    on a ``sparse`` (keyframe) log the hybrid's escalations go to the wide coarse-to-fine matcher.
+    ``network`` and ``hybrid`` take ``checkpoint`` (default: the shipped weights, ``"pretrained"``; the keyframe
+    hybrid's, ``"pretrained-coarse"``); on a ``sparse`` (keyframe) log the hybrid's escalations go to the wide
+    coarse-to-fine matcher.
     """
-    presets = method_presets(name, sparse)
+    presets = method_presets(name, sparse, checkpoint)
     if name in CSM_METHODS:
         return csm(csm_config, [*presets["matcher"][name], *overrides], name=name)
     if name == "csm-wide":
@@ -182,7 +197,7 @@ def build_method(name: str, checkpoint: str | None = None, csm_config: str = CSM
         return FusedOdometry(inner, inner.config.odometry_noise, name="fused")  # the config's robot noise
     # The networks import torch (and torchvision): imported here, where one is built, so that a matcher run and
     # ``--help`` load neither.
-    checkpoint = _network_checkpoint(checkpoint)
+    checkpoint = _network_checkpoint(checkpoint, name, sparse)
     (kw,) = next(iter(presets.values())).values()
     if name == "network":
         from gridodom.odometer import estimator_from_checkpoint
@@ -298,11 +313,12 @@ def run_settings(sequences: list[Sequence], method: str, choice: MethodChoice, c
         "gridodom_version": __version__,
         **(source or {}),  # the input and how it was read, and the command line
         "method": {"requested": method, "run": choice.name, "reason": choice.reason},
-        "checkpoint": _network_checkpoint(checkpoint) if choice.name in NETWORK_METHODS else checkpoint,
+        "checkpoint": _network_checkpoint(checkpoint, choice.name, sparse) if choice.name in NETWORK_METHODS
+        else checkpoint,
         "csm_config": str(csm_config),
         "overrides": list(overrides),
         "keyframe_log": bool(sparse),
-        "presets": method_presets(choice.name, sparse),
+        "presets": method_presets(choice.name, sparse, checkpoint),
         "skip": skip,
         "max_steps": max_steps,
         "map_resolution_m": map_resolution_m,  # None: no map
@@ -453,9 +469,11 @@ def check_paths(out: Path, method: str, checkpoint: str | None) -> None:
     if not os.access(parent, os.W_OK | os.X_OK):
         raise ConfigError(f"--out {out}: {parent} is not writable")
     if method in NETWORK_METHODS or checkpoint:
-        from gridodom.checkpoint import load_checkpoint  # torch: only where a network runs
+        # torch: only where a network runs; the defaults are both shipped networks (the keyframe hybrid's coarse one)
+        from gridodom.checkpoint import PRETRAINED, PRETRAINED_COARSE, load_checkpoint
 
-        load_checkpoint(_network_checkpoint(checkpoint))  # CheckpointError naming the file and what is wrong
+        for name in [checkpoint] if checkpoint else [PRETRAINED, PRETRAINED_COARSE]:
+            load_checkpoint(name)  # CheckpointError naming the file and what is wrong
 
 
 def main(argv=None) -> int:
@@ -466,7 +484,8 @@ def main(argv=None) -> int:
     p.add_argument("--method", default="auto", choices=METHODS)
     p.add_argument("--checkpoint", default=None,
                    help="network checkpoint or run folder for the methods network and hybrid (default: "
-                        "'pretrained', the shipped weights)")
+                        "'pretrained', the shipped weights; on a keyframe log the hybrid's is 'pretrained-coarse', "
+                        "the shipped coarse proposer)")
     p.add_argument("--csm-config", default=CSM_CONFIG, help="the matcher's config")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a matcher config key")
     p.add_argument("--scan-topic", default=None, help="ROS bags: the LaserScan topic (default: the only one)")

@@ -27,7 +27,7 @@ from data_tools.carmen import main as carmen_main
 from data_tools.rosbag import main as rosbag_main
 from data_tools.simulate import main as simulate_main
 from gridodom.calibration import ScaledCovariance, calibrate
-from gridodom.checkpoint import PRETRAINED, pretrained_path
+from gridodom.checkpoint import SHIPPED, pretrained_path
 from gridodom.cli import load_sequences
 from gridodom.commands.compare.plots import (
     plot_bars,
@@ -333,9 +333,9 @@ def run_command(args: list[str]) -> None:
 def build_method(m: MethodSpec, allow_train: bool) -> Built:
     """The estimator of ``m`` or a reason string why it is absent."""
     args = dict(m.args)
-    if m.checkpoint == PRETRAINED:
+    if m.checkpoint in SHIPPED:
         try:
-            args["checkpoint"] = str(pretrained_path())
+            args["checkpoint"] = str(pretrained_path(m.checkpoint))
         except CheckpointError as e:
             return Built(None, str(e))
     elif m.checkpoint:
@@ -418,9 +418,9 @@ def run_key(m: MethodSpec, b: BenchmarkSpec, skip: int, max_steps: int | None, d
     method["factory"] = factory_key(m.factory)
     files = {}
     for v in [m.checkpoint, *m.args.values()]:
-        if v == PRETRAINED:
+        if isinstance(v, str) and v in SHIPPED:
             with suppress(CheckpointError):
-                files[v] = file_digest(pretrained_path())
+                files[v] = file_digest(pretrained_path(v))
         elif isinstance(v, str) and v and Path(v).is_file():
             files[v] = file_digest(v)
     cal = None
