@@ -36,12 +36,6 @@ def field_of_view(angles) -> tuple[float, float]:
     return float(a[(g + 1) % len(a)]), float(2 * np.pi - gaps[g])
 
 
-def _points(ranges, angles):
-    ok = np.isfinite(ranges) & np.isfinite(angles) & (ranges > 0)
-    r, a = ranges[ok].astype(np.float64), angles[ok].astype(np.float64)
-    return np.column_stack([r * np.cos(a), r * np.sin(a)]), (float(r.max()) if len(r) else 0.0)
-
-
 def scan_agreement(ranges0, angles0, ranges1, angles1, poses, tol_m: float = AGREE_M) -> np.ndarray:
     """(K, M) share of the visible points of both scans of M pairs confirmed under K candidate poses each.
 
@@ -59,21 +53,84 @@ def scan_agreement(ranges0, angles0, ranges1, angles1, poses, tol_m: float = AGR
                               f"for {len(ranges0)} / {len(ranges1)} scans")
     if not (math.isfinite(tol_m) and tol_m > 0):
         raise ValidationError(f"scan_agreement: tol_m must be finite and > 0, got {tol_m}")
-    out = np.zeros(poses.shape[:2])
-    for j in range(m):
-        p0, far0 = _points(ranges0[j], angles0[j])
-        p1, far1 = _points(ranges1[j], angles1[j])
-        if not len(p0) or not len(p1):
+    r0, a0 = np.asarray(ranges0, np.float64), np.asarray(angles0, np.float64)
+    r1, a1 = np.asarray(ranges1, np.float64), np.asarray(angles1, np.float64)
+    # the pairs in one compiled loop (a Python loop over pairs cost more than the checks themselves)
+    return _agreement(*_beam_points(r0, a0), *_beam_points(r1, a1), np.ascontiguousarray(poses),
+                      np.ascontiguousarray(se2.inverse(poses)), float(tol_m))
+
+
+def _beam_points(ranges: np.ndarray, angles: np.ndarray):
+    """Per beam (M, B): x, y in the scan's frame, its range, whether it is a return, and its angle in [0, 2 pi)
+    (NaN: no beam)."""
+    ok = np.isfinite(ranges) & np.isfinite(angles) & (ranges > 0)
+    with np.errstate(invalid="ignore"):
+        x, y = ranges * np.cos(angles), ranges * np.sin(angles)
+        wrapped = np.mod(angles, 2 * np.pi)
+    return tuple(np.ascontiguousarray(v) for v in (x, y, ranges, ok, wrapped))
+
+
+@numba.njit(cache=True, nogil=True)
+def _agreement(x0, y0, r0, ok0, m0, x1, y1, r1, ok1, m1, poses, inverse, tol):
+    """``scan_agreement`` of M pairs given ``_beam_points`` of both scans: (K, M)."""
+    out = np.zeros((poses.shape[0], poses.shape[1]))
+    for j in range(poses.shape[1]):
+        p0, far0 = _returns(x0[j], y0[j], r0[j], ok0[j])
+        p1, far1 = _returns(x1[j], y1[j], r1[j], ok1[j])
+        if len(p0) == 0 or len(p1) == 0:
             continue
-        (s0, w0), (s1, w1) = field_of_view(angles0[j]), field_of_view(angles1[j])
-        cells0, cells1 = _cells(p0, tol_m), _cells(p1, tol_m)
-        forward = np.ascontiguousarray(poses[:, j])
+        s0, w0 = _arc(m0[j])
+        s1, w1 = _arc(m1[j])
+        o0, st0, cx0, cy0, ny0 = _cells(p0, tol)
+        o1, st1, cx1, cy1, ny1 = _cells(p1, tol)
         # scan 1 in scan 0's frame checked against scan 0, and scan 0 in scan 1's frame against scan 1
-        c1, v1 = _confirmed(p0, *cells0, tol_m, p1, forward, s0, w0, far0)
-        c0, v0 = _confirmed(p1, *cells1, tol_m, p0, np.ascontiguousarray(se2.inverse(forward)), s1, w1, far1)
-        seen = v1 + v0
-        out[:, j] = np.where(seen > 0, (c1 + c0) / np.maximum(seen, 1), 0.0)
+        c1, v1 = _confirmed(p0, o0, st0, cx0, cy0, ny0, tol, p1, np.ascontiguousarray(poses[:, j]), s0, w0, far0)
+        c0, v0 = _confirmed(p1, o1, st1, cx1, cy1, ny1, tol, p0, np.ascontiguousarray(inverse[:, j]), s1, w1, far1)
+        for k in range(poses.shape[0]):
+            seen = v1[k] + v0[k]
+            if seen > 0:
+                out[k, j] = (c1[k] + c0[k]) / seen
     return out
+
+
+@numba.njit(cache=True, inline="always")
+def _returns(x, y, r, ok):
+    """The returns' points (N, 2) of one scan and its farthest range (0 with none)."""
+    n = 0
+    for i in range(len(ok)):
+        n += ok[i]
+    p = np.empty((n, 2))
+    far = 0.0
+    k = 0
+    for i in range(len(ok)):
+        if ok[i]:
+            p[k, 0], p[k, 1] = x[i], y[i]
+            far = max(far, r[i])
+            k += 1
+    return p, far
+
+
+@numba.njit(cache=True, inline="always")
+def _arc(wrapped):
+    """``field_of_view`` of one scan's beam angles already in [0, 2 pi) (NaN: no beam)."""
+    n = 0
+    for v in wrapped:
+        n += not math.isnan(v)
+    if n < 2:
+        return 0.0, 0.0
+    a = np.empty(n)
+    k = 0
+    for v in wrapped:
+        if not math.isnan(v):
+            a[k] = v
+            k += 1
+    a = np.sort(a)
+    g, widest = 0, -1.0
+    for i in range(n):
+        gap = (a[i + 1] if i + 1 < n else a[0] + 2 * np.pi) - a[i]
+        if gap > widest:
+            g, widest = i, gap
+    return a[(g + 1) % n], 2 * np.pi - widest
 
 
 @numba.njit(cache=True)
