@@ -17,6 +17,11 @@ def test_the_peak_follows_the_vector_width_and_the_cores():
     assert peak_gflops({"cpu_flags": ["avx2", "fma", "avx512f"]}, 2) == pytest.approx(2 * avx2)
     assert peak_gflops({"cpu_flags": []}, 2) == pytest.approx(avx2 / 4)  # no FMA: 8 fp32 FLOP a cycle
     assert peak_gflops({"cpu_flags": ["avx2", "fma"]}, 1) == pytest.approx(avx2 / 2)
+    # bf16: twice the lanes with AVX512-BF16, AMX's tiles far more, the fp32 rate where it is only converted
+    zen = ["avx2", "fma", "avx512f", "avx512_bf16"]
+    assert peak_gflops({"cpu_flags": zen}, 2, "bf16") == pytest.approx(2 * peak_gflops({"cpu_flags": zen}, 2))
+    assert peak_gflops({"cpu_flags": [*zen, "amx_bf16"]}, 2, "bf16") == pytest.approx(64 * avx2)
+    assert peak_gflops({"cpu_flags": ["avx2", "fma", "avx512f"]}, 2, "bf16") == pytest.approx(2 * avx2)
 
 
 @pytest.mark.parametrize("passes, symmetric, per_pair", [(1, False, 1), (3, False, 3), (2, True, 4)])

@@ -162,11 +162,18 @@ def bench_busy_inference(log, scans: int = 400, warmup: int = 20, neighbours: in
 FLOP_PER_CYCLE_FP32 = {"avx512f": 64, "avx2": 32}  # per core: two FMA ports x vector lanes x 2 (multiply-add)
 
 
-def peak_gflops(machine: dict, threads: int) -> float:
-    """The CPU's fp32 peak in GFLOP/s over ``threads`` cores: the nominal frequency (the model name's, else
-    /proc/cpuinfo's current one) times the FMA width its flags allow."""
+BF16_FLOP_PER_CYCLE_AMX = 2048  # per core: AMX's tile multiply, 1024 bf16 multiply-adds a cycle
+
+
+def peak_gflops(machine: dict, threads: int, precision: str = "fp32") -> float:
+    """The CPU's peak in GFLOP/s over ``threads`` cores at ``precision`` (fp32 or bf16): the nominal frequency
+    (the model name's, else /proc/cpuinfo's current one) times the FMA width its flags allow; bf16 doubles the
+    lanes where the CPU multiplies bf16 pairs (AVX512-BF16), AMX's tiles take ``BF16_FLOP_PER_CYCLE_AMX``, and
+    elsewhere bf16 runs at the fp32 rate (oneDNN converts)."""
     flags = set(machine.get("cpu_flags", ()))
     per_cycle = next((v for k, v in FLOP_PER_CYCLE_FP32.items() if k in flags and "fma" in flags), 8)
+    if precision == "bf16":
+        per_cycle = BF16_FLOP_PER_CYCLE_AMX if "amx_bf16" in flags else per_cycle * (2 if "avx512_bf16" in flags else 1)
     ghz = float("nan")
     try:
         with open("/proc/cpuinfo") as f:
@@ -227,7 +234,7 @@ def bench_regimes(checkpoint: str = "pretrained", keyframe_log: str = "samples/a
         out["gflop_per_pass"] = flops.get_total_flops() / 1e9
         per_pair = out["gflop_per_pass"] * passes
     out["achieved_gflops"] = per_pair * out["single_pass_pairs_per_s"]
-    out["peak_gflops"] = peak_gflops(machine_info("cpu"), torch.get_num_threads())
+    out["peak_gflops"] = peak_gflops(machine_info("cpu"), torch.get_num_threads(), single.precision)  # its own
     out["share_of_peak"] = out["achieved_gflops"] / out["peak_gflops"]
     out["precision"] = single.precision
     return out
