@@ -93,10 +93,10 @@ def test_auto_picks_by_odometry_and_scan_interval():
     assert choose_method([seq], "ckpt.pt") == "hybrid"
     assert choose_method([seq], None) == ("csm" if np.median(np.diff(seq.timestamps)) <= 0.5 else "csm-wide")
     sparse = type(seq)(seq.name, seq.ranges, seq.angles, seq.timestamps * 20, seq.sensor)
-    assert choose_method([sparse], None) == "csm-wide"
+    assert choose_method([sparse], None) == "hybrid"  # the keyframe hybrid: fewer failed steps than csm-wide
     # every k-th scan of a 10 Hz log is a keyframe log too: the interval counted is that between matched scans
     skip = int(np.ceil(0.6 / np.median(np.diff(seq.timestamps))))
-    assert skip > 1 and choose_method([seq], None, skip=skip) == "csm-wide"
+    assert skip > 1 and choose_method([seq], None, skip=skip) == "hybrid"
     with pytest.raises(ValidationError, match="skip must be >= 1"):
         choose_method([seq], None, skip=0)
     with_odo = type(seq)(seq.name, seq.ranges, seq.angles, seq.timestamps, seq.sensor, seq.poses, seq.poses)
@@ -105,12 +105,16 @@ def test_auto_picks_by_odometry_and_scan_interval():
     assert method_choice([seq], "ckpt.pt") == ("hybrid", "--checkpoint given")
     assert method_choice([with_odo], None) == ("csm-odom-prior", "every sequence has wheel odometry")
     assert method_choice([seq], None) == ("csm", "10 Hz stream: median 0.10 s between scans")
-    assert method_choice([sparse], None) == ("csm-wide", "keyframe log: median 2 s between scans")
+    assert method_choice([sparse], None) == ("hybrid", "keyframe log: median 2 s between scans; the hybrid fails "
+                                                       "as few steps or fewer there")
+    assert method_choice([sparse], None, learned=False) == ("csm-wide", "keyframe log: median 2 s between scans")
     slow = type(seq)(seq.name, seq.ranges, seq.angles, seq.timestamps * 3, seq.sensor)
     assert method_choice([slow], None) == ("csm", "3.33 Hz stream: median 0.30 s between scans")
-    assert method_choice([slow], None, skip=2) == ("csm-wide", "keyframe log: median 0.6 s between the scans matched")
+    assert method_choice([slow], None, skip=2, learned=False) == ("csm-wide", "keyframe log: median 0.6 s between "
+                                                                            "the scans matched")
     frozen = type(seq)(seq.name, seq.ranges, seq.angles, np.zeros(len(seq)), seq.sensor)
-    assert method_choice([frozen], None).name == "csm-wide" and "no interval" in method_choice([frozen], None).reason
+    assert method_choice([frozen], None).name == "hybrid" and "no interval" in method_choice([frozen], None).reason
+    assert method_choice([frozen], None, learned=False).name == "csm-wide"
 
 
 def test_bad_input_is_named(tmp_path):

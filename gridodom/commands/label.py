@@ -148,7 +148,8 @@ def labelling_method(sequences: list[Sequence], method: str = "auto", csm_config
     would run on them, odometry the scans contradict left out."""
     if method != "auto":
         return method, "asked for"
-    choice = method_choice(sequences, None, odometry=check_wheel_odometry(sequences, csm_config=csm_config))
+    choice = method_choice(sequences, None, odometry=check_wheel_odometry(sequences, csm_config=csm_config),
+                           learned=False)
     return choice.name, choice.reason
 
 

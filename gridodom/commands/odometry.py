@@ -19,9 +19,9 @@ any other ``--checkpoint`` searches as ``keyframe-wide``.
 Steps: check ``--out`` and the checkpoint before any work; read the input into sequences; choose the method (``auto``: the hybrid
 with ``--checkpoint``; else the matcher with the wheel odometry as its window centre and a prior in its score
 where every sequence has odometry and a sample of pairs matched from the scans alone agrees with it
-(``baselines.odometry_check``; odometry that lies is named and not used); else the wide-window matcher for sparse
-logs, scans matched (every ``--skip``-th) more than ``SPARSE_INTERVAL_S`` apart, and the 10 Hz matcher
-otherwise; what it chose and why is printed); write the resolved settings (``settings.json``); run the method
+(``baselines.odometry_check``; odometry that lies is named and not used); else the keyframe hybrid (the shipped
+coarse network, the wide-window matcher where it is unsure) for sparse logs, scans matched (every ``--skip``-th)
+more than ``SPARSE_INTERVAL_S`` apart, and the 10 Hz matcher otherwise; what it chose and why is printed); write the resolved settings (``settings.json``); run the method
 through the evaluation pipeline (``report.evaluate_and_write``: TUM trajectories, PNGs, ``estimates/``,
 ``metrics.json``), timing each sequence's first step apart (it includes numba's compiling on a fresh install);
 write the per-step estimates with their covariances as CSV; draw each sequence's occupancy map from the scans
@@ -106,9 +106,10 @@ class MethodChoice(NamedTuple):
 
 
 def method_choice(sequences: list[Sequence], checkpoint: str | None, skip: int = 1,
-                  odometry: list[OdometryVerdict] | None = None) -> MethodChoice:
+                  odometry: list[OdometryVerdict] | None = None, learned: bool = True) -> MethodChoice:
     """What ``--method auto`` runs on these sequences, and why (see the module docstring). ``odometry``: the
-    verdicts of ``check_odometry`` on the sequences' wheel odometry (None: not checked, trusted as it is)."""
+    verdicts of ``check_odometry`` on the sequences' wheel odometry (None: not checked, trusted as it is).
+    ``learned=False``: a matcher only (``gridodom label``: labels come from the scans and the matcher alone)."""
     interval = median_interval_s(sequences, skip)  # checks skip, whatever is chosen
     between = "the scans matched" if skip > 1 else "scans"
     if checkpoint:
@@ -121,11 +122,15 @@ def method_choice(sequences: list[Sequence], checkpoint: str | None, skip: int =
         why = f"wheel odometry not used: {untrusted[0].reason}; "
     else:
         why = ""
+    # on keyframe logs the hybrid (the shipped coarse network centring the matcher, the wide matcher where it is
+    # unsure) failed as few or fewer steps than the wide matcher on every log measured, at 1.0-1.4x its time
+    # (results/cost, 2026-12-24)
+    keyframe, because = ("hybrid", "; the hybrid fails as few steps or fewer there") if learned else ("csm-wide", "")
     if interval <= 0:
-        return MethodChoice("csm-wide", why + "the time stamps give no interval between scans: taken for a "
-                                              "keyframe log")
+        return MethodChoice(keyframe, why + "the time stamps give no interval between scans: taken for a "
+                                            "keyframe log" + because)
     if interval > SPARSE_INTERVAL_S:
-        return MethodChoice("csm-wide", why + f"keyframe log: median {interval:.2g} s between {between}")
+        return MethodChoice(keyframe, why + f"keyframe log: median {interval:.2g} s between {between}" + because)
     return MethodChoice("csm", why + f"{1 / interval:.3g} Hz stream: median {interval:.2f} s between {between}")
 
 
