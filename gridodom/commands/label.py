@@ -144,8 +144,9 @@ def _with_splits(path, split: str) -> list[tuple[Sequence, str]]:
 
 
 def labelling_method(sequences: list[Sequence], method: str = "auto", csm_config: str = CSM_CONFIG) -> tuple[str, str]:
-    """(the method that labels ``sequences``, why): ``method`` itself, or for ``auto`` what ``gridodom odometry``
-    would run on them, odometry the scans contradict left out."""
+    """(the method that labels ``sequences``, why): ``method`` itself, or for ``auto`` the matcher that ``gridodom
+    odometry`` would choose on them short of a network (on a keyframe log the wide matcher, not the hybrid: labels
+    come from the scans and the matcher alone), odometry the scans contradict left out."""
     if method != "auto":
         return method, "asked for"
     choice = method_choice(sequences, None, odometry=check_wheel_odometry(sequences, csm_config=csm_config),
