@@ -31,3 +31,14 @@ def test_passes_are_counted_per_pair(tmp_path, passes, symmetric, per_pair):
     seq = make_sequence(n=6, beams=90, seed=1)
     est.estimate(seq, np.arange(5), np.arange(1, 6))
     assert seen["rows"] == 5 * per_pair
+
+
+@pytest.mark.slow
+def test_the_regimes_report_the_shipped_keyframe_hybrid_beside_the_wide_matcher():
+    from gridodom.commands.bench import bench_regimes
+
+    res = bench_regimes(stream_scans=6, keyframe_scans=6)
+    assert res["keyframe_hybrid_passes_per_pair"] == 6  # the shipped coarse network's keyframe-coarse search
+    assert res["keyframe_passes_per_pair"] > 20  # the universal network's own search
+    assert all(res[k] > 0 for k in ("keyframe_hybrid_ms_per_pair", "keyframe_csm_wide_ms_per_pair",
+                                    "single_pass_pairs_per_s", "peak_gflops"))

@@ -34,6 +34,7 @@ from data_tools.readers import read_input
 from data_tools.sim import SimConfig, plan_split, resolve, simulate_sequence
 from gridodom.checkpoint import load_checkpoint
 from gridodom.cli import run_main
+from gridodom.commands.odometry import build_method
 from gridodom.commands.train import ensure_default_data, resolve_config, train
 from gridodom.config import load_config
 from gridodom.encoders import Encoder, GridEncoder
@@ -197,10 +198,12 @@ def _warp_flops(est: NetworkEstimator) -> tuple[int, int]:
 
 
 def bench_regimes(checkpoint: str = "pretrained", keyframe_log: str = "samples/aces-corrected.log.gz",
-                  stream_scans: int = 300, keyframe_scans: int = 120) -> dict:
+                  stream_scans: int = 300, keyframe_scans: int = 120, hybrid_checkpoint: str | None = None) -> dict:
     """The shipped network per regime: network passes per pair and ms per pair over consecutive pairs, on a
     simulated 10 Hz stream (the checkpoint's own setting) and on a keyframe log (the ``keyframe-search``
-    preset); single-pass pairs/s; FLOPs of one pass and the achieved GFLOP/s against the CPU's peak."""
+    preset); single-pass pairs/s; FLOPs of one pass and the achieved GFLOP/s against the CPU's peak. And the keyframe
+    hybrid that ``gridodom odometry --method hybrid`` runs on that log with ``hybrid_checkpoint`` (None: its default,
+    the shipped coarse network), the wide matcher's share of its pairs included, beside the wide matcher alone."""
     res = resolve(load_config(SimConfig, "configs/sim.yaml"))
     stream = simulate_sequence(res, plan_split(res, "test")[0]).sequence
     (keyframes,) = read_input(keyframe_log)[:1]
@@ -216,6 +219,16 @@ def bench_regimes(checkpoint: str = "pretrained", keyframe_log: str = "samples/a
         out[f"{regime}_passes_per_pair"] = seen["rows"] / r.steps
         out[f"{regime}_ms_per_pair"] = 1000 * r.seconds / r.steps
         out[f"{regime}_pairs"] = r.steps
+    for name, est in (("keyframe_hybrid", build_method("hybrid", hybrid_checkpoint, sparse=True)),
+                      ("keyframe_csm_wide", build_method("csm-wide"))):
+        net = getattr(est, "network", None)
+        seen = count_passes(net) if net is not None else {"rows": 0}
+        run_sequence(est, keyframes, max_steps=8, progress=False)  # warm-up (numba's kernels, the network)
+        seen["rows"] = 0
+        r = run_sequence(est, keyframes, max_steps=keyframe_scans, progress=False)
+        if net is not None:
+            out[f"{name}_passes_per_pair"] = seen["rows"] / r.steps
+        out[f"{name}_ms_per_pair"] = 1000 * r.seconds / r.steps
     single = NetworkEstimator.from_checkpoint(checkpoint, precision="auto", passes=1, keyframe_m=0.0)
     seen = count_passes(single)
     run_sequence(single, stream, max_steps=8, progress=False)
@@ -257,19 +270,21 @@ def main(argv=None) -> int:
     p.add_argument("--regimes", action="store_true",
                    help="the shipped network (or --checkpoint) per regime: passes and ms per pair on a simulated "
                         "10 Hz stream and on a keyframe log (--keyframe-log), single-pass pairs/s, GFLOP/s "
-                        "against the CPU's peak")
+                        "against the CPU's peak; and the keyframe hybrid (its default network, the shipped coarse "
+                        "one, or --checkpoint) beside the wide matcher on that log")
     p.add_argument("--keyframe-log", default="samples/aces-corrected.log.gz", help="--regimes: the keyframe log")
     args = p.parse_args(argv)
     if args.regimes:
         if args.threads:
             set_cpu_threads(args.threads)
-        res = {"machine": machine_info("cpu"), **bench_regimes(args.checkpoint or "pretrained", args.keyframe_log)}
+        res = {"machine": machine_info("cpu"),
+               **bench_regimes(args.checkpoint or "pretrained", args.keyframe_log, hybrid_checkpoint=args.checkpoint)}
         m = res["machine"]
         print(f"{args.checkpoint or 'pretrained'} on {m['cpu']} ({', '.join(m['cpu_flags']) or 'no vector flags'}), "
               f"{torch.get_num_threads()} threads, {res['precision']}")
         for k, v in res.items():
             if k not in ("machine", "precision"):
-                print(f"  {k:28s} {v:10.4g}")
+                print(f"  {k:32s} {v:10.4g}")
         if args.json:
             atomic_write_json(args.json, res)
         return 0
