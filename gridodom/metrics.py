@@ -37,6 +37,7 @@ __all__ = [
     "CHI2_3DOF_95",
     "StepResult",
     "step_errors",
+    "failed_steps",
     "chain",
     "segment_drift",
     "nees",
@@ -120,6 +121,14 @@ def step_errors(ref_rel, est_rel) -> np.ndarray:
     return se2.relative(ref_rel, est_rel)
 
 
+def failed_steps(err, flagged=None) -> np.ndarray:
+    """(N,) bool: the steps whose error ``err`` (N, 3) is more than ``FAIL_TRANS_M`` or ``FAIL_ROT_DEG`` off, or
+    that the method ``flagged`` (N,) itself."""
+    err = np.asarray(err, np.float64).reshape(-1, 3)
+    fail = (np.linalg.norm(err[:, :2], axis=1) > FAIL_TRANS_M) | (np.degrees(np.abs(err[:, 2])) > FAIL_ROT_DEG)
+    return fail if flagged is None else fail | np.asarray(flagged, bool)
+
+
 def chain(start, est_rel) -> np.ndarray:
     """``P^_0 = start``, ``P^_i = P^_{i-1} * T^_i``: (N + 1, 3)."""
     return se2.accumulate(start, est_rel)
@@ -190,7 +199,7 @@ def _step_stats(err: np.ndarray, flagged: np.ndarray, cov: np.ndarray | None) ->
     """Figures over pooled steps: the part of a row that pools, not averages."""
     trans = np.linalg.norm(err[:, :2], axis=1)
     rot_deg = np.degrees(np.abs(err[:, 2]))
-    fail = flagged | (trans > FAIL_TRANS_M) | (rot_deg > FAIL_ROT_DEG)
+    fail = failed_steps(err, flagged)
     row = {
         "rms_trans_m": _rms(trans),
         "rms_rot_deg": _rms(rot_deg),

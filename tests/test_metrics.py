@@ -186,3 +186,13 @@ def test_floor_baselines():
     assert zero.summary["rms_trans_m"] == pytest.approx(np.sqrt(np.mean(np.sum(steps[:, :2] ** 2, 1))))
     odo = evaluate(RawOdometry(), [seq], progress=False)  # this sequence has no odometry: all flagged
     assert odo.summary["flagged_rate"] == 1.0
+
+
+def test_a_step_fails_beyond_either_threshold_or_where_the_method_flagged_it():
+    from gridodom.metrics import FAIL_ROT_DEG, FAIL_TRANS_M, failed_steps
+
+    err = np.array([[0.9 * FAIL_TRANS_M, 0.0, 0.0], [0.0, 1.1 * FAIL_TRANS_M, 0.0],
+                    [0.0, 0.0, np.radians(1.1 * FAIL_ROT_DEG)], [0.0, 0.0, -np.radians(1.1 * FAIL_ROT_DEG)],
+                    [0.0, 0.0, 0.0]])
+    assert failed_steps(err).tolist() == [False, True, True, True, False]
+    assert failed_steps(err, [False, False, False, False, True]).tolist() == [False, True, True, True, True]

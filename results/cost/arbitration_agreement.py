@@ -10,7 +10,7 @@ from lite_study import build
 from gridodom import se2
 from gridodom.agreement import scan_agreement
 from gridodom.cli import load_sequences
-from gridodom.metrics import FAIL_ROT_DEG, FAIL_TRANS_M
+from gridodom.metrics import failed_steps
 from gridodom.threads import set_cpu_threads
 
 set_cpu_threads(2)
@@ -40,7 +40,7 @@ est.estimate(seq, np.arange(n), np.arange(1, n + 1))
 
 def fails(p, i):
     e = se2.relative(truth[i], p)
-    return bool(np.hypot(e[0], e[1]) > FAIL_TRANS_M or np.degrees(abs(e[2])) > FAIL_ROT_DEG)
+    return bool(failed_steps(e)[0])
 
 
 print(f"{len(rec)} arbitrations")

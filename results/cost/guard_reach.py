@@ -11,7 +11,7 @@ from lite_study import build
 from gridodom import se2
 from gridodom.cli import load_sequences
 from gridodom.evaluation import evaluate
-from gridodom.metrics import FAIL_ROT_DEG, FAIL_TRANS_M
+from gridodom.metrics import failed_steps
 
 ckpt, data, row = sys.argv[1:4]
 seq = load_sequences([data], "test")[0]
@@ -39,8 +39,7 @@ def err(p):
 
 
 def failed(p):
-    t, a = err(p)
-    return (t > FAIL_TRANS_M) | (a > FAIL_ROT_DEG)
+    return failed_steps(se2.relative(truth, p))
 
 
 fh = failed(r.est_rel)

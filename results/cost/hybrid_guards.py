@@ -9,7 +9,7 @@ from lite_study import build  # this folder's study runner (the script's folder 
 from gridodom import se2
 from gridodom.cli import load_sequences
 from gridodom.evaluation import evaluate
-from gridodom.metrics import FAIL_ROT_DEG, FAIL_TRANS_M
+from gridodom.metrics import failed_steps
 
 data = sys.argv[1]
 seqs = load_sequences([data], "test")
@@ -24,7 +24,7 @@ for k, row in rows.items():
     r = ev.results[0]
     ref = se2.relative_steps(r.ref_poses)
     e = se2.relative(ref, r.est_rel)
-    fail = (np.hypot(e[:, 0], e[:, 1]) > FAIL_TRANS_M) | (np.degrees(np.abs(e[:, 2])) > FAIL_ROT_DEG)
+    fail = failed_steps(e)
     out[k] = fail
     print(f"{k}: failed {fail.sum()}, {ev.summary['ms_per_pair']:.2f} ms; {est.counts_note()}", flush=True)
 for k in ["no short guard", "no arbitration", "neither"]:

@@ -16,7 +16,7 @@ from lite_study import build  # this folder's study runner
 
 from gridodom import se2
 from gridodom.cli import load_sequences
-from gridodom.metrics import FAIL_ROT_DEG, FAIL_TRANS_M
+from gridodom.metrics import failed_steps
 from gridodom.report import machine_info
 from gridodom.threads import set_cpu_threads
 
@@ -56,7 +56,7 @@ def main(checkpoint: str, data: str, split: str, passes: int, rows: list[str]) -
         print(f"pass {p + 1}, load {os.getloadavg()[0]:.2f}:", flush=True)
         for row in rows:
             err = se2.relative(truth, poses[row])
-            failed = int(np.sum((np.hypot(err[:, 0], err[:, 1]) > FAIL_TRANS_M) | (np.degrees(np.abs(err[:, 2])) > FAIL_ROT_DEG)))
+            failed = int(np.sum(failed_steps(err)))
             print(f"  {data} {row}: failed {failed} of {n}, {spent[row] / n * 1e3:.2f} ms/pair, "
                   f"ratio to {rows[0]} {spent[row] / base:.2f}", flush=True)
 

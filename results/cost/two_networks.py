@@ -10,7 +10,7 @@ import numpy as np
 
 from gridodom import se2
 from gridodom.cli import load_sequences
-from gridodom.metrics import FAIL_ROT_DEG, FAIL_TRANS_M
+from gridodom.metrics import failed_steps
 from gridodom.odometer import NetworkEstimator
 from gridodom.presets import network_preset
 from gridodom.threads import set_cpu_threads
@@ -26,7 +26,7 @@ fine = NetworkEstimator.from_checkpoint("pretrained", precision="auto", keyframe
 
 def failed(p):
     e = se2.relative(truth, p)
-    return int(np.sum((np.hypot(e[:, 0], e[:, 1]) > FAIL_TRANS_M) | (np.degrees(np.abs(e[:, 2])) > FAIL_ROT_DEG)))
+    return int(np.sum(failed_steps(e)))
 
 
 for row in sys.argv[2:]:

@@ -12,7 +12,7 @@ import torch
 
 from gridodom import se2
 from gridodom.io import load_dataset
-from gridodom.metrics import FAIL_ROT_DEG, FAIL_TRANS_M
+from gridodom.metrics import failed_steps
 from gridodom.odometer import NetworkEstimator
 from gridodom.presets import network_preset
 from gridodom.report import machine_info
@@ -31,7 +31,7 @@ print(f"# {m['cpu']} ({', '.join(m['cpu_flags'])}), 2 threads; {log}: {n} pairs"
 
 def failed(poses):
     e = se2.relative(truth, poses)
-    return int(np.sum((np.hypot(e[:, 0], e[:, 1]) > FAIL_TRANS_M) | (np.degrees(np.abs(e[:, 2])) > FAIL_ROT_DEG)))
+    return int(np.sum(failed_steps(e)))
 
 
 search = NetworkEstimator.from_checkpoint(warped, search=SearchOptions.from_dict(network_preset("keyframe-search")))

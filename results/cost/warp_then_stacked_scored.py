@@ -13,7 +13,7 @@ import torch
 
 from gridodom import se2
 from gridodom.io import load_dataset
-from gridodom.metrics import FAIL_ROT_DEG, FAIL_TRANS_M
+from gridodom.metrics import failed_steps
 from gridodom.odometer import NetworkEstimator
 from gridodom.presets import network_preset
 from gridodom.report import machine_info
@@ -57,5 +57,5 @@ got = np.concatenate([chained(r[k:min(k + 32, n)], a[k:min(k + 32, n)], r[k + 1:
                               a[k + 1:min(k + 33, n + 1)]) for k in range(0, n, 32)])
 ms = (time.perf_counter() - t0) / n * 1e3
 e = se2.relative(truth, got)
-fail = int(np.sum((np.hypot(e[:, 0], e[:, 1]) > FAIL_TRANS_M) | (np.degrees(np.abs(e[:, 2])) > FAIL_ROT_DEG)))
+fail = int(np.sum(failed_steps(e)))
 print(f"chained, stacked scoring: failed {fail} of {n}, {ms:.2f} ms a pair")
