@@ -1,10 +1,10 @@
-# The shipped coarse network (gridodom/weights/gridnet-coarse.pt since 2026-12-24, `--checkpoint pretrained-coarse`):
+# The shipped coarse network (gridodom/weights/gridnet-coarse.pt, `--checkpoint pretrained-coarse`):
 # the keyframe hybrid's proposer (gridodom odometry --method hybrid on a keyframe log; preset keyframe-coarse).
 # gridnet-lite.yaml's data and input layout (15 m grid + 45 m context grid per scan) at half the resolution, 112 cells
 # (0.134 m and 0.40 m a cell), on four convolutions of (8, 16, 32, 64) channels: about a sixteenth of the universal
 # network's multiply-adds. Keyframe failures are wrong basins, not centimetres: the coarse network finds the basins,
 # the hybrid's matcher gives the pose (results/cost/README.md). The data as at the top of gridnet-universal.yaml, then
-#   python -m gridodom.train --config configs/gridnet-coarse-long.yaml   (13-19 min on 2 cores)
+#   python -m gridodom.train --config configs/gridnet-coarse-long.yaml   (times: results/cost/README.md)
 #   python -m gridodom.export --checkpoint runs/gridnet-coarse-long --release gridodom/weights/gridnet-coarse.pt \
 #       --passes 3 --keyframe-m 1.0 --keyframe-passes 2 --keyframe-fuse 4.0
 # (gridnet-coarse.yaml trained three times as long: 900,000 pairs)

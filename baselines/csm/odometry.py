@@ -77,8 +77,8 @@ class CoarseToFineCSM:
     large motion) centres ``fine`` (a small window on the sharp field: it gives the pose and covariance).
     A pair whose fine match fails keeps the coarse one; a failed coarse match is a failed pair.
 
-    The coarse match's covariance is searched only for a pair that keeps it (its fine match failed): elsewhere it
-    would be thrown away, and on keyframe logs that search cost about a quarter of the pair's time.
+    The coarse match's covariance is searched only for a pair that keeps it (its fine match failed): elsewhere the
+    fine match's replaces it, so that search would be work thrown away.
     """
 
     def __init__(self, coarse: MatcherConfig, fine: MatcherConfig, name: str = "csm-coarse-to-fine"):

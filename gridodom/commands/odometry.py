@@ -21,7 +21,8 @@ with ``--checkpoint``; else the matcher with the wheel odometry as its window ce
 where every sequence has odometry and a sample of pairs matched from the scans alone agrees with it
 (``baselines.odometry_check``; odometry that lies is named and not used); else the keyframe hybrid (the shipped
 coarse network, the wide-window matcher where it is unsure) for sparse logs, scans matched (every ``--skip``-th)
-more than ``SPARSE_INTERVAL_S`` apart, and the 10 Hz matcher otherwise; what it chose and why is printed); write the resolved settings (``settings.json``); run the method
+more than ``SPARSE_INTERVAL_S`` apart, and the 10 Hz matcher otherwise; what it chose and why is printed); write
+the resolved settings (``settings.json``); run the method
 through the evaluation pipeline (``report.evaluate_and_write``: TUM trajectories, PNGs, ``estimates/``,
 ``metrics.json``), timing each sequence's first step apart (it includes numba's compiling on a fresh install);
 write the per-step estimates with their covariances as CSV; draw each sequence's occupancy map from the scans
@@ -123,8 +124,7 @@ def method_choice(sequences: list[Sequence], checkpoint: str | None, skip: int =
     else:
         why = ""
     # on keyframe logs the hybrid (the shipped coarse network centring the matcher, the wide matcher where it is
-    # unsure) failed as few or fewer steps than the wide matcher on every log measured, at 1.0-1.4x its time
-    # (results/cost, 2026-12-24)
+    # unsure) failed as few steps as the wide matcher or fewer on every log measured (results/cost)
     keyframe, because = ("hybrid", "; the hybrid fails as few steps or fewer there") if learned else ("csm-wide", "")
     if interval <= 0:
         return MethodChoice(keyframe, why + "the time stamps give no interval between scans: taken for a "
