@@ -335,12 +335,19 @@ def hybrid_from_checkpoint(checkpoint, csm_config: str = "configs/csm.yaml", ove
     ``fallback_fine``: overrides of ``csm_config`` for a coarse-to-fine matcher that escalated pairs go
     to instead of the full window (keyframe logs). Without ``search`` the network matches no
     keyframes unless ``keyframe_m`` is given: the CSM re-matches every consecutive pair anyway, and
-    keyframe matches would cost passes for a proposal it refines.
+    keyframe matches would cost passes for a proposal it refines. Nor does it run the record's proposer
+    network unless ``proposer_passes`` is given: the network runs the proposer's passes itself.
     """
     fields = {k: v for k, v in ((k, kw.pop(k)) for k in SEARCH_FIELDS if k in kw) if v is not None}
     if search is None:
         fields = {"keyframe_m": 0.0, **fields}
     network = NetworkEstimator.from_checkpoint(checkpoint, precision=precision, search=search, **fields)
+    if search is None and network.search.proposes and "proposer_passes" not in fields:
+        # a record whose proposer network runs the first passes: this network runs them itself (the small
+        # window refines the proposal, and the hybrid drifted more on the simulator where the proposal was less
+        # precise: results/cost)
+        own = {} if "passes" in fields else {"passes": network.passes + network.proposer_passes}
+        network.search = network.search.replace(proposer_passes=0, proposer_keyframe_passes=0, **own)
     cfg = load_config(CSMConfig, csm_config if csm_config else None, list(overrides))
     fallback = None
     if fallback_coarse is not None or fallback_fine is not None:

@@ -108,7 +108,7 @@ methods:
     train: [gridodom.train, --config, configs/gridnet-finetune-freiburg.yaml]
     benchmarks: [freiburg-079-last30]
   - name: gridnet-universal
-    description: "the shipped network (pretrained): 15 m grids plus a 45 m context, 3 passes; each scan also matched to a keyframe behind it, the two fused by a Kalman filter"
+    description: "the shipped network (pretrained), 15 m + 45 m grids: 2 passes of the shipped coarse network, then 1 of its own; each scan also matched to a keyframe behind it alike, fused by a Kalman filter"
     family: learned
     factory: network
     args: {precision: auto, name: gridnet-universal}

@@ -6,7 +6,11 @@
 # log, nothing of intel, aces or freiburg-079's last 30 %. After the three stages before it (their commands:
 # configs/gridnet-universal-redraw.yaml; time and figures: results/universal-network):
 #   python -m gridodom.train --config configs/gridnet-universal-context.yaml
-#   python -m gridodom.export --checkpoint runs/gridnet-universal-context --release gridodom/weights/gridnet-universal.pt --passes 3
+#   python -m gridodom.export --checkpoint runs/gridnet-universal-context --release gridodom/weights/gridnet-universal.pt \
+#       --passes 1 --keyframe-m 1.0 --keyframe-passes 1 --keyframe-fuse 4.0 --proposer pretrained-coarse \
+#       --proposer-passes 2 --proposer-keyframe-passes 2
+#   (since 2026-12-25: the shipped coarse network runs each pair's first 2 passes and each keyframe match's
+#   first 2, this one 1 of each; until then 3 passes and keyframe matches of 2, no proposer: results/cost)
 grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
 model:
   encoder: grid-context

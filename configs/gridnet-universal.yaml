@@ -4,7 +4,8 @@
 # trajectory: 180-360 deg, 180-2000 beams, 5-80 m, in apartments, offices and corridor-loop buildings)
 # and on CSM labels of the first 60 % of freiburg-079 made from its scans alone (gridodom.label: no
 # reference pose of a real log is read). It never saw intel or aces, nor the last 30 % of freiburg-079,
-# so its figures there are held out. It runs 3 passes (each on scan 2 re-drawn through the answer so far);
+# so its figures there are held out. At 10 Hz the shipped coarse network's 2 passes bring each pair near, then
+# it runs 1 pass of its own (each pass on scan 2 re-drawn through the answer so far), and keyframe matches alike;
 # on keyframe logs (steps of ~1 m / 20-80 deg, outside its 10 Hz envelope) it searches from several starts
 # (gridodom.odometry's KEYFRAME_SEARCH), and the hybrid sends the pairs whose small window fails or scores poorly
 # to the wide matcher.
@@ -23,7 +24,11 @@
 #   python -m gridodom.train --config configs/gridnet-universal-more.yaml
 #   python -m gridodom.train --config configs/gridnet-universal-redraw.yaml
 #   python -m gridodom.train --config configs/gridnet-universal-context.yaml
-#   python -m gridodom.export --checkpoint runs/gridnet-universal-context --release gridodom/weights/gridnet-universal.pt --passes 3
+#   python -m gridodom.export --checkpoint runs/gridnet-universal-context --release gridodom/weights/gridnet-universal.pt \
+#       --passes 1 --keyframe-m 1.0 --keyframe-passes 1 --keyframe-fuse 4.0 --proposer pretrained-coarse \
+#       --proposer-passes 2 --proposer-keyframe-passes 2
+#   (since 2026-12-25: the shipped coarse network runs each pair's first 2 passes and each keyframe match's
+#   first 2, this one 1 of each; until then 3 passes and keyframe matches of 2, no proposer: results/cost)
 grid: {size_cells: 224, span_m: 15.0, robot_radius_m: 0.2}
 data:
   root: data/sim-universal  # random scanners; its val split (worlds of their own) validates

@@ -29,7 +29,7 @@ import torch
 
 from gridodom import se2
 from gridodom.agreement import scan_agreement
-from gridodom.checkpoint import PRETRAINED, load_checkpoint
+from gridodom.checkpoint import PRETRAINED, load_checkpoint, resolve_checkpoint
 from gridodom.encoders import Encoder, check_encoder, encoder_from_dict
 from gridodom.errors import CheckpointError, ConfigError, ValidationError
 from gridodom.evaluation import Estimates
@@ -211,6 +211,9 @@ class NetworkEstimator:
     keyframe_smooth = _SearchOption()
     warp_anchor_m = _SearchOption()
     warp_anchor_deg = _SearchOption()
+    proposer = _SearchOption()
+    proposer_passes = _SearchOption()
+    proposer_keyframe_passes = _SearchOption()
 
     def __init__(self, model: torch.nn.Module, encoder: Encoder, target_mean, target_std, *,
                  cov_scale: float = 1.0, cov_const=None, search: SearchOptions | None = None, name: str = "gridnet",
@@ -245,6 +248,7 @@ class NetworkEstimator:
         self._maps: dict[bytes, tuple[torch.Tensor, torch.Tensor]] = {}  # a warping model's maps, by scan
         self._maps_of: list[tuple] = []  # ... and the last arrays' gathered maps
         self._answers: tuple[str | None, dict[int, np.ndarray]] = (None, {})  # the last batch's, by its scans 1
+        self._proposer: tuple[str | None, NetworkEstimator | None] = (None, None)  # proposer_network's, by name
 
     @property
     def search(self) -> SearchOptions:
@@ -259,6 +263,11 @@ class NetworkEstimator:
         if search.warp_anchor_m and not self.warps:
             raise ValidationError(f"{self.name}: warp_anchor_m anchors the warp of a model that warps scan 2's "
                                   f"feature maps (gridwarp); this model re-draws scan 2 itself: leave it 0")
+        if search.proposes:
+            try:
+                resolve_checkpoint(search.proposer)
+            except CheckpointError as e:
+                raise CheckpointError(f"{self.name}: proposer: {e}") from e
         self._search = search
 
     @classmethod
@@ -411,6 +420,38 @@ class NetworkEstimator:
             del self._maps[k]
         self._maps_of = [(r, a, maps), *self._maps_of[:3]]
         return maps
+
+    def proposer_network(self) -> NetworkEstimator | None:
+        """The ``proposer`` checkpoint as a plain estimator (one pass from zero motion, no keyframes) on this one's
+        device and precision, loaded on first use; None where the search runs no proposer passes."""
+        if not self.search.proposes:
+            return None
+        name, est = self._proposer
+        if name != self.search.proposer:
+            try:
+                est = NetworkEstimator.from_checkpoint(self.search.proposer, device=str(self.device),
+                                                       precision=self.precision, batch_size=self.batch_size,
+                                                       search=SearchOptions(), name=f"{self.name} proposer")
+            except CheckpointError as e:
+                raise CheckpointError(f"{self.name}: proposer: {e}") from e
+            self._proposer = (self.search.proposer, est)
+        return est
+
+    def _from_zero(self, r0, a0, r1, a1) -> tuple[np.ndarray, np.ndarray]:
+        """``passes`` passes of M pairs from zero motion, after the proposer's ``proposer_passes``."""
+        proposer = self.proposer_network()
+        if proposer is None or not self.proposer_passes:
+            return self._refined(r0, a0, r1, a1)
+        start, _ = proposer._refined(r0, a0, r1, a1, None, self.proposer_passes)
+        return self._refined(r0, a0, r1, a1, start)
+
+    def keyframe_match(self, ranges0, angles0, ranges1, angles1, guess) -> tuple[np.ndarray, np.ndarray]:
+        """M scans matched against their keyframes from the chained guesses (M, 3): ``keyframe_passes`` passes,
+        after the proposer's ``proposer_keyframe_passes``; (M, 3) poses, (M, 3, 3) covariances."""
+        proposer = self.proposer_network()
+        if proposer is not None and self.proposer_keyframe_passes:
+            guess, _ = proposer.refine_pairs(ranges0, angles0, ranges1, angles1, guess, self.proposer_keyframe_passes)
+        return self.refine_pairs(ranges0, angles0, ranges1, angles1, guess, self.keyframe_passes)
 
     def _refined(self, r0, a0, r1, a1, start=None, passes=None) -> tuple[np.ndarray, np.ndarray]:
         """``passes`` network passes: each re-draws scan 1 through the estimate so far and adds the residual.
@@ -567,7 +608,7 @@ class NetworkEstimator:
         """
         r0, a0, r1, a1 = _pair_arrays(ranges0, angles0, ranges1, angles1, "estimate_pairs")
         if self.starts is None:
-            poses, covs = self._refined(r0, a0, r1, a1)
+            poses, covs = self._from_zero(r0, a0, r1, a1)
         else:
             found = self._searched(r0, a0, r1, a1)
             if self.motion_start:
@@ -576,7 +617,8 @@ class NetworkEstimator:
                 poses, covs, _ = _best(*found)
         if self.symmetric:
             # with starts the backward passes begin at the forward answer (zero motion may be out of reach)
-            back, cback = self._refined(r1, a1, r0, a0, None if self.starts is None else se2.inverse(poses))
+            back, cback = (self._from_zero(r1, a1, r0, a0) if self.starts is None
+                           else self._refined(r1, a1, r0, a0, se2.inverse(poses)))
             inv = se2.inverse(back)
             j = _inverse_jacobian(back)
             cinv = j @ cback @ np.swapaxes(j, 1, 2)
@@ -623,8 +665,8 @@ class NetworkEstimator:
         ref, rcov = np.full((len(cur), 3), np.nan), np.full((len(cur), 3, 3), np.nan)
         if len(rows):
             k, j = kf[rows], cur[rows]
-            ref[rows], rcov[rows] = self.refine_pairs(seq.ranges[k], seq.angles[k], seq.ranges[j], seq.angles[j],
-                                                      guess[rows], self.keyframe_passes)
+            ref[rows], rcov[rows] = self.keyframe_match(seq.ranges[k], seq.angles[k], seq.ranges[j], seq.angles[j],
+                                                        guess[rows])
         if self.keyframe_fuse:
             ref, rcov = fuse_keyframe_matches(prev, kf, est.poses, est.cov, ref, rcov, self.keyframe_fuse, state,
                                               smooth=self.keyframe_smooth)
@@ -1033,7 +1075,7 @@ class Odometer:
         ref = cref = None
         if kf[0] >= 0:
             r, a = _padded([self._kf[0], scan])
-            ref, cref = (v[0] for v in est.refine_pairs(r[:1], a[:1], r[1:], a[1:], guess, est.keyframe_passes))
+            ref, cref = (v[0] for v in est.keyframe_match(r[:1], a[:1], r[1:], a[1:], guess))
         if ref is None or not (np.all(np.isfinite(ref)) and np.all(np.isfinite(cref))):
             # a lost step (T zero motion, C the lost variances) or no refined match: the direct step, and this
             # scan the keyframe

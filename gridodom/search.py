@@ -35,7 +35,9 @@ class SearchOptions:
     scans' agreement (``_searched``), for steps beyond the training envelope
     (keyframe logs). With ``keyframe_m`` a chain of consecutive pairs is also
     matched against keyframes (``plan_keyframes``); the streaming ``Odometer``
-    does the same.
+    does the same. With a ``proposer`` a cheaper network makes the first
+    passes of a pair from zero motion and of a keyframe match
+    (``NetworkEstimator.proposer_network``).
     """
 
     passes: int = 1  # network passes per pair (>= 1)
@@ -60,9 +62,16 @@ class SearchOptions:
     # and warp_anchor_deg degrees and warps its maps only by the rest (NetworkEstimator._pass)
     warp_anchor_m: float = 0.0
     warp_anchor_deg: float = 10.0
+    # (without starts) a cheaper network, a checkpoint (file, run folder or shipped name), runs the first
+    # passes: proposer_passes of them from zero motion before ``passes`` of this one, and proposer_keyframe_passes
+    # of a keyframe match before ``keyframe_passes`` (its passes find the basin, this network's the centimetres)
+    proposer: str | None = None
+    proposer_passes: int = 0
+    proposer_keyframe_passes: int = 0
 
     def __post_init__(self):
-        for name in ("passes", "check_passes", "screen_keep", "screen_passes", "heading_proposals", "keyframe_passes"):
+        for name in ("passes", "check_passes", "screen_keep", "screen_passes", "heading_proposals", "keyframe_passes",
+                     "proposer_passes", "proposer_keyframe_passes"):
             self._set(name, _whole(name, getattr(self, name)))
         for name in ("agree_weight", "motion_weight", "keyframe_m", "keyframe_deg", "keyframe_fuse", "warp_anchor_m",
                      "warp_anchor_deg"):
@@ -102,8 +111,22 @@ class SearchOptions:
                 and self.warp_anchor_deg > 0):
             raise ValidationError(f"warp_anchor_m must be finite and >= 0 and warp_anchor_deg finite and > 0, "
                                   f"got {self.warp_anchor_m}, {self.warp_anchor_deg}")
+        if self.proposer is not None and not (isinstance(self.proposer, str) and self.proposer.strip()):
+            raise ValidationError(f"proposer must be a checkpoint (a file, a run folder or a shipped network's "
+                                  f"name), got {self.proposer!r}")
+        if self.proposer_passes < 0 or self.proposer_keyframe_passes < 0:
+            raise ValidationError(f"proposer_passes and proposer_keyframe_passes must be >= 0 (0: off), got "
+                                  f"{self.proposer_passes}, {self.proposer_keyframe_passes}")
+        if (self.proposer_passes or self.proposer_keyframe_passes) and self.proposer is None:
+            raise ValidationError("proposer_passes / proposer_keyframe_passes run a proposer network's passes first: "
+                                  "they need proposer (a checkpoint)")
         if self.keyframe_smooth and not self.keyframe_fuse:
             raise ValidationError("keyframe_smooth smooths the fused keyframe matches: it needs keyframe_fuse > 0")
+
+    @property
+    def proposes(self) -> bool:
+        """Whether a proposer network runs any passes."""
+        return bool(self.proposer_passes or self.proposer_keyframe_passes)
 
     def _set(self, name: str, value) -> None:
         object.__setattr__(self, name, value)  # frozen: only __post_init__ normalises

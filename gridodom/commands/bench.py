@@ -214,9 +214,11 @@ def bench_regimes(checkpoint: str = "pretrained", keyframe_log: str = "samples/a
         est = NetworkEstimator.from_checkpoint(checkpoint, precision="auto", **search)
         seen = count_passes(est)
         run_sequence(est, seq, max_steps=8, progress=False)  # warm-up
-        seen["rows"] = 0
+        seen["rows"] = seen["proposer_rows"] = 0
         r = run_sequence(est, seq, max_steps=scans[regime], progress=False)
         out[f"{regime}_passes_per_pair"] = seen["rows"] / r.steps
+        if est.proposer_network() is not None:  # a cheaper network's passes first (its own count)
+            out[f"{regime}_proposer_passes_per_pair"] = seen["proposer_rows"] / r.steps
         out[f"{regime}_ms_per_pair"] = 1000 * r.seconds / r.steps
         out[f"{regime}_pairs"] = r.steps
     for name, est in (("keyframe_hybrid", build_method("hybrid", hybrid_checkpoint, sparse=True)),
@@ -229,7 +231,8 @@ def bench_regimes(checkpoint: str = "pretrained", keyframe_log: str = "samples/a
         if net is not None:
             out[f"{name}_passes_per_pair"] = seen["rows"] / r.steps
         out[f"{name}_ms_per_pair"] = 1000 * r.seconds / r.steps
-    single = NetworkEstimator.from_checkpoint(checkpoint, precision="auto", passes=1, keyframe_m=0.0)
+    single = NetworkEstimator.from_checkpoint(checkpoint, precision="auto", passes=1, keyframe_m=0.0,
+                                              proposer_passes=0, proposer_keyframe_passes=0)
     seen = count_passes(single)
     run_sequence(single, stream, max_steps=8, progress=False)
     seen["rows"] = 0

@@ -119,6 +119,13 @@ def main(argv=None) -> int:
                    help="--release: fuse the direct steps into the keyframe matches, their covariances x this (0: off)")
     p.add_argument("--keyframe-smooth", action="store_true",
                    help="--release (with --keyframe-fuse): smooth the fused matches offline too (the Odometer filters)")
+    p.add_argument("--proposer", default=None,
+                   help="--release (with --passes): a cheaper network (checkpoint or shipped name) that runs the first "
+                        "passes")
+    p.add_argument("--proposer-passes", type=int, default=0,
+                   help="--release (with --proposer): its passes from zero motion before --passes of this network")
+    p.add_argument("--proposer-keyframe-passes", type=int, default=0,
+                   help="--release (with --proposer): its passes of a keyframe match before --keyframe-passes")
     args = p.parse_args(argv)
     if args.onnx is None and args.pt2 is None and args.release is None:
         raise ConfigError("nothing to do: give --onnx FILE, --pt2 FILE and/or --release FILE")
@@ -151,6 +158,9 @@ def _release_search(args) -> dict | None:
         search = search.replace(keyframe_m=args.keyframe_m, keyframe_deg=args.keyframe_deg,
                                 keyframe_passes=args.keyframe_passes, keyframe_fuse=args.keyframe_fuse,
                                 keyframe_smooth=args.keyframe_smooth)
+    if args.proposer is not None or args.proposer_passes or args.proposer_keyframe_passes:
+        search = search.replace(proposer=args.proposer, proposer_passes=args.proposer_passes,
+                                proposer_keyframe_passes=args.proposer_keyframe_passes)
     return search.to_dict()
 
 
