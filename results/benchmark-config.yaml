@@ -1,5 +1,3 @@
-# The resolved config of the last comparison run; the logs' paths of that run's layout are written as data/logs/,
-# where the comparison now looks for them.
 out: results
 runs: runs/compare
 benchmarks:
@@ -15,8 +13,8 @@ benchmarks:
   skip: 1
   max_steps: null
   methods: []
-  description: default simulated test split (worlds never seen in training), RPLidar-A2-like,
-    10 Hz
+  description: simulated test worlds never seen in training, RPLidar-A2-like scanner
+    at 10 Hz
   table2: true
   calibration:
     data: data/sim-default
@@ -37,8 +35,8 @@ benchmarks:
   skip: 1
   max_steps: null
   methods: []
-  description: real CARMEN log, SICK 180 deg, near 10 Hz stream (reference = SLAM-corrected
-    poses)
+  description: 'real CARMEN log, SICK 180 deg at about 10 Hz; reference: the SLAM-corrected
+    poses'
   table2: true
   calibration: null
 - name: freiburg-079-last30
@@ -56,9 +54,8 @@ benchmarks:
   skip: 1
   max_steps: null
   methods: []
-  description: the last 30 % of freiburg-079 (scans 3354-4790), never seen by the
-    fine-tuned networks, which trained on the first 60 % and chose their epoch on
-    the next 10 %
+  description: the last 30 % of freiburg-079, held out from the fine-tuned networks
+    (trained on its first 60 %, validated on the next 10 %)
   table2: false
   calibration:
     data: data/carmen/freiburg-079-cut
@@ -191,10 +188,11 @@ methods:
   - hard-fastturn
   - hard-people
   - hard-fov180
-  description: 'trained on the default simulator only, on pairs within 0.5 m / 10
-    deg: it cannot cover intel and aces, whose steps reach ~1.5 m / ~80 deg (rows
-    kept to show it)'
+  description: 'the grid network trained on the default simulator, on pairs within
+    0.5 m / 10 deg: too narrow for the keyframe steps of intel and aces'
   max_steps: null
+  family: learned
+  odometry: false
 - name: gridnet-ft
   factory: network
   args:
@@ -209,9 +207,11 @@ methods:
   - freiburg-079-last30
   - intel
   - aces
-  description: gridnet fine-tuned on the first 60 % of freiburg-079 (configs/gridnet-finetune-freiburg.yaml);
-    still pairs within 0.5 m / 10 deg, so it cannot cover intel and aces either
+  description: gridnet fine-tuned on the first 60 % of freiburg-079, still on pairs
+    within 0.5 m / 10 deg
   max_steps: null
+  family: learned
+  odometry: false
 - name: seed001
   factory: network
   args:
@@ -228,9 +228,10 @@ methods:
   - hard-fastturn
   - hard-people
   - hard-fov180
-  description: the first paper's network as published (configs/seed001.yaml), trained
-    on the default simulator
+  description: the first paper's network as published, trained on the default simulator
   max_steps: null
+  family: learned
+  odometry: false
 - name: scan1d
   factory: network
   args:
@@ -250,10 +251,11 @@ methods:
   - hard-fastturn
   - hard-people
   - hard-fov180
-  description: 'the second paper''s 1D network trained on the default simulator (360
-    deg bins, 12 m range, pairs within 0.5 m / 10 deg): it cannot cover intel and
-    aces'
+  description: the second paper's 1D network on 360 deg range bins (12 m), trained
+    on the default simulator on pairs within 0.5 m / 10 deg
   max_steps: null
+  family: learned
+  odometry: false
 - name: hybrid
   factory: hybrid
   args: {}
@@ -268,11 +270,12 @@ methods:
   - hard-fastturn
   - hard-people
   - hard-fov180
-  description: gridnet's estimate and covariance centre a small exact CSM window (every
-    2nd heading of the CSM's lattice); a best on its border moves the window (up to
-    twice), then re-matches with the full window, as does a score far below the recent
-    pairs'; the network runs one chunk ahead on a second thread
+  description: gridnet's estimate and covariance centre a small exact CSM window,
+    which moves, or widens to the full window, when its best lies on the border or
+    scores poorly
   max_steps: null
+  family: hybrid
+  odometry: false
 - name: hybrid-ft
   factory: hybrid
   args:
@@ -286,6 +289,8 @@ methods:
   - freiburg-079-last30
   description: the hybrid with the fine-tuned gridnet as its proposal
   max_steps: null
+  family: hybrid
+  odometry: false
 - name: gridnet-universal
   factory: network
   args:
@@ -302,15 +307,12 @@ methods:
   - hard-fastturn
   - hard-people
   - hard-fov180
-  description: 'the shipped network (checkpoint pretrained, configs/gridnet-universal*.yaml;
-    the 15 m pair grids plus a 45 m context pair, 3 passes, and along a stream each
-    scan matched against a keyframe up to 1 m / 30 deg behind it, 2 passes from the
-    chained steps, and the match fused with the direct steps (a Kalman filter per
-    keyframe, the steps'' covariances x4): its own setting): simulated RPLidar, SICK
-    and random scanners in apartments, offices and corridor-loop buildings, plus CSM
-    labels of freiburg-079''s first 60 %; it never saw intel, aces or freiburg-079''s
-    last 30 %, so every real row here is held out'
+  description: 'the shipped network (pretrained), 15 m + 45 m grids: 2 passes of the
+    shipped coarse network, then 1 of its own; each scan also matched to a keyframe
+    behind it alike, fused by a Kalman filter'
   max_steps: null
+  family: learned
+  odometry: false
 - name: gridnet-universal-smoothed
   factory: network
   args:
@@ -326,74 +328,28 @@ methods:
   - hard-fastturn
   - hard-people
   - hard-fov180
-  description: 'gridnet-universal offline, as `python -m gridodom.evaluate --keyframe-smooth`
-    runs it on a recorded sequence: after the filter, a Rauch-Tung-Striebel pass back
-    along each keyframe''s scans, so each pose also hears the matches after it (keyframes
-    and the end stay where the filter put them); a stream (the Odometer) cannot wait
-    for a keyframe''s later scans and gives gridnet-universal''s row (chosen on the
-    val splits of the 180 deg simulator, the default simulator and freiburg-079: results/universal-network)'
+  description: 'gridnet-universal offline (evaluate --keyframe-smooth): after the
+    filter, a Rauch-Tung-Striebel pass back along each keyframe''s scans'
   max_steps: null
+  family: learned
+  odometry: false
 - name: gridnet-universal-search
   factory: network
   args:
     precision: auto
     name: gridnet-universal-search
-    passes: 4
-    check_passes: 2
-    motion_start: true
-    motion_weight: 5.0
-    screen_keep: 3
-    keyframe_m: 0.0
-    starts:
-    - - 0.0
-      - 0.0
-      - 0.0
-    - - 0.7
-      - 0.0
-      - 0.0
-    - - 0.7
-      - 0.0
-      - -0.610865
-    - - 0.7
-      - 0.0
-      - 0.610865
-    - - 0.0
-      - 0.0
-      - -0.610865
-    - - 0.0
-      - 0.0
-      - 0.610865
-    - - 0.0
-      - 0.0
-      - -1.22173
-    - - 0.0
-      - 0.0
-      - 1.22173
-    - - 1.05
-      - 0.0
-      - 0.0
-    - - 1.4
-      - 0.0
-      - 0.0
+    preset: keyframe-search
   checkpoint: pretrained
   train: []
   benchmarks:
   - intel
   - aces
-  description: 'the shipped network on keyframe logs as gridodom.odometry runs it
-    there (KEYFRAME_SEARCH): 4 passes from each of 10 starts (no motion and 0.7 m
-    ahead, each turned by 0 / -35 / +35 deg, in place turned by -70 / +70 deg, and
-    1.05 and 1.4 m ahead), each answer checked by 2 backward passes and by the share
-    of scan points that agree under it (gridodom.agreement, agree_weight 50), after
-    2 passes only the 3 answers the scans and the covariance like best going on (screen_keep),
-    and the same from the previous step''s answer (motion_start, a constant-velocity
-    guess), the most consistent one kept, every answer scoring 5 more per metre it
-    lies from the previous step''s answer (motion_weight, a motion model) (chosen
-    on intel and the simulator''s val splits at keyframe spacing; aces looked at once
-    for the turns in place, held out for the starts 1.05 and 1.4 m ahead and the motion
-    weight, both chosen on the val splits of sim-long-corridors, intel and the universal
-    val split)'
+  description: 'the shipped network on keyframe logs (preset keyframe-search): passes
+    from 10 starting guesses, each checked backward and by scan agreement, with a
+    motion model'
   max_steps: null
+  family: learned
+  odometry: false
 - name: hybrid-universal
   factory: hybrid
   args:
@@ -409,79 +365,55 @@ methods:
   - hard-fov180
   description: the hybrid with the shipped network as its proposal
   max_steps: null
+  family: hybrid
+  odometry: false
 - name: hybrid-universal-wide
   factory: hybrid
   args:
     name: hybrid-universal-wide
-    passes: 4
-    check_passes: 2
-    motion_start: true
-    motion_weight: 5.0
-    screen_keep: 3
-    keyframe_m: 0.0
-    starts:
-    - - 0.0
-      - 0.0
-      - 0.0
-    - - 0.7
-      - 0.0
-      - 0.0
-    - - 0.7
-      - 0.0
-      - -0.610865
-    - - 0.7
-      - 0.0
-      - 0.610865
-    - - 0.0
-      - 0.0
-      - -0.610865
-    - - 0.0
-      - 0.0
-      - 0.610865
-    - - 0.0
-      - 0.0
-      - -1.22173
-    - - 0.0
-      - 0.0
-      - 1.22173
-    - - 1.05
-      - 0.0
-      - 0.0
-    - - 1.4
-      - 0.0
-      - 0.0
-    escalate_short_factor: 0.85
-    arbitrate_window_m: 0.2
-    fallback_coarse:
-    - matcher.linear_window_m=2.0
-    - matcher.angular_window_deg=45.0
-    - matcher.resolution_m=0.1
-    - matcher.angular_step_deg=1.0
-    - matcher.sigma_m=0.3
-    - matcher.covariance_beta=0.3
-    - matcher.refine=false
-    - matcher.covariance_search=neighbourhood
-    fallback_fine:
-    - matcher.linear_window_m=0.2
-    - matcher.angular_window_deg=5.0
-    - matcher.resolution_m=0.05
-    - matcher.sigma_m=0.1
-    - matcher.covariance_beta=0.3
+    preset: keyframe-wide
   checkpoint: pretrained
   train: []
   benchmarks:
   - intel
   - aces
-  description: 'the hybrid with the shipped network searching as gridnet-universal-search
-    does, on keyframe logs: pairs whose small window fails, stays on its border, scores
-    poorly or steps shorter than 0.85 x the recent median in translation and heading
-    (the corridor alias near zero motion; escalate_short_factor chosen on intel, aces
-    held out: results/hybrid-short-steps) go to csm-bnb-wide''s coarse-to-fine matcher
-    instead of the 10 Hz window; where the network''s covariance opens the small window
-    to 0.2 m or more the wide matcher matches the pair too and the answer more scan
-    points agree under stays (arbitrate_window_m, chosen on intel; aces not held out
-    for it: results/universal-network)'
+  description: 'the keyframe hybrid (preset keyframe-wide): the shipped network''s
+    search centres a small window; failed, border, poor or short steps go to csm-bnb-wide'
   max_steps: null
+  family: hybrid
+  odometry: false
+- name: hybrid-coarse-wide
+  factory: hybrid
+  args:
+    name: hybrid-coarse-wide
+    preset: keyframe-coarse
+  checkpoint: pretrained-coarse
+  train: []
+  benchmarks:
+  - intel
+  - aces
+  description: 'the keyframe hybrid of gridodom odometry (preset keyframe-coarse):
+    the shipped coarse network''s 6-pass search centres a small window; failed, border,
+    poor, short or unsure steps go to csm-bnb-wide'
+  max_steps: null
+  family: hybrid
+  odometry: false
+- name: hybrid-universal-lean
+  factory: hybrid
+  args:
+    name: hybrid-universal-lean
+    preset: keyframe-lean
+  checkpoint: pretrained
+  train: []
+  benchmarks:
+  - intel
+  - aces
+  description: 'the keyframe hybrid asking the network less (preset keyframe-lean):
+    two starts turned by the pair''s heading proposal, 8 passes a pair instead of
+    ~40'
+  max_steps: null
+  family: hybrid
+  odometry: false
 - name: csm-bnb
   factory: csm
   args:
@@ -496,9 +428,11 @@ methods:
   - hard-fastturn
   - hard-people
   - hard-fov180
-  description: correlative scan matcher, exact branch and bound, 0.02 m, +-0.4 m /
-    +-20 deg around zero motion, sub-cell refinement (configs/csm.yaml)
+  description: correlative scan matcher, exact branch and bound at 0.02 m, +-0.4 m
+    / +-20 deg around zero motion, sub-cell refinement
   max_steps: null
+  family: matcher
+  odometry: false
 - name: csm-exhaustive
   factory: csm
   args:
@@ -510,51 +444,32 @@ methods:
   train: []
   benchmarks:
   - sim
-  description: 'the reference search (same optimum as csm-bnb, see tests/test_csm_search.py),
-    on the first 100 steps of each test sequence: about 0.2 s per pair'
+  description: the exhaustive reference search (the same optimum as csm-bnb) on the
+    first 100 steps of each test sequence
   max_steps: 100
+  family: matcher
+  odometry: false
 - name: csm-bnb-wide
   factory: csm_coarse_to_fine
   args:
     config: configs/csm.yaml
-    coarse_overrides:
-    - matcher.linear_window_m=2.0
-    - matcher.angular_window_deg=45.0
-    - matcher.resolution_m=0.1
-    - matcher.angular_step_deg=1.0
-    - matcher.sigma_m=0.3
-    - matcher.covariance_beta=0.3
-    - matcher.refine=false
-    - matcher.covariance_search=neighbourhood
-    fine_overrides:
-    - matcher.linear_window_m=0.2
-    - matcher.angular_window_deg=5.0
-    - matcher.resolution_m=0.05
-    - matcher.sigma_m=0.1
-    - matcher.covariance_beta=0.3
+    preset: wide
     name: csm-bnb-wide
   checkpoint: ''
   train: []
   benchmarks:
   - intel
   - aces
-  description: 'the CSM for keyframe logs without odometry, coarse to fine: +-2 m
-    / +-45 deg at 0.1 m and 1 deg on a field blurred by 0.3 m (pose-only branch and
-    bound, the covariance from the optimum''s basin), centring +-0.2 m / +-5 deg at
-    0.05 m on a 0.1 m field; covariance_beta 0.3; chosen on intel (aces was looked
-    at too: its failures are corridors, where the sharp 0.015 m field slides); the
-    fine lattice of 0.05 m (was 0.03) chosen on intel (2.09 against 1.98 % failed,
-    seg10 4.02 against 4.08 %, faster) and checked on aces, held out (1.59 against
-    1.82 % failed, seg10 3.32 against 3.61 %)'
+  description: 'the CSM for keyframe logs: a +-2 m / +-45 deg window on a blurred
+    field centring a small sharp one'
   max_steps: null
+  family: matcher
+  odometry: false
 - name: csm-bnb-odom
   factory: csm
   args:
     config: configs/csm.yaml
-    overrides:
-    - matcher.use_odometry_prior=true
-    - matcher.linear_window_m=0.5
-    - matcher.angular_window_deg=20.0
+    preset: csm-odom
     name: csm-bnb-odom
   checkpoint: ''
   train: []
@@ -562,21 +477,16 @@ methods:
   - freiburg-079
   - intel
   - aces
-  description: 'the CSM (configs/csm.yaml, 0.02 m) with a +-0.5 m / +-20 deg window
-    centred on the odometry increment (raw odometry errs up to 0.38 m / 14.5 deg per
-    step on these logs): what a robot with wheel odometry would run'
+  description: the CSM (0.02 m) with a +-0.5 m / +-20 deg window centred on the wheel-odometry
+    increment
   max_steps: null
+  family: matcher
+  odometry: true
 - name: csm-bnb-odom-prior
   factory: csm
   args:
     config: configs/csm.yaml
-    overrides:
-    - matcher.use_odometry_prior=true
-    - matcher.linear_window_m=0.5
-    - matcher.angular_window_deg=20.0
-    - matcher.score_prior=odometry
-    - matcher.covariance_beta=0.3
-    - matcher.prior_outlier_weight=0.3
+    preset: csm-odom-prior
     name: csm-bnb-odom-prior
   checkpoint: ''
   train: []
@@ -586,21 +496,15 @@ methods:
   - intel
   - aces
   description: 'csm-bnb-odom with the odometry increment as a prior in the score (Olson''s
-    p(z | x) p(x | u); the default OdometryNoise, Gaussian plus a 0.3 flat share per
-    axis; covariance_beta 0.3): the estimate is the posterior''s optimum and its covariance
-    the posterior''s; beta, the flat share and sigma chosen on intel and freiburg-079'
+    p(z | x) p(x | u)): the posterior''s optimum and covariance'
   max_steps: null
+  family: matcher
+  odometry: true
 - name: csm-bnb-odom-prior-sigma-auto
   factory: csm_sigma_auto
   args:
     config: configs/csm.yaml
-    overrides:
-    - matcher.use_odometry_prior=true
-    - matcher.linear_window_m=0.5
-    - matcher.angular_window_deg=20.0
-    - matcher.score_prior=odometry
-    - matcher.covariance_beta=0.3
-    - matcher.prior_outlier_weight=0.3
+    preset: csm-odom-prior
     name: csm-bnb-odom-prior-sigma-auto
   checkpoint: ''
   train: []
@@ -610,22 +514,16 @@ methods:
   - intel
   - aces
   description: 'csm-bnb-odom-prior with its likelihood sigma chosen per log from the
-    log''s own scans: of 0.015 / 0.03 / 0.05 m, the one whose chained estimates of
-    80 random scan triplets agree best in heading with the direct ones (baselines.csm.SigmaSelectingCSM;
-    the selection''s matches count in its time). The criterion was picked after looking
-    at these three logs (the mean heading disagreement chose each log''s lowest-drift
-    sigma, the translation ones did not): check it on others'
+    log''s own scans: the one whose chained scan triplets agree best in heading'
   max_steps: null
+  family: matcher
+  odometry: true
 - name: csm-bnb-odom-prior-sim
   factory: csm
   args:
     config: configs/csm-sim.yaml
+    preset: csm-odom-prior
     overrides:
-    - matcher.use_odometry_prior=true
-    - matcher.linear_window_m=0.5
-    - matcher.angular_window_deg=20.0
-    - matcher.score_prior=odometry
-    - matcher.covariance_beta=0.3
     - matcher.prior_outlier_weight=0.0
     - matcher.refine_with_prior=true
     name: csm-bnb-odom-prior-sim
@@ -637,18 +535,12 @@ methods:
   - hard-fastturn
   - hard-people
   - hard-fov180
-  description: 'csm-bnb-odom-prior with the simulated robot''s own odometry noise,
-    as a user fits their robot''s: configs/csm-sim.yaml, written by `python -m baselines.csm
-    fit-noise --data data/sim-default --split val --config configs/csm.yaml --out
-    configs/csm-sim.yaml` (0.1 mm + 1.2 % per m, 0.001 deg + 1.8 % of the turn + 0.55
-    deg/m; the default noise is ~30x looser and lets the likelihood pull the estimate
-    off wheels that do not slip); no flat share (the fit found no step beyond 5 sigma)
-    and the sub-cell refinement weighing the prior (matcher.refine_with_prior). Chosen
-    on 8 newly simulated val trajectories (seed 7, no test world), seg10 against raw
-    odometry''s 0.629 %: flat share 0.3 / 0.05 / 0 gave 0.64 / 0.59 / 0.59 %, the
-    prior weighed 10x more 0.62 %; without refine_with_prior (prior weighed 10x, the
-    default val split) 1.00 against 0.69 % with it'
+  description: csm-bnb-odom-prior with the odometry noise fitted to the simulated
+    robot (configs/csm-sim.yaml, from csm fit-noise), its refinement weighing the
+    prior
   max_steps: null
+  family: matcher
+  odometry: true
 - name: karto
   factory: karto
   args:
@@ -664,8 +556,10 @@ methods:
   - hard-people
   - hard-fov180
   description: the Karto peer (karto-scanmatcher, OpenKarto's matcher used by slam_toolbox),
-    +-0.4 m / +-20 deg, 0.01 m
+    +-0.4 m / +-20 deg at 0.01 m
   max_steps: null
+  family: peer
+  odometry: false
 - name: karto-wide
   factory: karto
   args:
@@ -681,11 +575,11 @@ methods:
   benchmarks:
   - intel
   - aces
-  description: 'the Karto peer at its best for the keyframe logs: +-1.6 m / +-45 deg
-    at 0.02 m, smear_deviation 0.2 m (Karto''s largest), distance penalty off (the
-    lowest mean failure rate over intel and aces of smear 0.05-0.2, +-1.6 / +-2 m,
-    penalty on / off; at 0.03 m karto-scanmatcher 1.0.0 throws index errors)'
+  description: 'the Karto peer for keyframe logs: +-1.6 m / +-45 deg at 0.02 m, smear
+    deviation 0.2 m, no distance penalty'
   max_steps: null
+  family: peer
+  odometry: false
 - name: karto-odom
   factory: karto
   args:
@@ -704,20 +598,16 @@ methods:
   - freiburg-079
   - intel
   - aces
-  description: 'the Karto peer at its best with odometry: +-0.5 m / +-20 deg centred
-    on the odometry increment, 0.02 m, smear_deviation 0.15 m, distance penalty on
-    (the lowest mean failure rate over intel and aces of smear 0.03-0.2, 0.01 / 0.02
-    m, penalty on / off)'
+  description: 'the Karto peer with odometry: +-0.5 m / +-20 deg centred on the odometry
+    increment, 0.02 m, smear deviation 0.15 m, distance penalty on'
   max_steps: null
+  family: peer
+  odometry: true
 - name: csm-bnb-odom-fused
   factory: csm_fused
   args:
     config: configs/csm.yaml
-    overrides:
-    - matcher.use_odometry_prior=true
-    - matcher.linear_window_m=0.5
-    - matcher.angular_window_deg=20.0
-    - matcher.covariance_beta=0.3
+    preset: fused
     name: csm-bnb-odom-fused
   checkpoint: ''
   train: []
@@ -725,10 +615,11 @@ methods:
   - freiburg-079
   - intel
   - aces
-  description: csm-bnb-odom (covariance_beta 0.3, whose covariance stays informative
-    on keyframe logs) fused with the wheel-odometry increment by their covariances
-    (baselines.fusion, default OdometryNoise)
+  description: csm-bnb-odom fused with the wheel-odometry increment by their covariances
+    (baselines.fusion)
   max_steps: null
+  family: matcher
+  odometry: true
 - name: small-gicp-icp-odom
   factory: small_gicp
   args:
@@ -744,10 +635,11 @@ methods:
   - freiburg-079-last30
   - intel
   - aces
-  description: small_gicp 1.0 point-to-point ICP from the odometry increment, 0.1
-    m downsampling, 0.25 m correspondences, 1 thread (the best of 22 settings on intel;
-    GICP on points stacked at z = -0.5/0/0.5 m did worse there)
+  description: small_gicp point-to-point ICP from the odometry increment, 0.1 m downsampling,
+    0.25 m correspondences, 1 thread
   max_steps: null
+  family: peer
+  odometry: true
 - name: small-gicp-gicp-odom
   factory: small_gicp
   args:
@@ -763,10 +655,11 @@ methods:
   - freiburg-079-last30
   - intel
   - aces
-  description: small_gicp 1.0 GICP on the scan stacked at z = -0.5/0/0.5 m, from the
-    odometry increment, 0.05 m downsampling, 0.5 m correspondences, 1 thread (the
-    best GICP setting on intel)
+  description: small_gicp GICP on the scan stacked at z = -0.5/0/0.5 m, from the odometry
+    increment, 0.05 m downsampling, 0.5 m correspondences, 1 thread
   max_steps: null
+  family: peer
+  odometry: true
 - name: small-gicp-icp
   factory: small_gicp
   args:
@@ -781,9 +674,11 @@ methods:
   - freiburg-079-last30
   - intel
   - aces
-  description: small_gicp point-to-point ICP as small-gicp-icp-odom but started from
+  description: small_gicp point-to-point ICP as small-gicp-icp-odom, started from
     zero motion (no wheel odometry)
   max_steps: null
+  family: peer
+  odometry: false
 - name: kiss-icp
   factory: kiss_icp
   args:
@@ -796,9 +691,11 @@ methods:
   - freiburg-079-last30
   - intel
   - aces
-  description: KISS-ICP 1.3 (scan to local map, points at z = 0) with its own constant-velocity
+  description: KISS-ICP (scan to local map, points at z = 0) with its own constant-velocity
     prediction, 0.25 m voxels, 1 thread
   max_steps: null
+  family: peer
+  odometry: false
 - name: kiss-icp-odom
   factory: kiss_icp
   args:
@@ -812,25 +709,31 @@ methods:
   - freiburg-079-last30
   - intel
   - aces
-  description: 'KISS-ICP 1.3 as kiss-icp with the odometry increment as its prediction
-    (0.25 m voxels: the best of 0.1-1.0 m on intel)'
+  description: KISS-ICP with the odometry increment as its prediction, 0.25 m voxels,
+    1 thread
   max_steps: null
+  family: peer
+  odometry: true
 - name: zero-motion
   factory: zero_motion
   args: {}
   checkpoint: ''
   train: []
   benchmarks: []
-  description: ''
+  description: every step estimated as no motion
   max_steps: null
+  family: floor
+  odometry: false
 - name: raw-odometry
   factory: raw_odometry
   args: {}
   checkpoint: ''
   train: []
   benchmarks: []
-  description: ''
+  description: the wheel-odometry increments as they are
   max_steps: null
+  family: floor
+  odometry: true
 skip_study:
   benchmarks:
   - sim
@@ -866,8 +769,11 @@ overlay_methods:
 - karto-odom
 - small-gicp-icp-odom
 - kiss-icp-odom
-readme_benchmarks:
-- sim
-- freiburg-079
-- intel
-- aces
+readme_regimes:
+  10 Hz sim:
+  - sim
+  10 Hz real:
+  - freiburg-079-last30
+  keyframe real:
+  - intel
+  - aces

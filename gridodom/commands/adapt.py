@@ -237,7 +237,7 @@ def holdout_rows(holdout: list[Sequence], checkpoints: dict[str, str], matchers:
                  csm_config: str = CSM_CONFIG, progress: bool = True) -> list[dict]:
     """The comparison's metric rows on ``holdout``: each checkpoint's network alone (the search of the log's
     regime) and each matcher, named by the keys; ``estimator`` says what ran, ``passes_per_pair`` the network
-    rows per pair."""
+    rows per pair, ``proposer_passes_per_pair`` its proposer network's (``SearchOptions.proposer``)."""
     from gridodom.evaluation import evaluate
 
     rows = []
@@ -249,7 +249,8 @@ def holdout_rows(holdout: list[Sequence], checkpoints: dict[str, str], matchers:
         steps = sum(len(r.est_rel) for r in ev.results)
         what = f"network ({'keyframe-search' if sparse else 'stream'}) of {ckpt}" if ckpt else method
         rows.append({"method": row_name, **ev.summary, "estimator": what,
-                     "passes_per_pair": seen["rows"] / steps if steps else math.nan})
+                     "passes_per_pair": seen["rows"] / steps if steps else math.nan,
+                     "proposer_passes_per_pair": seen.get("proposer_rows", math.nan) / steps if steps else math.nan})
         logger.info(f"holdout, {row_name} ({what}): fail {100 * ev.summary['fail_rate']:.1f} %, "
                     f"seg10 {ev.summary['seg10_trans_pct']:.2f} %, {ev.summary['ms_per_pair']:.1f} ms/pair")
     return rows
@@ -263,9 +264,10 @@ def _holdout_tables(rows: list[dict], out: Path) -> str:
         table_markdown,
     )
 
-    extra = (("passes_per_pair", "passes/pair"), ("estimator", "what ran"))
+    extra = (("passes_per_pair", "passes/pair"), ("proposer_passes_per_pair", "proposer passes/pair"),
+             ("estimator", "what ran"))
     atomic_write_text(out / "holdout.csv", table_csv(rows, TABLE_COLUMNS + extra))
-    md = table_markdown(rows, HEADLINE_COLUMNS + extra[:1])
+    md = table_markdown(rows, HEADLINE_COLUMNS + extra[:2])
     atomic_write_text(out / "holdout.md", md)
     return md
 
