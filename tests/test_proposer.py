@@ -7,6 +7,7 @@ import torch
 from baselines.hybrid import hybrid_from_checkpoint
 from gridodom import checkpoint, se2
 from gridodom.checkpoint import load_checkpoint, release_checkpoint, save_checkpoint
+from gridodom.cli import run_main
 from gridodom.commands.export import main as export_main
 from gridodom.encoders import GridEncoder
 from gridodom.errors import CheckpointError, ValidationError
@@ -106,6 +107,11 @@ def test_a_release_records_the_proposer_and_the_hybrid_runs_its_passes_itself(ne
     assert export_main(["--checkpoint", str(main), "--release", str(out), "--passes", "1", "--keyframe-m", "1.0",
                         "--keyframe-passes", "1", "--proposer", str(small), "--proposer-passes", "2",
                         "--proposer-keyframe-passes", "2"]) == 0
+    # a proposer that cannot be found is refused before anything is written
+    gone = tmp_path / "gone.pt"
+    assert run_main(export_main, ["--checkpoint", str(main), "--release", str(gone), "--passes", "1", "--proposer",
+                                  str(tmp_path / "no-such.pt"), "--proposer-passes", "2"]) == 2
+    assert not gone.exists()
     rec = load_checkpoint(out)["inference"]
     assert (rec["proposer"], rec["proposer_passes"], rec["proposer_keyframe_passes"]) == (str(small), 2, 2)
     est = NetworkEstimator.from_checkpoint(out)

@@ -27,9 +27,9 @@ import numpy as np
 import torch
 
 import baselines.scan1d  # noqa: F401  (registers the scan1d models and the bins1d encoder)
-from gridodom.checkpoint import load_checkpoint, release_checkpoint
+from gridodom.checkpoint import load_checkpoint, release_checkpoint, resolve_checkpoint
 from gridodom.cli import run_main
-from gridodom.errors import ConfigError
+from gridodom.errors import CheckpointError, ConfigError
 from gridodom.io import atomic_write_bytes, atomic_write_json
 from gridodom.models import UNCERTAINTY_DIMS, prepare_for_inference
 from gridodom.odometer import model_from_checkpoint
@@ -161,6 +161,10 @@ def _release_search(args) -> dict | None:
     if args.proposer is not None or args.proposer_passes or args.proposer_keyframe_passes:
         search = search.replace(proposer=args.proposer, proposer_passes=args.proposer_passes,
                                 proposer_keyframe_passes=args.proposer_keyframe_passes)
+        try:  # a file that names a proposer nobody can find is refused now, not where it is next loaded
+            resolve_checkpoint(search.proposer)
+        except CheckpointError as e:
+            raise CheckpointError(f"--proposer: {e}") from e
     return search.to_dict()
 
 
