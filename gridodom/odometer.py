@@ -119,17 +119,24 @@ def covariance_from_params(params: np.ndarray, poses: np.ndarray, std: np.ndarra
 MAP_CACHE_SCANS = 1024  # scans whose maps a warping model's estimator keeps (NetworkEstimator._scan_maps)
 
 
-def default_batch_size(device) -> int:
-    """Pairs per network call: 24 on a CPU, 256 on a GPU.
+def default_batch_size(device, input_shape: tuple[int, ...] | None = None) -> int:
+    """Pairs per network call: 24 on a CPU for 224-cell grids, 256 on a GPU.
 
     On the CPU smaller batches keep each layer's activations closer to the
-    caches, which makes a pair cheaper (results/cost/README.md measures it).
+    caches, which makes a pair cheaper (results/cost/README.md measures it);
+    a grid input (C, H, W) of fewer cells takes proportionally more pairs for
+    the same activations (96 for 112-cell grids), up to 256.
     """
-    return 256 if torch.device(device).type == "cuda" else 24
+    if torch.device(device).type == "cuda":
+        return 256
+    if input_shape is not None and len(input_shape) == 3:
+        return int(min(256, 24 * max(1, (224 * 224) // max(1, input_shape[1] * input_shape[2]))))
+    return 24
 
 
 # how a network is run: the fields of ``SearchOptions``, which a checkpoint's ``inference`` record may set
 INFERENCE_KEYS = SEARCH_FIELDS
+SAME_BASIN_M, SAME_BASIN_DEG = 0.1, 5.0  # a search's screened answers this close are one basin: one goes on
 START_CHECK_M = 0.05  # forward-backward disagreement of a start's answer: per this many metres ... (and per degree)
 
 
@@ -214,6 +221,7 @@ class NetworkEstimator:
     proposer = _SearchOption()
     proposer_passes = _SearchOption()
     proposer_keyframe_passes = _SearchOption()
+    proposer_checks = _SearchOption()
 
     def __init__(self, model: torch.nn.Module, encoder: Encoder, target_mean, target_std, *,
                  cov_scale: float = 1.0, cov_const=None, search: SearchOptions | None = None, name: str = "gridnet",
@@ -236,7 +244,8 @@ class NetworkEstimator:
         self.std = np.asarray(target_std, np.float64).reshape(3)
         self.cov_scale = float(cov_scale)
         self.cov_const = None if cov_const is None else np.asarray(cov_const, np.float64).reshape(3, 3)
-        self.batch_size = int(batch_size or default_batch_size(self.device))
+        self.batch_size = int(batch_size or default_batch_size(self.device, encoder.input_shape))
+        self._batch_size_given = batch_size  # a proposer network runs at its own default unless one was given
         self.min_returns = int(min_returns)
         self._keyframe: tuple[str | None, KeyframeState | None] = (None, None)  # where the last batch's chain stands
         self._buf = None
@@ -430,20 +439,24 @@ class NetworkEstimator:
         if name != self.search.proposer:
             try:
                 est = NetworkEstimator.from_checkpoint(self.search.proposer, device=str(self.device),
-                                                       precision=self.precision, batch_size=self.batch_size,
+                                                       precision=self.precision, batch_size=self._batch_size_given,
                                                        search=SearchOptions(), name=f"{self.name} proposer")
             except CheckpointError as e:
                 raise CheckpointError(f"{self.name}: proposer: {e}") from e
             self._proposer = (self.search.proposer, est)
         return est
 
-    def _from_zero(self, r0, a0, r1, a1) -> tuple[np.ndarray, np.ndarray]:
-        """``passes`` passes of M pairs from zero motion, after the proposer's ``proposer_passes``."""
+    def _proposed(self, r0, a0, r1, a1, start=None) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The proposer's ``proposer_passes`` passes on M pairs from ``start`` ((M, 3); None: zero motion): its
+        (M, 3) answers and (M, 3, 3) covariances; ``start`` and None as they are where it runs none."""
         proposer = self.proposer_network()
         if proposer is None or not self.proposer_passes:
-            return self._refined(r0, a0, r1, a1)
-        start, _ = proposer._refined(r0, a0, r1, a1, None, self.proposer_passes)
-        return self._refined(r0, a0, r1, a1, start)
+            return start, None
+        return proposer._refined(r0, a0, r1, a1, start, self.proposer_passes)
+
+    def _from_zero(self, r0, a0, r1, a1) -> tuple[np.ndarray, np.ndarray]:
+        """``passes`` passes of M pairs from zero motion, after the proposer's ``proposer_passes``."""
+        return self._refined(r0, a0, r1, a1, self._proposed(r0, a0, r1, a1)[0])
 
     def keyframe_match(self, ranges0, angles0, ranges1, angles1, guess) -> tuple[np.ndarray, np.ndarray]:
         """M scans matched against their keyframes from the chained guesses (M, 3): ``keyframe_passes`` passes,
@@ -506,8 +519,9 @@ class NetworkEstimator:
         disagreement (M,), half the two log-determinants (M,) and the scans' agreement (M,; None unless
         ``agreement``)."""
         back, cback = np.array(se2.inverse(poses)), None
+        checker = self.proposer_network() if self.proposer_checks else self
         for _ in range(self.check_passes):
-            res, cback = self._pass(r1, a1, r0, a0, back)
+            res, cback = checker._pass(r1, a1, r0, a0, back)
             back = se2.compose(res, back)
         d = se2.relative(poses, se2.inverse(back))
         fb = np.hypot(d[:, 0], d[:, 1]) / START_CHECK_M + np.degrees(np.abs(se2.wrap_angle(d[:, 2])))
@@ -520,17 +534,32 @@ class NetworkEstimator:
         With ``screen_keep``, every start first runs ``screen_passes`` passes;
         per pair only the ``screen_keep`` answers with the least half
         log-determinant minus ``agree_weight`` times the scans' agreement run
-        the remaining passes and the backward check. Returns the K answers
-        (K, M, 3) per pair, their covariances (K, M, 3, 3) and scores (K, M).
+        the remaining passes and the backward check. With a proposer
+        (``proposer_passes``) its passes from every start are the screen's
+        (its covariances scored), and the kept answers run all ``passes`` of
+        this network: the cheap network finds the basins, this one picks and
+        finishes. Returns the K answers (K, M, 3) per pair, their covariances
+        (K, M, 3, 3) and scores (K, M).
         """
-        cols = np.arange(len(r0))
+        m, cols = len(r0), np.arange(len(r0))
         inits = self._starts(r0, a0, r1, a1)
+        if self.proposer_network() is not None and self.proposer_passes:
+            # every start in one batch (the small network is cheap per pair, not per call)
+            start = np.concatenate([np.zeros((m, 3)) if init is None else init for init in inits])
+            ep, ec = (v.reshape(len(inits), m, *v.shape[1:]) for v in self._proposed(*_tiled(len(inits), r0, a0, r1, a1),
+                                                                                   start))
+            keep = np.arange(len(inits))[:, None].repeat(m, 1)
+            if 0 < self.screen_keep < len(inits):
+                sc = 0.5 * _logdet(ec) - self.agree_weight * scan_agreement(r0, a0, r1, a1, ep)
+                keep = _distinct_best(ep, np.where(np.isfinite(sc), sc, np.inf), self.screen_keep)
+            found = self._candidate(*_tiled(len(keep), r0, a0, r1, a1), ep[keep, cols].reshape(-1, 3))
+            return tuple(v.reshape(len(keep), m, *v.shape[1:]) for v in found)
         if 0 < self.screen_keep < len(inits):
             sp = self.screen_passes
             early = [self._refined(r0, a0, r1, a1, init, sp) for init in inits]
             ep, ec = np.stack([e[0] for e in early]), np.stack([e[1] for e in early])
             sc = 0.5 * _logdet(ec) - self.agree_weight * scan_agreement(r0, a0, r1, a1, ep)
-            keep = np.argsort(np.where(np.isfinite(sc), sc, np.inf), axis=0, kind="stable")[: self.screen_keep]
+            keep = _distinct_best(ep, np.where(np.isfinite(sc), sc, np.inf), self.screen_keep)
             found = [self._candidate(r0, a0, r1, a1, ep[k, cols], self.passes - sp) for k in keep]
         else:
             found = [self._candidate(r0, a0, r1, a1, init) for init in inits]
@@ -581,7 +610,8 @@ class NetworkEstimator:
             rows = np.flatnonzero(np.all(np.isfinite(guess), axis=1) & np.any(guess != searched, axis=1))
             if not len(rows):
                 break
-            p, c, sc = self._candidate(r0[rows], a0[rows], r1[rows], a1[rows], guess[rows])
+            rr0, ra0, rr1, ra1 = r0[rows], a0[rows], r1[rows], a1[rows]
+            p, c, sc = self._candidate(rr0, ra0, rr1, ra1, self._proposed(rr0, ra0, rr1, ra1, guess[rows])[0])
             searched[rows] = guess[rows]
             # the guess's answer last: a tie goes to a fixed start, as without the guess
             all_p = np.concatenate([poses[:, rows], p[None]])
@@ -870,6 +900,33 @@ def _snapped(poses: np.ndarray, step_m: float, step_rad: float) -> np.ndarray:
     """(M, 3) poses rounded to the nearest node of a lattice of ``step_m`` metres and ``step_rad`` radians."""
     p = np.asarray(poses, np.float64)
     return np.column_stack([np.round(p[:, :2] / step_m) * step_m, np.round(p[:, 2] / step_rad) * step_rad])
+
+
+def _tiled(k: int, *arrays: np.ndarray) -> list[np.ndarray]:
+    """Each (M, ...) array repeated ``k`` times along its first axis, (k * M, ...): k searches of M pairs as one."""
+    return [np.concatenate([a] * k) for a in arrays]
+
+
+def _distinct_best(poses: np.ndarray, score: np.ndarray, keep: int) -> np.ndarray:
+    """(keep, M) indices into the K answers (K, M, 3) of M pairs: per pair the lowest ``score`` (K, M) first, then
+    the lowest of those more than ``SAME_BASIN_M`` / ``SAME_BASIN_DEG`` from every answer taken (starts that fell
+    into one basin are searched on once); where too few differ, the next lowest of the rest."""
+    order = np.argsort(score, axis=0, kind="stable")  # (K, M)
+    k, m = order.shape
+    cols = np.arange(m)
+    p = poses[order, cols]  # (K, M, 3), best first
+    same = np.zeros((k, m), bool)  # a ranked answer lies in the basin of one taken
+    taken = np.zeros((k, m), bool)
+    picks = []
+    for _ in range(min(keep, k)):
+        free = ~taken & ~same
+        pick = np.where(free.any(0), np.argmax(free, axis=0), np.argmax(~taken, axis=0))
+        taken[pick, cols] = True
+        d = p - p[pick, cols][None]
+        same |= (np.hypot(d[..., 0], d[..., 1]) <= SAME_BASIN_M) & (
+            np.abs(se2.wrap_angle(d[..., 2])) <= np.radians(SAME_BASIN_DEG))
+        picks.append(pick)
+    return order[np.stack(picks), cols]
 
 
 def _best(poses, covs, score) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -43,17 +43,27 @@ MATCHER_PRESETS: dict[str, list[str]] = {
 
 # Keyframe logs (steps of ~1 m / 20-80 deg): the network searches from these starts (dx m, dy m, dtheta deg): a
 # robot that drives forwards, turns while driving, or turns in place; along a bare corridor it holds whatever start
-# it is given, so the starts span the step. Each start gets 4 passes (each re-draws scan 2 through the estimate so
-# far) and 2 backward passes that check the answer; after 2 passes only the 3 answers the scans and the covariance
-# like best go on; the previous step's answer is one more start, and every answer scores `motion_weight` more per
-# metre it lies from that answer (a robot's step changes little from one keyframe to the next). No keyframe
-# matches: the steps are about as long as their reach.
+# it is given, so the starts span the step. The shipped coarse network (a sixth of a pass's time) runs 2 passes
+# from every start (each re-draws scan 2 through the estimate so far); only the 3 answers in distinct basins that
+# the scans and its covariance like best go on, to 1 pass of the network itself and a backward pass of the coarse
+# one that checks it; the previous step's answer is one more start, and every answer scores `motion_weight` more
+# per metre it lies from that answer (a robot's step changes little from one keyframe to the next). About 5 passes
+# of the network and 28 of the coarse one a pair, where the network's own screen took 40 (chosen on intel:
+# results/cost). No keyframe matches: the steps are about as long as their reach.
 KEYFRAME_STARTS_DEG = ((0.0, 0.0, 0.0), (0.7, 0.0, 0.0), (0.7, 0.0, -35.0), (0.7, 0.0, 35.0), (0.0, 0.0, -35.0),
                        (0.0, 0.0, 35.0), (0.0, 0.0, -70.0), (0.0, 0.0, 70.0), (1.05, 0.0, 0.0), (1.4, 0.0, 0.0))
+_KEYFRAME_STARTS = [(x, y, math.radians(t)) for x, y, t in KEYFRAME_STARTS_DEG]
+COARSE_PROPOSER = "pretrained-coarse"
 KEYFRAME_SEARCH: dict = {
+    "passes": 1, "check_passes": 1, "agree_weight": SEARCH_AGREE_WEIGHT, "motion_start": True, "motion_weight": 5.0,
+    "screen_keep": 3, "keyframe_m": 0.0, "starts": _KEYFRAME_STARTS,
+    "proposer": COARSE_PROPOSER, "proposer_passes": 2, "proposer_keyframe_passes": 0, "proposer_checks": True,
+}
+# the search as the network ran it alone before (its own 2 passes from every start, the best 3 two more and two
+# backward: ~40 passes a pair); the keyframe hybrid's network still searches so
+_KEYFRAME_OWN_SEARCH: dict = {
     "passes": 4, "check_passes": 2, "agree_weight": SEARCH_AGREE_WEIGHT, "motion_start": True, "motion_weight": 5.0,
-    "screen_keep": 3, "screen_passes": 2, "keyframe_m": 0.0,
-    "starts": [(x, y, math.radians(t)) for x, y, t in KEYFRAME_STARTS_DEG],
+    "screen_keep": 3, "screen_passes": 2, "keyframe_m": 0.0, "starts": _KEYFRAME_STARTS,
 }
 NETWORK_PRESETS: dict[str, dict] = {
     "stream": {},  # the checkpoint's own setting (10 Hz streams)
@@ -69,7 +79,7 @@ _KEYFRAME_HYBRID = {"fallback_coarse": MATCHER_PRESETS["wide-coarse"], "fallback
 HYBRID_PRESETS: dict[str, dict] = {
     "stream": {},
     # the network searches as on keyframe logs alone
-    "keyframe-wide": {**_KEYFRAME_HYBRID, **KEYFRAME_SEARCH},
+    "keyframe-wide": {**_KEYFRAME_HYBRID, **_KEYFRAME_OWN_SEARCH},
     # the network asked less: two starts (zero motion and 0.7 m ahead) turned by the pair's best heading proposal,
     # 3 passes and 1 backward check each, no previous-step start (its rounds of re-searches cost more passes than
     # the rest): 8 passes a pair instead of ~40

@@ -36,8 +36,8 @@ class SearchOptions:
     (keyframe logs). With ``keyframe_m`` a chain of consecutive pairs is also
     matched against keyframes (``plan_keyframes``); the streaming ``Odometer``
     does the same. With a ``proposer`` a cheaper network makes the first
-    passes of a pair from zero motion and of a keyframe match
-    (``NetworkEstimator.proposer_network``).
+    passes of a pair, from zero motion or from each start, and of a keyframe
+    match (``NetworkEstimator.proposer_network``).
     """
 
     passes: int = 1  # network passes per pair (>= 1)
@@ -49,7 +49,7 @@ class SearchOptions:
     motion_start: bool = False  # (with starts) the previous step's answer is one more start: constant velocity
     motion_weight: float = 0.0  # (with motion_start) score per metre an answer lies from that guess (0: off)
     screen_keep: int = 0  # (with starts) answers that go on after screen_passes passes from every start (0: all)
-    screen_passes: int = 2  # (with screen_keep) passes before the screen, >= 1 and < passes
+    screen_passes: int = 2  # (with screen_keep, no proposer) passes before the screen, >= 1 and < passes
     # (with starts; 0: off) each start is searched turned by each of this many heading proposals of the pair, from
     # its scans' wall directions (gridodom.headings): the starts then span the step's translation, not its turn
     heading_proposals: int = 0
@@ -62,12 +62,14 @@ class SearchOptions:
     # and warp_anchor_deg degrees and warps its maps only by the rest (NetworkEstimator._pass)
     warp_anchor_m: float = 0.0
     warp_anchor_deg: float = 10.0
-    # (without starts) a cheaper network, a checkpoint (file, run folder or shipped name), runs the first
-    # passes: proposer_passes of them from zero motion before ``passes`` of this one, and proposer_keyframe_passes
-    # of a keyframe match before ``keyframe_passes`` (its passes find the basin, this network's the centimetres)
+    # a cheaper network, a checkpoint (file, run folder or shipped name), runs the first passes (its passes find the
+    # basin, this network's the centimetres): proposer_passes of them from zero motion before ``passes`` of this
+    # one, and proposer_keyframe_passes of a keyframe match before ``keyframe_passes``; with starts, proposer_passes
+    # from every start (and from the previous step's answer), the screen (screen_keep) scoring its answers
     proposer: str | None = None
     proposer_passes: int = 0
     proposer_keyframe_passes: int = 0
+    proposer_checks: bool = False  # (with starts and proposer_passes) the backward check's passes are the proposer's
 
     def __post_init__(self):
         for name in ("passes", "check_passes", "screen_keep", "screen_passes", "heading_proposals", "keyframe_passes",
@@ -76,7 +78,7 @@ class SearchOptions:
         for name in ("agree_weight", "motion_weight", "keyframe_m", "keyframe_deg", "keyframe_fuse", "warp_anchor_m",
                      "warp_anchor_deg"):
             self._set(name, _real(name, getattr(self, name)))
-        for name in ("symmetric", "motion_start", "keyframe_smooth"):
+        for name in ("symmetric", "motion_start", "keyframe_smooth", "proposer_checks"):
             self._set(name, _flag(name, getattr(self, name)))
         if self.passes < 1:
             raise ValidationError(f"passes must be >= 1, got {self.passes}")
@@ -93,7 +95,9 @@ class SearchOptions:
                                   "motion_start")
         if self.screen_keep < 0:
             raise ValidationError(f"screen_keep must be >= 0 (0: off), got {self.screen_keep}")
-        if self.screen_passes < 1 or (self.screen_keep and self.screen_passes >= self.passes):
+        proposer_screens = self.starts is not None and self.proposer_passes > 0  # its passes are the screen's
+        if self.screen_passes < 1 or (self.screen_keep and not proposer_screens
+                                      and self.screen_passes >= self.passes):
             raise ValidationError(f"screen_passes must be >= 1 and < passes ({self.passes}), got {self.screen_passes}")
         if self.heading_proposals < 0:
             raise ValidationError(f"heading_proposals must be >= 0 (0: off), got {self.heading_proposals}")
@@ -120,6 +124,9 @@ class SearchOptions:
         if (self.proposer_passes or self.proposer_keyframe_passes) and self.proposer is None:
             raise ValidationError("proposer_passes / proposer_keyframe_passes run a proposer network's passes first: "
                                   "they need proposer (a checkpoint)")
+        if self.proposer_checks and not (self.starts is not None and self.proposer_passes):
+            raise ValidationError("proposer_checks runs a search's backward checks with the proposer network: it needs "
+                                  "starts and proposer_passes")
         if self.keyframe_smooth and not self.keyframe_fuse:
             raise ValidationError("keyframe_smooth smooths the fused keyframe matches: it needs keyframe_fuse > 0")
 

@@ -117,7 +117,9 @@ def test_a_plain_pass_through_cached_maps_is_the_stacked_forward(tiny_data):
 
 def test_a_search_encodes_each_scan_once_and_answers_alike_in_any_batch(tiny_data, monkeypatch):
     seq = load_dataset(tiny_data).load("room5")
-    est = _estimator(search=SearchOptions.from_dict(network_preset("keyframe-search")))
+    # the keyframe search with this network's own passes throughout (no proposer network)
+    own = {"passes": 4, "check_passes": 2, "screen_passes": 2, "proposer_passes": 0, "proposer_checks": False}
+    est = _estimator(search=SearchOptions.from_dict({**network_preset("keyframe-search"), **own}))
     encoded = []
     inner = est.net.encode
     monkeypatch.setattr(est.net, "encode", lambda g: (encoded.append(len(g)), inner(g))[1])

@@ -57,12 +57,42 @@ def test_the_proposers_passes_come_first_and_are_counted_apart(nets):
     idle = NetworkEstimator.from_checkpoint(main, passes=1, proposer=str(small))
     assert idle.proposer_network() is None
     np.testing.assert_array_equal(idle.estimate(seq, prev, cur).poses, plain.poses)
-    # a search from starts is this network's own: the proposer runs no pass there
-    starts = NetworkEstimator.from_checkpoint(main, passes=1, starts=[(0, 0, 0), (0.3, 0, 0)], proposer=str(small),
-                                              proposer_passes=2)
-    seen = count_passes(starts)
-    starts.estimate(seq, prev, cur)
-    assert seen["proposer_rows"] == 0 and seen["rows"] > 0
+
+
+def test_a_search_screens_the_proposers_answers_from_every_start(nets):
+    main, small = nets
+    seq = make_sequence(n=8, beams=180, seed=4)
+    prev, cur = np.arange(7), np.arange(1, 8)
+    r0, a0, r1, a1 = seq.ranges[prev], seq.angles[prev], seq.ranges[cur], seq.angles[cur]
+    starts = [(0, 0, 0), (0.3, 0, 0), (0.0, 0.0, 0.6)]
+    kw = {"passes": 1, "check_passes": 1, "starts": starts, "proposer": str(small), "proposer_passes": 2}
+    est = NetworkEstimator.from_checkpoint(main, **kw)
+    seen = count_passes(est)
+    got = est.estimate(seq, prev, cur)
+    # 2 proposer passes from each of 3 starts; then every answer 1 pass and 1 backward pass of this network
+    assert (seen["proposer_rows"], seen["rows"]) == (7 * 3 * 2, 7 * 3 * 2)
+    # by hand: the proposer's answers from each start, this network's candidate from each, the lowest score
+    small_est = NetworkEstimator.from_checkpoint(small)
+    found = [est._candidate(r0, a0, r1, a1, small_est.refine_pairs(r0, a0, r1, a1, np.tile(s, (7, 1)), 2)[0])
+             for s in starts]
+    best = np.argmin(np.stack([f[2] for f in found]), axis=0)
+    np.testing.assert_allclose(got.poses, np.stack([f[0] for f in found])[best, np.arange(7)], atol=1e-5)
+    # the screen keeps 1 start after the proposer's passes, the check runs on the proposer: this network runs 1 pass
+    lean = NetworkEstimator.from_checkpoint(main, **kw, screen_keep=1, proposer_checks=True)
+    seen = count_passes(lean)
+    lean.estimate(seq, prev, cur)
+    assert (seen["rows"], seen["proposer_rows"]) == (7, 7 * 3 * 2 + 7)
+    # proposer_checks without a proposer's search is refused with its name
+    with pytest.raises(ValidationError, match="proposer_checks"):
+        SearchOptions(proposer_checks=True, proposer="x", proposer_passes=1)
+
+
+def test_the_screen_keeps_answers_from_distinct_basins():
+    from gridodom.odometer import _distinct_best
+    poses = np.array([[[0, 0, 0]], [[0.05, 0, 0]], [[1, 0, 0]], [[1.02, 0, 0.01]]], float)  # two basins, 2 each
+    score = np.array([[1.0], [2.0], [3.0], [0.5]])
+    assert _distinct_best(poses, score, 2).ravel().tolist() == [3, 0]  # the best of each basin, not the two best
+    assert _distinct_best(poses, score, 3).ravel().tolist() == [3, 0, 1]  # then the next lowest of the rest
 
 
 def test_keyframe_matches_start_with_the_proposer_in_batches_and_in_the_odometer(nets):

@@ -28,7 +28,7 @@ def test_defaults_are_one_pass_from_zero_motion():
         "motion_start": False, "motion_weight": 0.0, "screen_keep": 0, "screen_passes": 2, "heading_proposals": 0,
         "keyframe_m": 0.0, "keyframe_deg": 30.0, "keyframe_passes": 2, "keyframe_fuse": 0.0, "keyframe_smooth": False,
         "warp_anchor_m": 0.0, "warp_anchor_deg": 10.0, "proposer": None, "proposer_passes": 0,
-        "proposer_keyframe_passes": 0}
+        "proposer_keyframe_passes": 0, "proposer_checks": False}
     assert SEARCH_AGREE_WEIGHT == 50.0 and SEARCH_FIELDS == tuple(SearchOptions().to_dict())
 
 
