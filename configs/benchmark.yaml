@@ -122,7 +122,7 @@ methods:
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: gridnet-universal-search
-    description: "the shipped network on keyframe logs (preset keyframe-search): passes from 10 starting guesses, each checked backward and by scan agreement, with a motion model"
+    description: "the shipped network on keyframe logs (preset keyframe-search): the coarse network walks 10 starts, this one finishes the 3 best, checked backward and by scan agreement, with a motion model"
     family: learned
     factory: network
     args: {precision: auto, name: gridnet-universal-search, preset: keyframe-search}
