@@ -39,6 +39,8 @@ def test_the_regimes_report_the_shipped_keyframe_hybrid_beside_the_wide_matcher(
 
     res = bench_regimes(stream_scans=6, keyframe_scans=6)
     assert res["keyframe_hybrid_passes_per_pair"] == 6  # the shipped coarse network's keyframe-coarse search
-    assert res["keyframe_passes_per_pair"] > 20  # the universal network's own search
+    # the universal network's search: the coarse proposer from every start (10 + the previous step's answer,
+    # 2 passes each), the network itself only on the kept answers
+    assert res["keyframe_proposer_passes_per_pair"] > 20 > res["keyframe_passes_per_pair"] >= 3
     assert all(res[k] > 0 for k in ("keyframe_hybrid_ms_per_pair", "keyframe_csm_wide_ms_per_pair",
                                     "single_pass_pairs_per_s", "peak_gflops"))
