@@ -43,12 +43,12 @@ MATCHER_PRESETS: dict[str, list[str]] = {
 
 # Keyframe logs (steps of ~1 m / 20-80 deg): the network searches from these starts (dx m, dy m, dtheta deg): a
 # robot that drives forwards, turns while driving, or turns in place; along a bare corridor it holds whatever start
-# it is given, so the starts span the step. The shipped coarse network (a sixth of a pass's time) runs 2 passes
+# it is given, so the starts span the step. The shipped coarse network (cheaper per pass) runs 2 passes
 # from every start (each re-draws scan 2 through the estimate so far); only the 3 answers in distinct basins that
 # the scans and its covariance like best go on, to 1 pass of the network itself and a backward pass of the coarse
 # one that checks it; the previous step's answer is one more start, and every answer scores `motion_weight` more
-# per metre it lies from that answer (a robot's step changes little from one keyframe to the next). About 5 passes
-# of the network and 28 of the coarse one a pair, where the network's own screen took 40 (chosen on intel:
+# per metre it lies from that answer (a robot's step changes little from one keyframe to the next). So the network
+# itself runs one pass per kept answer, where its own screen ran 4 passes and 2 backward from each (chosen on intel:
 # results/cost). No keyframe matches: the steps are about as long as their reach.
 KEYFRAME_STARTS_DEG = ((0.0, 0.0, 0.0), (0.7, 0.0, 0.0), (0.7, 0.0, -35.0), (0.7, 0.0, 35.0), (0.0, 0.0, -35.0),
                        (0.0, 0.0, 35.0), (0.0, 0.0, -70.0), (0.0, 0.0, 70.0), (1.05, 0.0, 0.0), (1.4, 0.0, 0.0))
@@ -60,7 +60,7 @@ KEYFRAME_SEARCH: dict = {
     "proposer": COARSE_PROPOSER, "proposer_passes": 2, "proposer_keyframe_passes": 0, "proposer_checks": True,
 }
 # the search as the network ran it alone before (its own 2 passes from every start, the best 3 two more and two
-# backward: ~40 passes a pair); the keyframe hybrid's network still searches so
+# backward); the keyframe hybrid's network still searches so
 _KEYFRAME_OWN_SEARCH: dict = {
     "passes": 4, "check_passes": 2, "agree_weight": SEARCH_AGREE_WEIGHT, "motion_start": True, "motion_weight": 5.0,
     "screen_keep": 3, "screen_passes": 2, "keyframe_m": 0.0, "starts": _KEYFRAME_STARTS,

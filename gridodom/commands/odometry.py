@@ -11,8 +11,8 @@ and printed too.
 escalates to the wide coarse-to-fine matcher (and asks it too where the network
 is unsure, keeping the answer the scans agree with more). There the network
 alone searches from the starts of the ``keyframe-search`` preset (gridodom.presets) and from the
-previous step's answer, each answer checked backwards and by how many scan
-points agree under it; the hybrid's network is the shipped coarse one (``pretrained-coarse``), searching as
+previous step's answer, the shipped coarse network walking every start and the network finishing the best
+three, each answer checked backwards and by how many scan points agree under it; the hybrid's network is the shipped coarse one (``pretrained-coarse``), searching as
 the ``keyframe-coarse`` preset says (two starts, each turned by the pair's two best heading proposals), and
 any other ``--checkpoint`` searches as ``keyframe-wide``.
 
