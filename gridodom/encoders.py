@@ -32,7 +32,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from gridodom.errors import CheckpointError, ConfigError, ValidationError
+from gridodom.errors import CheckpointError, ConfigError
 from gridodom.grid import GridSpec
 from gridodom.raster import rasterize, rasterize_pairs
 
@@ -178,16 +178,32 @@ class GridEncoder(Encoder):
         return self.spec.to_dict()
 
     @property
+    def specs(self) -> tuple[GridSpec, ...]:
+        """The grids each scan is drawn in, in channel order (channels 2k and 2k + 1 of a pair: its scans in grid k)."""
+        return (self.spec,)
+
+    @property
     def input_shape(self) -> tuple[int, int, int]:
-        return (2, self.spec.size_cells, self.spec.size_cells)
+        return (2 * len(self.specs), self.spec.size_cells, self.spec.size_cells)
 
     def encode(self, ranges0, angles0, ranges1, angles1, out=None) -> np.ndarray:
-        return rasterize_pairs(ranges0, angles0, ranges1, angles1, self.spec, out=out)
+        return self._pairs(ranges0, angles0, ranges1, angles1, None, out, channels_last=False)
+
+    def encode_channels_last(self, ranges0, angles0, ranges1, angles1, poses=None, out=None) -> np.ndarray:
+        """``encode``'s pairs as (M, S, S, C) uint8, the layout the network runs in on a CPU, and with each second
+        scan drawn through ``poses`` (M, 3) where given: its points ``p`` become ``R(theta) p + t``, the pair
+        ``pairs.transform_scans`` would make, without the round trip through polar form (a non-finite pose draws
+        nothing of its scan). ``out``: an optional C-contiguous array of that shape to fill."""
+        return self._pairs(ranges0, angles0, ranges1, angles1, poses, out, channels_last=True)
+
+    def _pairs(self, ranges0, angles0, ranges1, angles1, poses, out, channels_last: bool) -> np.ndarray:
+        return rasterize_pairs(ranges0, angles0, ranges1, angles1, self.specs, out=out, poses=poses,
+                               channels_last=channels_last, where=f"{self.name} encoder")
 
     def encode_scans(self, ranges, angles) -> np.ndarray:
-        """M scans on their own, (M, B) -> (M, 1, S, S) uint8: the grid a model that encodes each scan once takes
+        """M scans on their own, (M, B) -> (M, C / 2, S, S) uint8: the grids a model that encodes each scan once takes
         (channel k of a scan's grids is channel 2k of a pair's, the pair's two scans taking turns)."""
-        return rasterize(ranges, angles, self.spec)[:, None]
+        return np.stack([rasterize(ranges, angles, spec) for spec in self.specs], 1)
 
 
 @register_encoder("grid-context")
@@ -216,19 +232,5 @@ class GridContextEncoder(GridEncoder):
         return {**self.spec.to_dict(), "context_span_m": self.context.span_m}
 
     @property
-    def input_shape(self) -> tuple[int, int, int]:
-        return (4, self.spec.size_cells, self.spec.size_cells)
-
-    def encode(self, ranges0, angles0, ranges1, angles1, out=None) -> np.ndarray:
-        shape = (len(ranges0), *self.input_shape)
-        if out is None:
-            out = np.empty(shape, np.uint8)
-        elif out.shape != shape or out.dtype != np.uint8:
-            raise ValidationError(f"grid-context: out must be uint8 {shape}, got {out.dtype} {out.shape}")
-        out[:, :2] = rasterize_pairs(ranges0, angles0, ranges1, angles1, self.spec)
-        out[:, 2:] = rasterize_pairs(ranges0, angles0, ranges1, angles1, self.context)
-        return out
-
-    def encode_scans(self, ranges, angles) -> np.ndarray:
-        """M scans on their own: (M, 2, S, S) uint8, the ``span_m`` grid and the ``context_span_m`` one."""
-        return np.stack([rasterize(ranges, angles, self.spec), rasterize(ranges, angles, self.context)], 1)
+    def specs(self) -> tuple[GridSpec, ...]:
+        return (self.spec, self.context)

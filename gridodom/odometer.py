@@ -310,13 +310,17 @@ class NetworkEstimator:
         return cls.from_checkpoint(PRETRAINED, **kw)
 
     # ------------------------------------------------------------------ raw network
-    @torch.inference_mode()
     def predict_encoded(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """Network outputs for encoded pairs (M, *input_shape): standardised mean (M, 3), params or None."""
-        if tuple(x.shape[1:]) != tuple(self.encoder.input_shape):
-            raise CheckpointError(f"{self.name}: input of shape {tuple(x.shape[1:])}, the model was "
+        return self._predict(torch.from_numpy(np.ascontiguousarray(x)))
+
+    @torch.inference_mode()
+    def _predict(self, t: torch.Tensor) -> tuple[np.ndarray, np.ndarray | None]:
+        """``predict_encoded`` on a tensor on the CPU, in either memory layout (channels-last: one copy fewer)."""
+        if tuple(t.shape[1:]) != tuple(self.encoder.input_shape):
+            raise CheckpointError(f"{self.name}: input of shape {tuple(t.shape[1:])}, the model was "
                                   f"trained on {tuple(self.encoder.input_shape)}")
-        out = self.net(self._network_input(torch.from_numpy(np.ascontiguousarray(x)))).float().cpu()
+        out = self.net(self._network_input(t)).float().cpu()
         mean, params = split_output(out, self.uncertainty)
         return mean.numpy().astype(np.float64), None if params is None else params.numpy().astype(np.float64)
 
@@ -334,7 +338,7 @@ class NetworkEstimator:
         """Encoded pairs (uint8, on the CPU) as the network takes them: its dtype, device and (4D) channels-last.
 
         On a CPU through two buffers kept from call to call (the dtype first,
-        then the layout), sized once for the largest call: a fresh tensor of a
+        then the layout; input drawn channels-last skips the first), sized once for the largest call: a fresh tensor of a
         batch's grids is tens of MB of new pages on every call, and a search's
         calls vary in size from one to the next.
         """
@@ -347,6 +351,8 @@ class NetworkEstimator:
             self._inputs = (torch.empty(shape, dtype=self.dtype),
                             torch.empty(shape, dtype=self.dtype, memory_format=torch.channels_last))
         plain, last = self._inputs
+        if t.is_contiguous(memory_format=torch.channels_last):  # drawn channels-last: the dtype is all that changes
+            return last[:n].copy_(t)
         return last[:n].copy_(plain[:n].copy_(t))
 
     def outputs_to_estimates(self, mean_std: np.ndarray, params: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
@@ -362,18 +368,30 @@ class NetworkEstimator:
         return poses, cov
 
     # ------------------------------------------------------------------ pairs
-    def _network_pass(self, r0, a0, r1, a1) -> tuple[np.ndarray, np.ndarray]:
-        """One network call per batch: (M, 3) poses of scans 1 in the frames of scans 0, (M, 3, 3) covariances."""
+    def _network_pass(self, r0, a0, r1, a1, poses=None) -> tuple[np.ndarray, np.ndarray]:
+        """One network call per batch: (M, 3) poses of scans 1 in the frames of scans 0, (M, 3, 3) covariances;
+        with ``poses`` (M, 3), of scans 1 drawn through them. A grid encoder draws the batch channels-last and
+        moves scan 1's points itself (``encode_channels_last``); any other gets the scans moved first."""
         m = len(r0)
-        poses, covs = np.zeros((m, 3)), np.zeros((m, 3, 3))
+        draw = getattr(self.encoder, "encode_channels_last", None)
+        if draw is None and poses is not None:
+            r1, a1 = transform_scans(r1, a1, poses)
+            poses = None
+        c, *cells = self.encoder.input_shape
+        shape = (*cells, c) if draw is not None else (c, *cells)
+        if self._buf is None or self._buf.shape[1:] != shape or len(self._buf) < min(m, self.batch_size):
+            self._buf = np.empty((min(m, self.batch_size), *shape), self.encoder.input_dtype)
+        out, cov = np.zeros((m, 3)), np.zeros((m, 3, 3))
         for s in range(0, m, self.batch_size):
             sl = slice(s, min(s + self.batch_size, m))
-            shape = (sl.stop - sl.start, *self.encoder.input_shape)
-            if self._buf is None or self._buf.shape != shape:
-                self._buf = np.empty(shape, self.encoder.input_dtype)
-            x = self.encoder.encode(r0[sl], a0[sl], r1[sl], a1[sl], out=self._buf)
-            poses[sl], covs[sl] = self.outputs_to_estimates(*self.predict_encoded(x))
-        return poses, covs
+            buf = self._buf[: sl.stop - sl.start]
+            if draw is not None:
+                x = draw(r0[sl], a0[sl], r1[sl], a1[sl], None if poses is None else poses[sl], out=buf)
+                t = torch.from_numpy(x).permute(0, len(shape), *range(1, len(shape)))
+            else:
+                t = torch.from_numpy(self.encoder.encode(r0[sl], a0[sl], r1[sl], a1[sl], out=buf))
+            out[sl], cov[sl] = self.outputs_to_estimates(*self._predict(t))
+        return out, cov
 
     def _pass(self, r0, a0, r1, a1, poses=None) -> tuple[np.ndarray, np.ndarray]:
         """One pass on M pairs with scan 2 moved by the estimates so far ``poses`` (M, 3; None: as they are): the
@@ -382,9 +400,7 @@ class NetworkEstimator:
         ``warp_anchor_m``, scan 2 re-drawn at the estimates' lattice nodes ``A`` and its maps warped by
         ``poses * inv(A)``."""
         if not self.warps:
-            if poses is not None:
-                r1, a1 = transform_scans(r1, a1, poses)
-            return self._network_pass(r0, a0, r1, a1)
+            return self._network_pass(r0, a0, r1, a1, poses)
         m = len(r0)
         if poses is not None and self.warp_anchor_m:
             anchor = _snapped(poses, self.warp_anchor_m, np.radians(self.warp_anchor_deg))

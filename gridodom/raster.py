@@ -21,6 +21,8 @@ Output is uint8 (0 / 1); models convert to float themselves.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numba
 import numpy as np
 
@@ -60,62 +62,99 @@ def disk_kernel(radius_cells: float) -> np.ndarray:
     return k
 
 
+@numba.njit(cache=True, nogil=True)
+def _stamp(g, first, step, size, ranges, angles, c, si, tx, ty, half_span, res, half_w):
+    """One scan's hits into the grid of cells ``g[first + k * step]`` (k row-major over ``size`` x ``size``), its
+    points mapped by the rotation (c, si) and translation (tx, ty); a point mapped to a non-finite place (a
+    non-finite pose) is skipped. Stamped centres are marked 2 (so a footprint is stamped once): ``_settle``."""
+    big_r = (half_w.shape[0] - 1) // 2
+    for k in range(ranges.shape[0]):
+        r = ranges[k]
+        a = angles[k]
+        if not (np.isfinite(r) and np.isfinite(a)):
+            continue
+        px = r * np.cos(a)
+        py = r * np.sin(a)
+        x = c * px - si * py + tx
+        y = si * px + c * py + ty
+        if not (np.isfinite(x) and np.isfinite(y)):
+            continue
+        col_f = np.floor((x + half_span) / res)
+        row_f = np.floor((half_span - y) / res)
+        # far outside: the footprint cannot reach the grid (also guards the int cast)
+        if col_f < -big_r - 1 or col_f > size + big_r or row_f < -big_r - 1 or row_f > size + big_r:
+            continue
+        ri = int(row_f)
+        ci = int(col_f)
+        if big_r <= ri < size - big_r and big_r <= ci < size - big_r:
+            centre = ri * size + ci
+            if g[first + centre * step] >= 2:
+                continue  # this cell's footprint is already stamped
+            for d in range(2 * big_r + 1):
+                w = half_w[d]
+                base = centre + (d - big_r) * size
+                for cc in range(base - w, base + w + 1):
+                    g[first + cc * step] |= 1
+            g[first + centre * step] = 2
+        else:
+            for d in range(2 * big_r + 1):
+                rr = ri - big_r + d
+                if rr < 0 or rr >= size:
+                    continue
+                w = half_w[d]
+                lo = max(ci - w, 0)
+                hi = min(ci + w + 1, size)
+                for cc in range(rr * size + lo, rr * size + hi):
+                    g[first + cc * step] |= 1
+
+
+@numba.njit(cache=True, nogil=True)
+def _settle(g):
+    for k in range(g.shape[0]):
+        g[k] = g[k] != 0  # centre marks (2) back to occupied (1)
+
+
 @numba.njit(parallel=True, cache=True, nogil=True)
 def _raster_kernel(out, ranges, angles, poses, use_pose, half_span, res, half_w):
-    n, b = ranges.shape
+    n = ranges.shape[0]
     size = out.shape[1]
-    big_r = (half_w.shape[0] - 1) // 2
     for s in numba.prange(n):
         g = out[s].reshape(size * size)  # flat view: index arithmetic beats row views
         g[:] = 0
         if use_pose:
-            c = np.cos(poses[s, 2])
-            si = np.sin(poses[s, 2])
-            tx = poses[s, 0]
-            ty = poses[s, 1]
+            _stamp(g, 0, 1, size, ranges[s], angles[s], np.cos(poses[s, 2]), np.sin(poses[s, 2]), poses[s, 0],
+                   poses[s, 1], half_span, res, half_w)
         else:
-            c = 1.0
-            si = 0.0
-            tx = 0.0
-            ty = 0.0
-        for k in range(b):
-            r = ranges[s, k]
-            a = angles[s, k]
-            if not (np.isfinite(r) and np.isfinite(a)):
-                continue
-            px = r * np.cos(a)
-            py = r * np.sin(a)
-            x = c * px - si * py + tx
-            y = si * px + c * py + ty
-            col_f = np.floor((x + half_span) / res)
-            row_f = np.floor((half_span - y) / res)
-            # far outside: the footprint cannot reach the grid (also guards the int cast)
-            if col_f < -big_r - 1 or col_f > size + big_r or row_f < -big_r - 1 or row_f > size + big_r:
-                continue
-            ri = int(row_f)
-            ci = int(col_f)
-            if big_r <= ri < size - big_r and big_r <= ci < size - big_r:
-                centre = ri * size + ci
-                if g[centre] >= 2:
-                    continue  # this cell's footprint is already stamped
-                for d in range(2 * big_r + 1):
-                    w = half_w[d]
-                    base = centre + (d - big_r) * size
-                    for cc in range(base - w, base + w + 1):
-                        g[cc] |= 1
-                g[centre] = 2
-            else:
-                for d in range(2 * big_r + 1):
-                    rr = ri - big_r + d
-                    if rr < 0 or rr >= size:
-                        continue
-                    w = half_w[d]
-                    lo = max(ci - w, 0)
-                    hi = min(ci + w + 1, size)
-                    for cc in range(rr * size + lo, rr * size + hi):
-                        g[cc] |= 1
-        for k in range(size * size):
-            g[k] = g[k] != 0  # centre marks (2) back to occupied (1)
+            _stamp(g, 0, 1, size, ranges[s], angles[s], 1.0, 0.0, 0.0, 0.0, half_span, res, half_w)
+        _settle(g)
+
+
+@numba.njit(parallel=True, cache=True, nogil=True)
+def _pair_kernel(out, size, r0, a0, r1, a1, poses, use_pose, half_span, res, half_w, channels_last):
+    """Pair ``s``'s grids into ``out[s]`` (a C-contiguous uint8 row): channel 2k its first scan in grid k, 2k + 1 its
+    second (through ``poses[s]`` where ``use_pose``); grid k of ``half_span`` / ``res`` / ``half_w`` (its footprint
+    rows, padded with -1 to the widest grid's: a row of -1 stamps nothing)."""
+    n = r0.shape[0]
+    grids = half_span.shape[0]
+    cells = size * size
+    chans = 2 * grids
+    for s in numba.prange(n):
+        g = out[s]
+        g[:] = 0
+        for k in range(grids):
+            w = half_w[k]
+            for j in range(2):
+                ch = 2 * k + j
+                first = ch if channels_last else ch * cells
+                step = chans if channels_last else 1
+                if j == 0:
+                    _stamp(g, first, step, size, r0[s], a0[s], 1.0, 0.0, 0.0, 0.0, half_span[k], res[k], w)
+                elif use_pose:
+                    _stamp(g, first, step, size, r1[s], a1[s], np.cos(poses[s, 2]), np.sin(poses[s, 2]), poses[s, 0],
+                           poses[s, 1], half_span[k], res[k], w)
+                else:
+                    _stamp(g, first, step, size, r1[s], a1[s], 1.0, 0.0, 0.0, 0.0, half_span[k], res[k], w)
+        _settle(g)
 
 
 def as_scan_batch(ranges, angles, where="rasterize") -> tuple[np.ndarray, np.ndarray, bool]:
@@ -181,31 +220,45 @@ def rasterize_points(points, spec: GridSpec | None = None) -> np.ndarray:
     return rasterize(r[None], a[None], spec)[0]
 
 
-def rasterize_pairs(ranges0, angles0, ranges1, angles1, spec: GridSpec | None = None,
-                    out=None) -> np.ndarray:
-    """Two-channel pair grids: scans (M, B0) and (M, B1) -> (M, 2, S, S) uint8.
+def rasterize_pairs(ranges0, angles0, ranges1, angles1, spec: GridSpec | Sequence[GridSpec] | None = None,
+                    out=None, poses=None, channels_last: bool = False, where: str = "rasterize_pairs") -> np.ndarray:
+    """Pair grids: scans (M, B0) and (M, B1) -> (M, 2, S, S) uint8.
 
     Channel 0 is the first (previous) scan, channel 1 the second (current),
-    each in its own robot frame, as in the first paper. ``out``: an optional
-    C-contiguous (M, 2, S, S) uint8 array to fill (reusing one avoids page
-    faults on every batch).
+    each in its own robot frame, as in the first paper. ``spec``: one grid, or
+    several of the same size (K): channels 2k and 2k + 1 are the pair in grid
+    k, (M, 2K, S, S). ``poses`` (M, 3), optional: each second scan drawn
+    through its pose (its points ``p`` become ``R(theta) p + t``: the pair a
+    search re-draws, without moving the scan first; a non-finite pose draws
+    nothing of its scan). ``channels_last``: (M, S, S, 2K), the layout a
+    network runs in on the CPU. ``out``: an optional C-contiguous uint8 array
+    of that shape to fill (reusing one avoids page faults on every batch).
+    ``where`` names the caller in errors.
     """
-    spec = spec or GridSpec()
-    r0, a0, _ = as_scan_batch(ranges0, angles0, "rasterize_pairs (scan 0)")
-    r1, a1, _ = as_scan_batch(ranges1, angles1, "rasterize_pairs (scan 1)")
-    if len(r0) != len(r1):
-        raise ValidationError(f"rasterize_pairs: {len(r0)} first scans but {len(r1)} second scans")
+    specs = (spec or GridSpec(),) if spec is None or isinstance(spec, GridSpec) else tuple(spec)
+    size = specs[0].size_cells
+    if any(g.size_cells != size for g in specs):
+        raise ValidationError(f"{where}: grids of different sizes {[g.size_cells for g in specs]}")
+    r0, a0, _ = as_scan_batch(ranges0, angles0, f"{where} (scan 0)")
+    r1, a1, _ = as_scan_batch(ranges1, angles1, f"{where} (scan 1)")
     m = len(r0)
-    # Interleave the two scans of every pair so that the (2M, S, S) result is the
-    # (M, 2, S, S) batch without a copy.
-    b = max(r0.shape[1], r1.shape[1])
-    r = np.full((m, 2, b), np.nan)
-    a = np.full((m, 2, b), np.nan)
-    r[:, 0, : r0.shape[1]], a[:, 0, : a0.shape[1]] = r0, a0
-    r[:, 1, : r1.shape[1]], a[:, 1, : a1.shape[1]] = r1, a1
-    shape = (m, 2, spec.size_cells, spec.size_cells)
-    if out is not None and (out.shape != shape or out.dtype != np.uint8 or not out.flags.c_contiguous):
-        raise ValidationError(f"rasterize_pairs: out must be C-contiguous uint8 {shape}, got {out.dtype} {out.shape}")
-    flat = None if out is None else out.reshape(2 * m, *shape[2:])
-    grids = rasterize(r.reshape(2 * m, b), a.reshape(2 * m, b), spec, out=flat)
-    return grids.reshape(shape)
+    if len(r1) != m:
+        raise ValidationError(f"{where}: {m} first scans but {len(r1)} second scans")
+    if poses is not None and np.shape(poses) != (m, 3):
+        raise ValidationError(f"{where}: poses must be (M, 3) = ({m}, 3), got {np.shape(poses)}")
+    chans = 2 * len(specs)
+    shape = (m, size, size, chans) if channels_last else (m, chans, size, size)
+    if out is None:
+        out = np.empty(shape, np.uint8)
+    elif out.shape != shape or out.dtype != np.uint8 or not out.flags.c_contiguous:
+        raise ValidationError(f"{where}: out must be C-contiguous uint8 {shape}, got {out.dtype} {out.shape}")
+    rows = [disk_offsets(_radius_cells(g)) for g in specs]
+    half_w = np.full((len(specs), max(len(w) for w in rows)), -1, np.int64)
+    for k, w in enumerate(rows):
+        pad = (half_w.shape[1] - len(w)) // 2
+        half_w[k, pad: pad + len(w)] = w
+    p = np.zeros((m, 3)) if poses is None else np.ascontiguousarray(poses, np.float64)
+    _pair_kernel(out.reshape(m, -1), size, r0, a0, r1, a1, p, poses is not None,
+                 np.array([g.span_m / 2 for g in specs]), np.array([g.resolution_m for g in specs]), half_w,
+                 channels_last)
+    return out

@@ -57,8 +57,8 @@ def bench_inference(model, encoder: Encoder, pairs: int = 1024, precision: str =
 
 
 def count_passes(est) -> dict:
-    """Wrap ``est.predict_encoded`` and ``est.predict_warped`` (a ``NetworkEstimator``'s) so that the rows of
-    pairs they run through the network are counted in the returned ``{"rows": n, "proposer_rows": m}`` (a warping
+    """Wrap ``est._predict`` (behind ``predict_encoded``) and ``est.predict_warped`` (a ``NetworkEstimator``'s) so
+    that the rows of pairs they run through the network are counted in the returned ``{"rows": n, "proposer_rows": m}`` (a warping
     model's pass counts as one, though it costs a head, not the whole network); ``proposer_rows``: the rows of
     its proposer network (``proposer_network``; 0 without one)."""
     seen = {"rows": 0, "proposer_rows": 0}
@@ -68,10 +68,10 @@ def count_passes(est) -> dict:
             seen[key] += len(x)
             return inner(x, *rest)
         return counted
-    est.predict_encoded = counting(est.predict_encoded, "rows")
+    est._predict = counting(est._predict, "rows")
     est.predict_warped = counting(est.predict_warped, "rows")
     proposer = est.proposer_network() if hasattr(est, "proposer_network") else None
     if proposer is not None:
-        proposer.predict_encoded = counting(proposer.predict_encoded, "proposer_rows")
+        proposer._predict = counting(proposer._predict, "proposer_rows")
         proposer.predict_warped = counting(proposer.predict_warped, "proposer_rows")
     return seen

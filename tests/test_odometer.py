@@ -13,6 +13,7 @@ from gridodom.errors import CheckpointError, ValidationError
 from gridodom.evaluation import Estimates, PairEstimator
 from gridodom.models import get_model
 from gridodom.odometer import NetworkEstimator, Odometer, covariance_from_params
+from gridodom.pairs import transform_scans
 from gridodom.scan import Scan
 from tests.synthetic import make_sequence, room_segments
 
@@ -137,6 +138,14 @@ def test_scan_without_returns_is_flagged(ckpt):
     assert ok.ok.all()
 
 
+def _on_moved_scans(run):
+    """A stand-in for ``NetworkEstimator._network_pass`` from one written for pairs as they are: scan 1 moved by the
+    estimates so far first, as the grid encoder draws it."""
+    def moved(r0, a0, r1, a1, poses=None):
+        return run(r0, a0, r1, a1) if poses is None else run(r0, a0, *transform_scans(r1, a1, poses))
+    return moved
+
+
 def _kabsch_pass(shrink):
     """A stand-in network pass: the exact motion between index-matched points, times ``shrink`` (a biased net)."""
     def run(r0, a0, r1, a1):
@@ -153,7 +162,7 @@ def _kabsch_pass(shrink):
             out[k] = shrink * np.array([t[0], t[1], th])
         cov = np.broadcast_to(np.diag([1e-4, 1e-4, 1e-5]), (len(r0), 3, 3)).copy()
         return out, cov
-    return run
+    return _on_moved_scans(run)
 
 
 def test_calls_of_any_size_give_what_the_network_gives(ckpt):
@@ -203,7 +212,7 @@ def _short_sighted_pass(reach_m=0.4, reach_deg=20.0):
         out[far] = 0.0  # "no motion", where the scans do not overlap ...
         cov[far] = np.diag([1e-2, 1e-2, 1e-3])  # ... and less sure of it
         return out, cov
-    return run
+    return _on_moved_scans(run)
 
 
 def test_search_from_starts_finds_a_step_beyond_the_reach_of_zero_motion(ckpt, monkeypatch):
@@ -315,6 +324,7 @@ def test_the_previous_step_is_one_more_start_whatever_the_batches(ckpt, monkeypa
         est.estimate_pairs(seq.ranges[:2], seq.angles[:2], seq.ranges[1:3], seq.angles[1:3], follows=[1, 1])
 
 
+@_on_moved_scans
 def _blind_pass(r0, a0, r1, a1):
     """A corridor's network: no residual anywhere, equally sure of it (forward and backward agree on any answer)."""
     return np.zeros((len(r0), 3)), np.broadcast_to(np.diag([1e-3, 1e-3, 1e-4]), (len(r0), 3, 3)).copy()
@@ -395,7 +405,7 @@ def _biased_pass(bias):
     def run(r0, a0, r1, a1):
         out, cov = exact(r0, a0, r1, a1)
         return out + np.asarray(bias), cov
-    return run
+    return _on_moved_scans(run)
 
 
 def test_plan_keyframes_by_hand():

@@ -6,7 +6,13 @@ import pytest
 
 from gridodom.errors import ValidationError
 from gridodom.grid import GridSpec
-from gridodom.raster import disk_kernel, disk_offsets, rasterize, rasterize_pairs, rasterize_points
+from gridodom.raster import (
+    disk_kernel,
+    disk_offsets,
+    rasterize,
+    rasterize_pairs,
+    rasterize_points,
+)
 from tests.synthetic import make_sequence
 
 POINT_SPEC = GridSpec(224, 15.0, 0.0)  # no inflation: one hit, one cell
@@ -131,3 +137,44 @@ def test_bad_input_raises():
         rasterize_pairs(np.ones((2, 5)), np.ones((2, 5)), np.ones((3, 5)), np.ones((3, 5)))
     with pytest.raises(ValidationError, match="out must be"):
         rasterize(np.ones((2, 5)), np.ones((2, 5)), out=np.zeros((2, 10, 10), np.uint8))
+
+
+def test_pairs_in_several_grids_and_either_layout():
+    seq = make_sequence(n=4, beams=150, seed=6)
+    wide, near = GridSpec(48, 30.0, 0.2), GridSpec(48, 15.0, 0.2)  # footprints of 0.32 and 0.64 cells: 1 and 5 cells
+    r0, a0, r1, a1 = seq.ranges[:-1], seq.angles[:-1], seq.ranges[1:], seq.angles[1:]
+    first = rasterize_pairs(r0, a0, r1, a1, [near, wide])
+    last = rasterize_pairs(r0, a0, r1, a1, [near, wide], channels_last=True)
+    assert first.shape == (3, 4, 48, 48) and last.shape == (3, 48, 48, 4)
+    for k, spec in enumerate((near, wide)):
+        np.testing.assert_array_equal(first[:, 2 * k], rasterize(r0, a0, spec))
+        np.testing.assert_array_equal(first[:, 2 * k + 1], rasterize(r1, a1, spec))
+    np.testing.assert_array_equal(last.transpose(0, 3, 1, 2), first)
+    with pytest.raises(ValidationError, match="different sizes"):
+        rasterize_pairs(r0, a0, r1, a1, [near, GridSpec(32, 30.0, 0.2)])
+    with pytest.raises(ValidationError, match="out must be"):
+        rasterize_pairs(r0, a0, r1, a1, [near, wide], out=np.empty((3, 4, 48, 48), np.uint8), channels_last=True)
+    with pytest.raises(ValidationError, match="poses must be"):
+        rasterize_pairs(r0, a0, r1, a1, near, poses=np.zeros((2, 3)))
+
+
+def test_a_pair_drawn_through_a_pose_is_the_pair_moved_first():
+    from gridodom.encoders import GridContextEncoder
+    from gridodom.pairs import transform_scans
+    seq = make_sequence(n=9, beams=360, seed=3)
+    enc = GridContextEncoder(64, 15.0, 0.2, 45.0)
+    r0, a0, r1, a1 = seq.ranges[:-1], seq.angles[:-1], seq.ranges[1:], seq.angles[1:]
+    poses = np.random.default_rng(0).normal(0.0, 0.5, (8, 3))
+    drawn = enc.encode_channels_last(r0, a0, r1, a1, poses)
+    assert drawn.shape == (8, 64, 64, 4) and drawn.flags.c_contiguous
+    moved = enc.encode(r0, a0, *transform_scans(r1, a1, poses))
+    assert moved[:, 1].sum() > 500
+    # the same cells but where the moved scan's float32 round trip puts a point across a cell border
+    assert np.mean(drawn.transpose(0, 3, 1, 2) != moved) < 1e-4
+    np.testing.assert_array_equal(enc.encode_channels_last(r0, a0, r1, a1).transpose(0, 3, 1, 2),
+                                  enc.encode(r0, a0, r1, a1))
+    lost = poses.copy()
+    lost[2] = np.nan  # an estimate gone astray draws nothing of its second scan, and the first as it is
+    gone = enc.encode_channels_last(r0, a0, r1, a1, lost)
+    assert gone[2, ..., 1::2].sum() == 0
+    np.testing.assert_array_equal(gone[2, ..., 0::2], drawn[2, ..., 0::2])
