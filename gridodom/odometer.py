@@ -137,6 +137,9 @@ def default_batch_size(device, input_shape: tuple[int, ...] | None = None) -> in
 # how a network is run: the fields of ``SearchOptions``, which a checkpoint's ``inference`` record may set
 INFERENCE_KEYS = SEARCH_FIELDS
 SAME_BASIN_M, SAME_BASIN_DEG = 0.1, 5.0  # a search's screened answers this close are one basin: one goes on
+# the previous step's answer starts a search from the nearest node of this lattice (2 cm, 1 deg): a re-search in a
+# later round then waits for the answer before it to move by more than rounding (chosen on intel: results/cost)
+GUESS_SNAP_M, GUESS_SNAP_DEG = 0.02, 1.0
 START_CHECK_M = 0.05  # forward-backward disagreement of a start's answer: per this many metres ... (and per degree)
 
 
@@ -608,9 +611,11 @@ class NetworkEstimator:
         A pair that ``follows`` another takes that pair's final answer, which
         may itself change when its own guess wins; so the guesses are searched
         in rounds, each only where a guess changed, until none does: the answer
-        of pairs fed one by one, whatever the batch. With ``motion_weight``,
-        every answer of a pair with a guess scores that much more per metre
-        it lies from the guess.
+        of pairs fed one by one, whatever the batch. A guess is searched from
+        the nearest node of a lattice (``GUESS_SNAP_M``, ``GUESS_SNAP_DEG``),
+        so an answer before it that moved by less than that costs no round.
+        With ``motion_weight``, every answer of a pair with a guess scores
+        that much more per metre it lies from that node.
         """
         m = len(r0)
         guess = np.full((m, 3), np.nan) if prior is None else np.array(prior, np.float64)
@@ -623,17 +628,18 @@ class NetworkEstimator:
         searched = np.full((m, 3), np.nan)
         for _ in range(m + 1):  # a chain settles in at most m rounds; a loop of links must not hang
             guess[link >= 0] = out_p[link[link >= 0]]
-            rows = np.flatnonzero(np.all(np.isfinite(guess), axis=1) & np.any(guess != searched, axis=1))
+            start = _snapped(guess, GUESS_SNAP_M, np.radians(GUESS_SNAP_DEG))
+            rows = np.flatnonzero(np.all(np.isfinite(start), axis=1) & np.any(start != searched, axis=1))
             if not len(rows):
                 break
             rr0, ra0, rr1, ra1 = r0[rows], a0[rows], r1[rows], a1[rows]
-            p, c, sc = self._candidate(rr0, ra0, rr1, ra1, self._proposed(rr0, ra0, rr1, ra1, guess[rows])[0])
-            searched[rows] = guess[rows]
+            p, c, sc = self._candidate(rr0, ra0, rr1, ra1, self._proposed(rr0, ra0, rr1, ra1, start[rows])[0])
+            searched[rows] = start[rows]
             # the guess's answer last: a tie goes to a fixed start, as without the guess
             all_p = np.concatenate([poses[:, rows], p[None]])
             all_s = np.concatenate([score[:, rows], sc[None]])
             if self.motion_weight:
-                all_s = all_s + self.motion_weight * np.linalg.norm(all_p[..., :2] - guess[rows, :2], axis=-1)
+                all_s = all_s + self.motion_weight * np.linalg.norm(all_p[..., :2] - start[rows, :2], axis=-1)
             out_p[rows], out_c[rows] = _best(all_p, np.concatenate([covs[:, rows], c[None]]), all_s)[:2]
         return out_p, out_c
 

@@ -366,6 +366,25 @@ def test_the_motion_weight_pulls_answers_towards_the_previous_step(ckpt, monkeyp
         NetworkEstimator.from_checkpoint(ckpt, starts=starts, motion_weight=5.0)
 
 
+def test_the_previous_step_is_searched_from_a_lattice_node(ckpt, monkeypatch):
+    """A guess starts its search from the nearest node of a 2 cm / 1 deg lattice: a previous answer that moved by
+    less than that (a re-search round's typical change) gives the same answer, so it costs no round."""
+    from gridodom.odometer import GUESS_SNAP_DEG, GUESS_SNAP_M
+    from tests.synthetic import raycast, room_segments
+    segs = room_segments(12.0, 4.0, seed=3, n_boxes=6)
+    angles = np.radians(np.linspace(-90.0, 90.0, 181))
+    r0, r1 = (np.where(np.isfinite(r), r, np.nan)[None] for r in (raycast([0, 0, 0], angles, segs),
+                                                                      raycast([0.5, 0, 0], angles, segs)))
+    est = NetworkEstimator.from_checkpoint(ckpt, passes=2, starts=[(0, 0, 0)], motion_start=True, motion_weight=1000.0)
+    monkeypatch.setattr(est, "_network_pass", _blind_pass)  # each start's answer is the start itself
+    node = np.array([[25 * GUESS_SNAP_M, -GUESS_SNAP_M, np.radians(2 * GUESS_SNAP_DEG)]])
+    for moved in ([0.0, 0.0, 0.0], [0.004, -0.003, np.radians(0.3)], [-0.009, 0.009, -np.radians(0.45)]):
+        got = est.estimate_pairs(r0, angles[None], r1, angles[None], prior=node + moved).poses
+        np.testing.assert_allclose(got, node, atol=1e-12)  # the node, not the guess as it was
+    far = est.estimate_pairs(r0, angles[None], r1, angles[None], prior=node + [0.011, 0.0, 0.0]).poses
+    np.testing.assert_allclose(far, node + [GUESS_SNAP_M, 0.0, 0.0], atol=1e-12)
+
+
 def test_compose_jacobians_match_finite_differences():
     from gridodom.odometer import _compose_left_jacobian, _inverse_jacobian
     a, b = np.array([[0.3, -0.2, 0.7]]), np.array([[1.1, 0.4, -0.3]])
