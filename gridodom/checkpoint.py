@@ -13,6 +13,9 @@ training exactly:
 - ``train``: ``{"optimizer", "step", "epoch", "step_in_epoch", "rng_torch",
   "best_score", "history", "log"}`` (absent in an exported/stripped file)
 - ``config``: the resolved training config as a plain dict
+- ``proposers`` (optional): ``{"pretrained-coarse": "proposer.pt"}``, the networks adapted together with this one
+  (``gridodom adapt``): where a search names a key as this network's proposer, the file of that name beside this
+  one runs instead (``NetworkEstimator.from_checkpoint``)
 - ``release``: ``{"step", "epoch", "best_score"}`` in a released file (``release_checkpoint``:
   the weights without the training state; the shipped ``gridodom/weights/gridnet-universal.pt``
   is one, found under the name ``"pretrained"`` wherever a checkpoint is taken, and the keyframe
@@ -63,13 +66,13 @@ def pretrained_path(name: str = PRETRAINED) -> Path:
 
 
 def release_checkpoint(src, dst, inference: dict | None = None, calibration: dict | None = None,
-                       note: dict | None = None) -> Path:
+                       note: dict | None = None, proposers: dict | None = None) -> Path:
     """Write ``src`` without its training state (optimizer, RNG, history): weights to ship or share.
 
     ``inference``: how the network is best run (``{"passes": 3, "symmetric": false}``),
     the defaults of ``NetworkEstimator.from_checkpoint`` for this file. ``calibration``: the
     covariance calibration to ship instead of ``src``'s. ``note``: more of how the file was made,
-    added to its ``release`` record.
+    added to its ``release`` record. ``proposers``: the file's ``proposers`` record (None: ``src``'s, if any).
     """
     ckpt = load_checkpoint(src)
     keep = {k: v for k, v in ckpt.items() if k not in ("train", "path", "format", "version")}
@@ -77,6 +80,8 @@ def release_checkpoint(src, dst, inference: dict | None = None, calibration: dic
         keep["inference"] = dict(inference)
     if calibration is not None:
         keep["calibration"] = dict(calibration)
+    if proposers is not None:
+        keep["proposers"] = dict(proposers)
     state = ckpt.get("train") or ckpt.get("release") or {}  # a released file keeps its record
     keep["release"] = {k: state.get(k, ckpt.get(k)) for k in ("step", "epoch", "best_score")
                        if state.get(k, ckpt.get(k)) is not None}  # no "train": not resumable
@@ -116,6 +121,10 @@ def load_checkpoint(path, map_location="cpu") -> dict:
     missing = [k for k in _REQUIRED if k not in doc]
     if missing:
         raise CheckpointError(f"{p}: checkpoint lacks {missing}")
+    swap = doc.get("proposers", {})
+    if not (isinstance(swap, dict) and all(isinstance(k, str) and isinstance(v, str) and v and Path(v).name == v
+                                           and v not in (".", "..") for k, v in swap.items())):
+        raise CheckpointError(f"{p}: proposers record must map names to file names beside it, got {swap!r}")
     doc["path"] = str(p)
     return doc
 

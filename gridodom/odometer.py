@@ -48,7 +48,7 @@ from gridodom.threads import ThreadTuner, cpu_cores, set_cpu_threads
 
 __all__ = ["INFERENCE_KEYS", "model_from_checkpoint", "bf16_supported", "default_batch_size", "NetworkEstimator", "Odometer", "covariance_from_params",
            "estimator_from_checkpoint", "OdometerStats", "KeyframeState", "plan_keyframes", "keyframe_steps",
-           "fuse_keyframe_matches"]
+           "fuse_keyframe_matches", "own_proposer"]
 
 
 def bf16_supported(device: str = "cpu") -> bool:
@@ -291,7 +291,9 @@ class NetworkEstimator:
         The search: the checkpoint's ``inference`` record (the shipped weights
         say how they are best run; absent fields: ``SearchOptions``' defaults),
         or ``search`` in its place, with ``fields`` (``passes=3``, any field of
-        ``SearchOptions``) changed on top. A record with a key this version
+        ``SearchOptions``) changed on top. A proposer the checkpoint was
+        adapted with (its ``proposers`` record) runs where the search names the
+        one it was adapted from. A record with a key this version
         does not know is refused (CheckpointError): it asks for a search this
         code cannot run; a keyword that is not a field, ConfigError.
         """
@@ -302,7 +304,7 @@ class NetworkEstimator:
             check_encoder(ckpt["encoder"], encoder, ckpt["path"])
             enc = encoder
         cal = ckpt["calibration"]
-        search = (recorded if search is None else search).replace(**fields)
+        search = own_proposer(ckpt, (recorded if search is None else search).replace(**fields))
         return cls(model, enc, ckpt["scaling"]["mean"], ckpt["scaling"]["std"], cov_scale=cal.get("cov_scale", 1.0),
                    cov_const=cal.get("cov_const"), search=search, name=name or ckpt["model"]["name"], device=device,
                    precision=precision, batch_size=batch_size, min_returns=min_returns)
@@ -907,6 +909,13 @@ def _check_spans(model, encoder: Encoder, name: str) -> None:
     if [float(v) for v in model.spans_m] != [float(v) for v in grids]:
         raise CheckpointError(f"{name}: the model warps grids of {list(model.spans_m)} m, the encoder draws "
                               f"{grids} m")
+
+
+def own_proposer(ckpt: dict, search: SearchOptions) -> SearchOptions:
+    """``search`` with its proposer replaced by the file beside the checkpoint that its ``proposers`` record names
+    for it (``gridodom adapt`` adapts the shipped coarse proposer with the network); as it is where none does."""
+    file = (ckpt.get("proposers") or {}).get(search.proposer)
+    return search if file is None else search.replace(proposer=str(Path(ckpt["path"]).parent / file))
 
 
 def _recorded_search(ckpt: dict) -> SearchOptions:

@@ -16,6 +16,8 @@ from gridodom.commands import train as train_cmd
 from gridodom.commands.adapt import MIN_PAIRS, adapt, split_holdout
 from gridodom.errors import ConfigError, DataFormatError
 from gridodom.interrupt import Interrupted
+from gridodom.odometer import NetworkEstimator
+from gridodom.presets import network_preset
 from gridodom.search import SearchOptions
 
 SAMPLE = Path(__file__).resolve().parents[1] / "samples" / "aces-corrected.log.gz"
@@ -82,6 +84,12 @@ def test_reference_poses_are_never_read(aces_head, tiny_data, tmp_path):
     # the shipped search settings and calibration travel with the adapted weights
     assert SearchOptions.from_dict(ca["inference"]) == SearchOptions.from_dict(shipped["inference"])
     assert ca["calibration"] == shipped["calibration"]
+    # the coarse proposer that the keyframe search runs first is adapted alike, and the network names it
+    assert ca["proposers"] == {"pretrained-coarse": "proposer.pt"} and a.proposer == a.checkpoint.parent / "proposer.pt"
+    pa, pb = load_checkpoint(a.proposer), load_checkpoint(b.proposer)
+    assert _same_weights(pa, pb) and not _same_weights(pa, load_checkpoint("pretrained-coarse"))
+    assert NetworkEstimator.from_checkpoint(a.checkpoint, **network_preset("keyframe-search")).search.proposer == \
+        str(a.proposer)
 
 
 @pytest.mark.slow

@@ -114,6 +114,29 @@ def test_keyframe_matches_start_with_the_proposer_in_batches_and_in_the_odometer
     np.testing.assert_allclose(pose, se2.accumulate(np.zeros(3), batch.poses)[-1], atol=1e-9)
 
 
+def test_a_proposer_adapted_with_the_network_runs_where_the_shipped_one_is_named(nets, tmp_path):
+    """A checkpoint's ``proposers`` record (``gridodom adapt``): where a search names the shipped coarse network as
+    its proposer, the file beside the checkpoint runs instead, whatever the search (its record, a preset)."""
+    main, small = nets
+    folder = tmp_path / "adapted"
+    folder.mkdir()
+    release_checkpoint(small, folder / "proposer.pt")
+    release_checkpoint(main, folder / "best.pt", proposers={"pretrained-coarse": "proposer.pt"})
+    est = NetworkEstimator.from_checkpoint(folder, passes=1, proposer="pretrained-coarse", proposer_passes=2)
+    assert est.search.proposer == str(folder / "proposer.pt")
+    seq = make_sequence(n=6, beams=180, seed=4)
+    prev, cur = np.arange(5), np.arange(1, 6)
+    want = NetworkEstimator.from_checkpoint(main, passes=1, proposer=str(small), proposer_passes=2)
+    np.testing.assert_allclose(est.estimate(seq, prev, cur).poses, want.estimate(seq, prev, cur).poses, atol=1e-12)
+    other = NetworkEstimator.from_checkpoint(folder, passes=1, proposer=str(main), proposer_passes=1)
+    assert other.search.proposer == str(main)  # a proposer named otherwise runs as named
+    for bad in ({"pretrained-coarse": "../proposer.pt"}, {"pretrained-coarse": "/tmp/x.pt"}, ["proposer.pt"]):
+        odd = dict(load_checkpoint(folder / "best.pt"), proposers=bad)
+        save_checkpoint(tmp_path / "odd.pt", {k: v for k, v in odd.items() if k not in ("path", "format", "version")})
+        with pytest.raises(CheckpointError, match="proposers record"):
+            load_checkpoint(tmp_path / "odd.pt")
+
+
 def test_a_bad_proposer_is_refused_with_its_name(nets, tmp_path):
     main, small = nets
     with pytest.raises(ValidationError, match="need proposer"):

@@ -25,6 +25,12 @@ Steps:
    with the simulated pairs, at a lower rate than the shipped stages (``ADAPT_LR``);
 6. write ``DIR/best.pt``: the adapted weights with the checkpoint's search
    settings and calibration (the run itself is in ``DIR/run``);
+   where the log's search runs a proposer network first (the shipped coarse
+   one), it is adapted the same way on the same labels (``PROPOSER_SHARE`` of
+   the training time, ``DIR/proposer-run``) into ``DIR/proposer.pt``, and
+   ``DIR/best.pt`` names it (its ``proposers`` record), so that wherever the
+   adapted network runs, the adapted proposer runs in front of it
+   (``--no-proposer``: the proposer stays as it is);
 7. score the checkpoint, the adapted network and the matcher on the held-out
    part (where it has reference poses), print the table and write it to
    ``DIR/holdout.csv`` (the comparison's columns, rows ``shipped``, ``adapted``,
@@ -63,7 +69,8 @@ from gridodom.io import atomic_write_json, atomic_write_text, write_dataset
 from gridodom.presets import CSM_CONFIG
 from gridodom.scan import Sequence
 
-__all__ = ["ADAPT_RULES", "ADAPT_LR", "MIN_PAIRS", "MIN_KEPT_SHARE", "SIM_CONFIG", "LABEL_SHARE", "AdaptResult",
+__all__ = ["ADAPT_RULES", "ADAPT_LR", "MIN_PAIRS", "MIN_KEPT_SHARE", "SIM_CONFIG", "LABEL_SHARE", "PROPOSER_SHARE",
+           "AdaptResult",
            "split_holdout", "adapt_config", "adapt", "main"]
 
 logger = logging.getLogger(__name__)
@@ -82,6 +89,7 @@ SIM_OVERRIDES = ("dataset.train.trajectories=12", "dataset.val.trajectories=0", 
 PROBE_STEPS = 8  # timed training steps (after PROBE_WARMUP) that size the run
 PROBE_WARMUP = 3  # the first steps run slower (allocation, thread pools, caches)
 RESERVE_S = 20.0  # of the budget, for writing the checkpoint at the end
+PROPOSER_SHARE = 0.3  # of the training time, for the proposer network (a pass of it costs a fifth of the network's)
 
 # the pairs of the 10 Hz envelope, and the wide ones trained re-drawn (as the shipped stages drew them)
 _WIDE = {"max_gap_frames": 40, "max_dist_m": 2.0, "max_angle_deg": 90.0, "redraw_prob": 1.0}
@@ -93,6 +101,7 @@ class AdaptResult:
     """What ``adapt`` did: where the checkpoint is, the label counts, the training it ran, the held-out rows."""
 
     checkpoint: Path
+    proposer: Path | None  # the adapted proposer (None: none adapted)
     labelled_by: str
     label_counts: dict
     label_pairs: int
@@ -217,13 +226,36 @@ def _probe_rate(cfg, probe_dir: Path) -> float:
     return cfg.train.batch_size * (len(steady) - 1) / (steady[-1] - steady[0])
 
 
-def _release(run_dir: Path, shipped: dict, out: Path) -> Path:
+def _release(run_dir: Path, shipped: dict, out: Path, proposers: dict | None = None) -> Path:
     """``out``: the run's final weights without training state, with the shipped file's search settings and
-    calibration (the run validates nothing: its pairs are the labels'), and where they were adapted from."""
+    calibration (the run validates nothing: its pairs are the labels'), where they were adapted from, and the
+    ``proposers`` record (None: none)."""
     from gridodom.checkpoint import release_checkpoint
 
     return release_checkpoint(run_dir / "last.pt", out, shipped.get("inference"), shipped["calibration"],
-                              {"adapted_from": shipped["path"]})
+                              {"adapted_from": shipped["path"]}, proposers=proposers or {})
+
+
+def proposer_to_adapt(shipped: dict, sparse: bool) -> tuple[str, dict] | None:
+    """(the name the log's search gives its proposer network, that network's checkpoint) where the search of the
+    log's regime (``keyframe-search`` on a keyframe log, the checkpoint's own record on a stream) runs a proposer
+    whose checkpoint carries a training config; None otherwise. For a checkpoint adapted before, the proposer
+    adapted with it (its ``proposers`` record)."""
+    from gridodom.checkpoint import load_checkpoint
+    from gridodom.odometer import own_proposer
+    from gridodom.presets import network_preset
+    from gridodom.search import SearchOptions
+
+    search = SearchOptions.from_dict(shipped.get("inference") or {})
+    if sparse:
+        search = search.replace(**network_preset("keyframe-search"))
+    if not search.proposes:
+        return None
+    ckpt = load_checkpoint(own_proposer(shipped, search).proposer)
+    if "config" not in ckpt:
+        logger.info(f"the proposer {ckpt['path']} carries no training config: it stays as it is")
+        return None
+    return search.proposer, ckpt
 
 
 def _count_rows(est) -> dict:
@@ -275,13 +307,14 @@ def _holdout_tables(rows: list[dict], out: Path) -> str:
 def adapt(sequences: list[Sequence], out, checkpoint: str = "pretrained", minutes: float = 15.0,
           holdout: float = 0.3, method: str = "auto", csm_config: str = CSM_CONFIG, seed: int = 0,
           device: str = "cpu", progress: bool = True, source: str = "", train_pairs: int | None = None,
-          sim_root=None, threads: int | None = None) -> AdaptResult:
+          sim_root=None, threads: int | None = None, adapt_proposer: bool = True) -> AdaptResult:
     """Adapt ``checkpoint`` to ``sequences`` into ``out`` (the module docstring's steps); the same call again
     after a stop goes on where it stopped.
 
     ``train_pairs``: train exactly this many pairs (in one epoch), whatever the time (no timing probe; reproducible
     whatever the machine). ``sim_root``: a simulated data set to mix in instead of building ``out/sim``.
     ``threads``: CPU threads for training (None: the checkpoint config's, 0 there: a tuner follows the load).
+    ``adapt_proposer``: also adapt the proposer network the log's search runs (``proposer_to_adapt``).
     """
     from gridodom.checkpoint import load_checkpoint
 
@@ -298,7 +331,8 @@ def adapt(sequences: list[Sequence], out, checkpoint: str = "pretrained", minute
     settings = {"source": source, "scans": [len(s) for s in sequences], "names": [s.name for s in sequences],
                 "checkpoint": shipped["path"], "minutes": minutes, "holdout": holdout, "method": method,
                 "csm_config": csm_config, "seed": seed, "rules": dataclasses.asdict(ADAPT_RULES),
-                "train_pairs": train_pairs, "sim_root": None if sim_root is None else str(sim_root)}
+                "train_pairs": train_pairs, "sim_root": None if sim_root is None else str(sim_root),
+                "adapt_proposer": adapt_proposer}
     digest = _settings_digest(settings)
     record_path = out / "adapt.json"
     if record_path.is_file() and json.loads(record_path.read_text()).get("digest") != digest:
@@ -316,18 +350,28 @@ def adapt(sequences: list[Sequence], out, checkpoint: str = "pretrained", minute
                 f"{counts['failed']}, disagree {counts['disagree']}, covariance {counts['loose']}, scans "
                 f"{counts['unconfirmed']}; steps outside runs of kept ones {counts['kept'] - label_pairs})")
     sim = _simulated(out / "sim", progress) if sim_root is None else Path(sim_root)
+    proposer = proposer_to_adapt(shipped, sparse) if adapt_proposer else None
     run_dir, best = out / "run", out / "best.pt"
     t_train = time.perf_counter()
-    try:
-        res = _train(shipped, out, sim, sparse, run_dir, label_pairs, minutes, t_start, seed, device, progress,
-                     threads, train_pairs)
-    except Interrupted as e:  # the trainer's message names its own command
-        raise Interrupted(e.signum, f"adapt stopped: the training so far is in {run_dir / 'last.pt'}; the same "
-                                    f"gridodom adapt command again goes on from there") from e
+    plan = [(shipped, run_dir, 1 - PROPOSER_SHARE if proposer else 1.0)]
+    if proposer:
+        plan.append((proposer[1], out / "proposer-run", 1.0))  # what the network left of the budget
+    runs = []
+    for ckpt, rdir, share in plan:
+        try:
+            runs.append(_train(ckpt, out, sim, sparse, rdir, label_pairs, minutes, t_start, seed, device, progress,
+                               threads, train_pairs, share))
+        except Interrupted as e:  # the trainer's message names its own command
+            raise Interrupted(e.signum, f"adapt stopped: the training so far is in {rdir / 'last.pt'}; the same "
+                                        f"gridodom adapt command again goes on from there") from e
     train_s = time.perf_counter() - t_train
-    ckpt_path = _release(res.run_dir, shipped, best)
-    trained = load_checkpoint(res.run_dir / "last.pt")["config"]["train"]
-    logger.info(f"wrote {ckpt_path} ({train_s / 60:.1f} min of training)")
+    proposer_path = None
+    if proposer:  # written first: the network's file names it
+        proposer_path = _release(runs[1].run_dir, proposer[1], out / "proposer.pt")
+    ckpt_path = _release(runs[0].run_dir, shipped, best, {proposer[0]: proposer_path.name} if proposer else None)
+    trained = load_checkpoint(runs[0].run_dir / "last.pt")["config"]["train"]
+    logger.info(f"wrote {ckpt_path}{f' and its proposer {proposer_path}' if proposer else ''} "
+                f"({train_s / 60:.1f} min of training)")
 
     rows = []
     if rest and all(s.poses is not None for s in rest):
@@ -343,15 +387,16 @@ def adapt(sequences: list[Sequence], out, checkpoint: str = "pretrained", minute
     done = {"digest": digest, "settings": settings, "checkpoint": str(ckpt_path), "labelled_by": name,
             "labelled_because": why, "label_counts": counts, "label_pairs": label_pairs,
             "train_pairs": int(trained["pairs_per_epoch"] * trained["epochs"]), "train_s": train_s,
-            "seconds": total_s, "sparse": sparse}
+            "seconds": total_s, "sparse": sparse, "proposer": None if proposer_path is None else str(proposer_path)}
     atomic_write_json(record_path, done)
-    return AdaptResult(ckpt_path, name, counts, label_pairs, done["train_pairs"], train_s, rows, total_s)
+    return AdaptResult(ckpt_path, proposer_path, name, counts, label_pairs, done["train_pairs"], train_s, rows, total_s)
 
 
 def _train(shipped: dict, out: Path, sim: Path, sparse: bool, run_dir: Path, label_pairs: int, minutes: float,
-           t_start: float, seed: int, device: str, progress: bool, threads, train_pairs):
-    """The training run: an earlier one's ``run_dir/last.pt`` continued, else a new one of ``train_pairs`` pairs
-    in one epoch, or of as many as what is left of ``minutes`` allows (``_budget``)."""
+           t_start: float, seed: int, device: str, progress: bool, threads, train_pairs, share: float = 1.0):
+    """The training run of checkpoint ``shipped``: an earlier one's ``run_dir/last.pt`` continued, else a new one
+    of ``train_pairs`` pairs in one epoch, or of as many as ``share`` of what is left of ``minutes`` allows
+    (``_budget``)."""
     from gridodom.checkpoint import load_checkpoint
     from gridodom.commands.train import train
 
@@ -370,21 +415,22 @@ def _train(shipped: dict, out: Path, sim: Path, sparse: bool, run_dir: Path, lab
         logger.info(f"training {train_pairs} pairs (as asked)")
         return train(config(train_pairs, 1))
     rate = _probe_rate(config(1, 1), out / "probe")
-    total, epochs, left = _budget(rate, label_pairs, minutes, time.perf_counter() - t_start)
-    logger.info(f"training {total} pairs in {epochs} epochs ({rate:.0f} pairs/s measured; "
-                f"{left / 60:.1f} min of the budget left)")
+    total, epochs, left = _budget(rate, label_pairs, minutes, time.perf_counter() - t_start, share)
+    logger.info(f"training {Path(shipped['path']).name}: {total} pairs in {epochs} epochs ({rate:.0f} pairs/s "
+                f"measured; {left / 60:.1f} min of the budget for it)")
     return train(config(total, epochs))
 
 
-def _budget(rate: float, label_pairs: int, minutes: float, spent: float) -> tuple[int, int, float]:
-    """(pairs, epochs, seconds left) of a run trained at ``rate`` pairs/s in what ``minutes`` leaves after
+def _budget(rate: float, label_pairs: int, minutes: float, spent: float, share: float = 1.0
+            ) -> tuple[int, int, float]:
+    """(pairs, epochs, seconds) of a run trained at ``rate`` pairs/s in ``share`` of what ``minutes`` leaves after
     ``spent`` seconds; ConfigError where that is less than one pass over the labels."""
-    left = minutes * 60 - spent - RESERVE_S
+    left = share * (minutes * 60 - spent - RESERVE_S)
     # the epochs' ends, the tuner's probes and the machine's noise cost some of it: rather early than late
     total = int(0.85 * rate * max(left, 0.0))
     one_pass = math.ceil(label_pairs / LABEL_SHARE)  # every label once, with the simulator's share
     if total < one_pass:
-        need = (spent + one_pass / (0.85 * rate) + RESERVE_S) / 60
+        need = (spent + one_pass / (0.85 * rate) / share + RESERVE_S) / 60
         raise ConfigError(
             f"--minutes {minutes:g} leaves {max(left, 0) / 60:.1f} min to train after labelling and timing "
             f"({spent / 60:.1f} min), about {total} pairs at {rate:.0f} pairs/s; one pass over the "
@@ -418,19 +464,23 @@ def main(argv=None) -> int:
                    help="train exactly this many pairs, whatever the time (instead of sizing the run to --minutes)")
     p.add_argument("--sim-data", type=Path, default=None,
                    help="a simulated data set to mix in (default: a small one is built into --out)")
+    p.add_argument("--no-proposer", action="store_true",
+                   help="adapt the network alone; the proposer network its search runs first stays as it is")
     p.add_argument("--fresh", action="store_true", help="start over in --out (what an earlier run left is removed)")
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     seqs = read_input(a.input, scan_topic=a.scan_topic, odom_topic=a.odom_topic, pose_topic=a.pose_topic)
     if a.fresh and a.out.exists():
-        for name in ("adapt.json", "labels.json", "best.pt"):
+        for name in ("adapt.json", "labels.json", "best.pt", "proposer.pt"):
             (a.out / name).unlink(missing_ok=True)
-        for name in ("labels", "run", "probe"):
+        for name in ("labels", "run", "proposer-run", "probe"):
             shutil.rmtree(a.out / name, ignore_errors=True)
     res = adapt(seqs, a.out, a.checkpoint, a.minutes, a.holdout, a.method, a.csm_config, a.seed, a.device,
-                not a.no_progress, source=str(a.input), train_pairs=a.pairs, sim_root=a.sim_data)
-    print(f"adapted checkpoint: {res.checkpoint} (labels by {res.labelled_by}: {res.label_pairs} pairs; "
-          f"{res.train_s / 60:.1f} min of training; {res.seconds / 60:.1f} min in all); use it with "
+                not a.no_progress, source=str(a.input), train_pairs=a.pairs, sim_root=a.sim_data,
+                adapt_proposer=not a.no_proposer)
+    with_proposer = f" with its proposer {res.proposer}" if res.proposer else ""
+    print(f"adapted checkpoint: {res.checkpoint}{with_proposer} (labels by {res.labelled_by}: {res.label_pairs} "
+          f"pairs; {res.train_s / 60:.1f} min of training; {res.seconds / 60:.1f} min in all); use it with "
           f"--checkpoint {a.out}")
     return 0
 
