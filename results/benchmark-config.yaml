@@ -344,9 +344,9 @@ methods:
   benchmarks:
   - intel
   - aces
-  description: 'the shipped network on keyframe logs (preset keyframe-search): passes
-    from 10 starting guesses, each checked backward and by scan agreement, with a
-    motion model'
+  description: 'the shipped network on keyframe logs (preset keyframe-search): the
+    coarse network walks 10 starts, this one finishes the 3 best, checked backward
+    and by scan agreement, with a motion model'
   max_steps: null
   family: learned
   odometry: false
