@@ -73,7 +73,7 @@ def test_reference_poses_are_never_read(aces_head, tiny_data, tmp_path):
     """Garbage in place of the reference poses gives the same labels and the same weights, bit for bit."""
     rng = np.random.default_rng(1)
     garbage = dataclasses.replace(aces_head, poses=rng.uniform(-1e3, 1e3, aces_head.poses.shape))
-    kw = dict(holdout=0.0, train_pairs=128, sim_root=tiny_data, threads=1, progress=False)
+    kw = dict(holdout=0.0, train_pairs=128, sim_root=tiny_data, threads=1, progress=False, adapt_proposer=True)
     a = adapt([aces_head], tmp_path / "a", **kw)
     b = adapt([garbage], tmp_path / "b", **kw)
     assert a.label_pairs == b.label_pairs >= MIN_PAIRS and a.label_counts == b.label_counts
@@ -84,7 +84,7 @@ def test_reference_poses_are_never_read(aces_head, tiny_data, tmp_path):
     # the shipped search settings and calibration travel with the adapted weights
     assert SearchOptions.from_dict(ca["inference"]) == SearchOptions.from_dict(shipped["inference"])
     assert ca["calibration"] == shipped["calibration"]
-    # the coarse proposer that the keyframe search runs first is adapted alike, and the network names it
+    # asked to, the coarse proposer that the keyframe search runs first is adapted alike, and the network names it
     assert ca["proposers"] == {"pretrained-coarse": "proposer.pt"} and a.proposer == a.checkpoint.parent / "proposer.pt"
     pa, pb = load_checkpoint(a.proposer), load_checkpoint(b.proposer)
     assert _same_weights(pa, pb) and not _same_weights(pa, load_checkpoint("pretrained-coarse"))
@@ -98,6 +98,7 @@ def test_holdout_table_and_a_second_run_goes_on_from_the_first(aces_head, tiny_d
     kw = dict(holdout=0.3, train_pairs=64, sim_root=tiny_data, threads=1, progress=False)
     res = adapt([seq], tmp_path / "out", **kw)
     rows = res.holdout_rows
+    assert res.proposer is None and not load_checkpoint(res.checkpoint).get("proposers")  # by default the network alone
     assert [r["method"] for r in rows][:3] == ["shipped", "adapted", "matcher"]
     assert rows[2]["estimator"] == "csm-wide"  # a keyframe log: the wide scans-only matcher
     assert rows[0]["passes_per_pair"] == pytest.approx(rows[1]["passes_per_pair"], rel=0.1)
@@ -130,3 +131,21 @@ def test_a_stopped_adapt_goes_on_to_the_weights_of_an_unstopped_one(aces_head, t
     monkeypatch.undo()
     again = adapt([aces_head], tmp_path / "cut", **kw)
     assert _same_weights(load_checkpoint(again.checkpoint), load_checkpoint(whole.checkpoint))
+
+
+def test_a_network_adapted_again_keeps_the_proposer_it_was_adapted_with(tmp_path):
+    from gridodom.checkpoint import release_checkpoint
+    from gridodom.errors import CheckpointError
+    from tests.test_odometer import tiny_checkpoint
+    before = tmp_path / "before"
+    before.mkdir()
+    tiny_checkpoint(tmp_path / "tiny.pt")
+    release_checkpoint(tmp_path / "tiny.pt", before / "proposer.pt")
+    release_checkpoint(tmp_path / "tiny.pt", before / "best.pt", proposers={"pretrained-coarse": "proposer.pt"})
+    again = tmp_path / "again"
+    again.mkdir()
+    assert adapt_cmd._kept_proposers(load_checkpoint(before), again) == {"pretrained-coarse": "proposer.pt"}
+    assert (again / "proposer.pt").read_bytes() == (before / "proposer.pt").read_bytes()
+    (before / "proposer.pt").unlink()
+    with pytest.raises(CheckpointError, match="names proposer.pt, which is not beside it"):
+        adapt_cmd._kept_proposers(load_checkpoint(before), tmp_path / "third")

@@ -25,12 +25,13 @@ Steps:
    with the simulated pairs, at a lower rate than the shipped stages (``ADAPT_LR``);
 6. write ``DIR/best.pt``: the adapted weights with the checkpoint's search
    settings and calibration (the run itself is in ``DIR/run``);
-   where the log's search runs a proposer network first (the shipped coarse
-   one), it is adapted the same way on the same labels (``PROPOSER_SHARE`` of
-   the training time, ``DIR/proposer-run``) into ``DIR/proposer.pt``, and
-   ``DIR/best.pt`` names it (its ``proposers`` record), so that wherever the
-   adapted network runs, the adapted proposer runs in front of it
-   (``--no-proposer``: the proposer stays as it is);
+   with ``--with-proposer``, the proposer network the log's search runs first
+   (the shipped coarse one) is adapted the same way on the same labels
+   (``PROPOSER_SHARE`` of the training time, ``DIR/proposer-run``) into
+   ``DIR/proposer.pt``, and ``DIR/best.pt`` names it (its ``proposers``
+   record), so that wherever the adapted network runs, the adapted proposer
+   runs in front of it (off by default: on the keyframe logs measured it failed
+   more steps than either network adapted alone, results/adapt);
 7. score the checkpoint, the adapted network and the matcher on the held-out
    part (where it has reference poses), print the table and write it to
    ``DIR/holdout.csv`` (the comparison's columns, rows ``shipped``, ``adapted``,
@@ -236,6 +237,22 @@ def _release(run_dir: Path, shipped: dict, out: Path, proposers: dict | None = N
                               {"adapted_from": shipped["path"]}, proposers=proposers or {})
 
 
+def _kept_proposers(shipped: dict, out: Path) -> dict:
+    """The proposers a checkpoint adapted before carries (its ``proposers`` record), copied into ``out`` beside the
+    checkpoint adapted from it, so that it keeps running behind them."""
+    from gridodom.errors import CheckpointError
+    from gridodom.io import atomic_write_bytes
+
+    record = dict(shipped.get("proposers") or {})
+    for file in record.values():
+        src = Path(shipped["path"]).parent / file
+        if not src.is_file():
+            raise CheckpointError(f"{shipped['path']}: its proposers record names {file}, which is not beside it")
+        if src.resolve() != (out / file).resolve():
+            atomic_write_bytes(out / file, src.read_bytes())
+    return record
+
+
 def proposer_to_adapt(shipped: dict, sparse: bool) -> tuple[str, dict] | None:
     """(the name the log's search gives its proposer network, that network's checkpoint) where the search of the
     log's regime (``keyframe-search`` on a keyframe log, the checkpoint's own record on a stream) runs a proposer
@@ -307,7 +324,7 @@ def _holdout_tables(rows: list[dict], out: Path) -> str:
 def adapt(sequences: list[Sequence], out, checkpoint: str = "pretrained", minutes: float = 15.0,
           holdout: float = 0.3, method: str = "auto", csm_config: str = CSM_CONFIG, seed: int = 0,
           device: str = "cpu", progress: bool = True, source: str = "", train_pairs: int | None = None,
-          sim_root=None, threads: int | None = None, adapt_proposer: bool = True) -> AdaptResult:
+          sim_root=None, threads: int | None = None, adapt_proposer: bool = False) -> AdaptResult:
     """Adapt ``checkpoint`` to ``sequences`` into ``out`` (the module docstring's steps); the same call again
     after a stop goes on where it stopped.
 
@@ -332,7 +349,7 @@ def adapt(sequences: list[Sequence], out, checkpoint: str = "pretrained", minute
                 "checkpoint": shipped["path"], "minutes": minutes, "holdout": holdout, "method": method,
                 "csm_config": csm_config, "seed": seed, "rules": dataclasses.asdict(ADAPT_RULES),
                 "train_pairs": train_pairs, "sim_root": None if sim_root is None else str(sim_root),
-                "adapt_proposer": adapt_proposer}
+                **({"adapt_proposer": True} if adapt_proposer else {})}
     digest = _settings_digest(settings)
     record_path = out / "adapt.json"
     if record_path.is_file() and json.loads(record_path.read_text()).get("digest") != digest:
@@ -365,10 +382,11 @@ def adapt(sequences: list[Sequence], out, checkpoint: str = "pretrained", minute
             raise Interrupted(e.signum, f"adapt stopped: the training so far is in {rdir / 'last.pt'}; the same "
                                         f"gridodom adapt command again goes on from there") from e
     train_s = time.perf_counter() - t_train
-    proposer_path = None
+    proposer_path, proposers = None, _kept_proposers(shipped, out)
     if proposer:  # written first: the network's file names it
         proposer_path = _release(runs[1].run_dir, proposer[1], out / "proposer.pt")
-    ckpt_path = _release(runs[0].run_dir, shipped, best, {proposer[0]: proposer_path.name} if proposer else None)
+        proposers = {proposer[0]: proposer_path.name}
+    ckpt_path = _release(runs[0].run_dir, shipped, best, proposers)
     trained = load_checkpoint(runs[0].run_dir / "last.pt")["config"]["train"]
     logger.info(f"wrote {ckpt_path}{f' and its proposer {proposer_path}' if proposer else ''} "
                 f"({train_s / 60:.1f} min of training)")
@@ -464,8 +482,8 @@ def main(argv=None) -> int:
                    help="train exactly this many pairs, whatever the time (instead of sizing the run to --minutes)")
     p.add_argument("--sim-data", type=Path, default=None,
                    help="a simulated data set to mix in (default: a small one is built into --out)")
-    p.add_argument("--no-proposer", action="store_true",
-                   help="adapt the network alone; the proposer network its search runs first stays as it is")
+    p.add_argument("--with-proposer", action="store_true",
+                   help="also adapt the proposer network the log's search runs first (the shipped coarse one)")
     p.add_argument("--fresh", action="store_true", help="start over in --out (what an earlier run left is removed)")
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
@@ -477,7 +495,7 @@ def main(argv=None) -> int:
             shutil.rmtree(a.out / name, ignore_errors=True)
     res = adapt(seqs, a.out, a.checkpoint, a.minutes, a.holdout, a.method, a.csm_config, a.seed, a.device,
                 not a.no_progress, source=str(a.input), train_pairs=a.pairs, sim_root=a.sim_data,
-                adapt_proposer=not a.no_proposer)
+                adapt_proposer=a.with_proposer)
     with_proposer = f" with its proposer {res.proposer}" if res.proposer else ""
     print(f"adapted checkpoint: {res.checkpoint}{with_proposer} (labels by {res.labelled_by}: {res.label_pairs} "
           f"pairs; {res.train_s / 60:.1f} min of training; {res.seconds / 60:.1f} min in all); use it with "
