@@ -343,9 +343,10 @@ class NetworkEstimator:
         """Encoded pairs (uint8, on the CPU) as the network takes them: its dtype, device and (4D) channels-last.
 
         On a CPU through two buffers kept from call to call (the dtype first,
-        then the layout; input drawn channels-last skips the first), sized once for the largest call: a fresh tensor of a
-        batch's grids is tens of MB of new pages on every call, and a search's
-        calls vary in size from one to the next.
+        then the layout; input drawn channels-last skips the first), sized
+        once for the largest call: a fresh tensor of a batch's grids is tens
+        of MB of new pages on every call, and a search's calls vary in size
+        from one to the next.
         """
         if t.ndim != 4 or self.device.type != "cpu":
             fmt = torch.channels_last if t.ndim == 4 else torch.contiguous_format
