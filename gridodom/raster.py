@@ -115,45 +115,36 @@ def _settle(g):
 
 
 @numba.njit(parallel=True, cache=True, nogil=True)
-def _raster_kernel(out, ranges, angles, poses, use_pose, half_span, res, half_w):
+def _raster_kernel(out, ranges, angles, poses, half_span, res, half_w):
     n = ranges.shape[0]
     size = out.shape[1]
     for s in numba.prange(n):
         g = out[s].reshape(size * size)  # flat view: index arithmetic beats row views
         g[:] = 0
-        if use_pose:
-            _stamp(g, 0, 1, size, ranges[s], angles[s], np.cos(poses[s, 2]), np.sin(poses[s, 2]), poses[s, 0],
-                   poses[s, 1], half_span, res, half_w)
-        else:
-            _stamp(g, 0, 1, size, ranges[s], angles[s], 1.0, 0.0, 0.0, 0.0, half_span, res, half_w)
+        _stamp(g, 0, 1, size, ranges[s], angles[s], np.cos(poses[s, 2]), np.sin(poses[s, 2]), poses[s, 0],
+               poses[s, 1], half_span, res, half_w)
         _settle(g)
 
 
 @numba.njit(parallel=True, cache=True, nogil=True)
-def _pair_kernel(out, size, r0, a0, r1, a1, poses, use_pose, half_span, res, half_w, channels_last):
+def _pair_kernel(out, size, r0, a0, r1, a1, poses, half_span, res, half_w, channels_last):
     """Pair ``s``'s grids into ``out[s]`` (a C-contiguous uint8 row): channel 2k its first scan in grid k, 2k + 1 its
-    second (through ``poses[s]`` where ``use_pose``); grid k of ``half_span`` / ``res`` / ``half_w`` (its footprint
-    rows, padded with -1 to the widest grid's: a row of -1 stamps nothing)."""
+    second through ``poses[s]`` (zero: as it is, exactly); grid k of ``half_span`` / ``res`` / ``half_w`` (its
+    footprint rows, padded with -1 to the widest grid's: a row of -1 stamps nothing)."""
     n = r0.shape[0]
     grids = half_span.shape[0]
     cells = size * size
     chans = 2 * grids
+    step = chans if channels_last else 1
     for s in numba.prange(n):
         g = out[s]
         g[:] = 0
+        c, si = np.cos(poses[s, 2]), np.sin(poses[s, 2])
         for k in range(grids):
-            w = half_w[k]
-            for j in range(2):
-                ch = 2 * k + j
-                first = ch if channels_last else ch * cells
-                step = chans if channels_last else 1
-                if j == 0:
-                    _stamp(g, first, step, size, r0[s], a0[s], 1.0, 0.0, 0.0, 0.0, half_span[k], res[k], w)
-                elif use_pose:
-                    _stamp(g, first, step, size, r1[s], a1[s], np.cos(poses[s, 2]), np.sin(poses[s, 2]), poses[s, 0],
-                           poses[s, 1], half_span[k], res[k], w)
-                else:
-                    _stamp(g, first, step, size, r1[s], a1[s], 1.0, 0.0, 0.0, 0.0, half_span[k], res[k], w)
+            first = 2 * k if channels_last else 2 * k * cells
+            _stamp(g, first, step, size, r0[s], a0[s], 1.0, 0.0, 0.0, 0.0, half_span[k], res[k], half_w[k])
+            first = 2 * k + 1 if channels_last else (2 * k + 1) * cells
+            _stamp(g, first, step, size, r1[s], a1[s], c, si, poses[s, 0], poses[s, 1], half_span[k], res[k], half_w[k])
         _settle(g)
 
 
@@ -189,23 +180,18 @@ def rasterize(ranges, angles, spec: GridSpec | None = None, poses=None, out=None
     spec = spec or GridSpec()
     r, a, _ = as_scan_batch(ranges, angles)
     n = r.shape[0]
-    if poses is None:
-        p = np.zeros((n, 3))
-        use_pose = False
-    else:
-        p = np.asarray(poses, np.float64)
-        if p.ndim == 1:
-            p = np.broadcast_to(p, (n, 3))
-        if p.shape != (n, 3) or not np.all(np.isfinite(p)):
-            raise ValidationError(f"rasterize: poses must be finite (N, 3) = ({n}, 3), got {np.shape(poses)}")
-        p = np.ascontiguousarray(p)
-        use_pose = True
+    p = np.zeros((n, 3)) if poses is None else np.asarray(poses, np.float64)  # zero: the points exactly as they are
+    if p.ndim == 1:
+        p = np.broadcast_to(p, (n, 3))
+    if p.shape != (n, 3) or not np.all(np.isfinite(p)):
+        raise ValidationError(f"rasterize: poses must be finite (N, 3) = ({n}, 3), got {np.shape(poses)}")
+    p = np.ascontiguousarray(p)
     shape = (n, spec.size_cells, spec.size_cells)
     if out is None:
         out = np.empty(shape, np.uint8)
     elif out.shape != shape or out.dtype != np.uint8 or not out.flags.c_contiguous:
         raise ValidationError(f"rasterize: out must be C-contiguous uint8 {shape}, got {out.dtype} {out.shape}")
-    _raster_kernel(out, r, a, p, use_pose, spec.span_m / 2, spec.resolution_m,
+    _raster_kernel(out, r, a, p, spec.span_m / 2, spec.resolution_m,
                    disk_offsets(_radius_cells(spec)))
     return out
 
@@ -235,7 +221,9 @@ def rasterize_pairs(ranges0, angles0, ranges1, angles1, spec: GridSpec | Sequenc
     of that shape to fill (reusing one avoids page faults on every batch).
     ``where`` names the caller in errors.
     """
-    specs = (spec or GridSpec(),) if spec is None or isinstance(spec, GridSpec) else tuple(spec)
+    specs = (GridSpec(),) if spec is None else (spec,) if isinstance(spec, GridSpec) else tuple(spec)
+    if not specs:
+        raise ValidationError(f"{where}: no grid to draw the pairs in")
     size = specs[0].size_cells
     if any(g.size_cells != size for g in specs):
         raise ValidationError(f"{where}: grids of different sizes {[g.size_cells for g in specs]}")
@@ -258,7 +246,6 @@ def rasterize_pairs(ranges0, angles0, ranges1, angles1, spec: GridSpec | Sequenc
         pad = (half_w.shape[1] - len(w)) // 2
         half_w[k, pad: pad + len(w)] = w
     p = np.zeros((m, 3)) if poses is None else np.ascontiguousarray(poses, np.float64)
-    _pair_kernel(out.reshape(m, -1), size, r0, a0, r1, a1, p, poses is not None,
-                 np.array([g.span_m / 2 for g in specs]), np.array([g.resolution_m for g in specs]), half_w,
-                 channels_last)
+    _pair_kernel(out.reshape(m, -1), size, r0, a0, r1, a1, p, np.array([g.span_m / 2 for g in specs]),
+                 np.array([g.resolution_m for g in specs]), half_w, channels_last)
     return out

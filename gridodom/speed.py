@@ -58,9 +58,9 @@ def bench_inference(model, encoder: Encoder, pairs: int = 1024, precision: str =
 
 def count_passes(est) -> dict:
     """Wrap ``est._predict`` (behind ``predict_encoded``) and ``est.predict_warped`` (a ``NetworkEstimator``'s) so
-    that the rows of pairs they run through the network are counted in the returned ``{"rows": n, "proposer_rows": m}`` (a warping
-    model's pass counts as one, though it costs a head, not the whole network); ``proposer_rows``: the rows of
-    its proposer network (``proposer_network``; 0 without one)."""
+    that the rows of pairs they run through the network are counted in the returned ``{"rows": n,
+    "proposer_rows": m}`` (a warping model's pass counts as one, though it costs a head, not the whole network);
+    ``proposer_rows``: the rows of its proposer network (``proposer_network``; 0 without one)."""
     seen = {"rows": 0, "proposer_rows": 0}
 
     def counting(inner, key):

@@ -156,6 +156,8 @@ def test_pairs_in_several_grids_and_either_layout():
         rasterize_pairs(r0, a0, r1, a1, [near, wide], out=np.empty((3, 4, 48, 48), np.uint8), channels_last=True)
     with pytest.raises(ValidationError, match="poses must be"):
         rasterize_pairs(r0, a0, r1, a1, near, poses=np.zeros((2, 3)))
+    with pytest.raises(ValidationError, match="no grid"):
+        rasterize_pairs(r0, a0, r1, a1, [])
 
 
 def test_a_pair_drawn_through_a_pose_is_the_pair_moved_first():

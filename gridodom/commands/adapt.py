@@ -30,8 +30,8 @@ Steps:
    (``PROPOSER_SHARE`` of the training time, ``DIR/proposer-run``) into
    ``DIR/proposer.pt``, and ``DIR/best.pt`` names it (its ``proposers``
    record), so that wherever the adapted network runs, the adapted proposer
-   runs in front of it (off by default: on the keyframe logs measured it failed
-   more steps than either network adapted alone, results/adapt);
+   runs in front of it (off by default: which of the two networks to adapt
+   differed from log to log, results/adapt);
 7. score the checkpoint, the adapted network and the matcher on the held-out
    part (where it has reference poses), print the table and write it to
    ``DIR/holdout.csv`` (the comparison's columns, rows ``shipped``, ``adapted``,
@@ -90,7 +90,7 @@ SIM_OVERRIDES = ("dataset.train.trajectories=12", "dataset.val.trajectories=0", 
 PROBE_STEPS = 8  # timed training steps (after PROBE_WARMUP) that size the run
 PROBE_WARMUP = 3  # the first steps run slower (allocation, thread pools, caches)
 RESERVE_S = 20.0  # of the budget, for writing the checkpoint at the end
-PROPOSER_SHARE = 0.3  # of the training time, for the proposer network (a pass of it costs a fifth of the network's)
+PROPOSER_SHARE = 0.3  # of the training time, for the proposer network (smaller and cheaper per pass than the network)
 
 # the pairs of the 10 Hz envelope, and the wide ones trained re-drawn (as the shipped stages drew them)
 _WIDE = {"max_gap_frames": 40, "max_dist_m": 2.0, "max_angle_deg": 90.0, "redraw_prob": 1.0}

@@ -10,10 +10,11 @@ and printed too.
 ``--checkpoint`` names others; on a keyframe log the hybrid sends the pairs it
 escalates to the wide coarse-to-fine matcher (and asks it too where the network
 is unsure, keeping the answer the scans agree with more). There the network
-alone searches from the starts of the ``keyframe-search`` preset (gridodom.presets) and from the
-previous step's answer, the shipped coarse network walking every start and the network finishing the best
-three, each answer checked backwards and by how many scan points agree under it; the hybrid's network is the shipped coarse one (``pretrained-coarse``), searching as
-the ``keyframe-coarse`` preset says (two starts, each turned by the pair's two best heading proposals), and
+alone searches from the starts of the ``keyframe-search`` preset (gridodom.presets)
+and from the previous step's answer, the shipped coarse network walking every
+start and the network finishing the best three, each answer checked backwards
+and by how many scan points agree under it; the hybrid's network is the shipped
+coarse one (``pretrained-coarse``), searching as the ``keyframe-coarse`` preset says (two starts, each turned by the pair's two best heading proposals), and
 any other ``--checkpoint`` searches as ``keyframe-wide``.
 
 Steps: check ``--out`` and the checkpoint before any work; read the input into sequences; choose the method (``auto``: the hybrid
