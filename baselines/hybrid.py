@@ -225,7 +225,7 @@ class HybridOdometry:
                 self.score_escalations += m.ok and not border and not short
                 self.short_escalations += short
                 if self.fallback is not None:
-                    wide = self.fallback.estimate(points.seq, [int(i)], [int(j)])
+                    wide = self._ask_fallback(points.seq, int(i), int(j), m.pose if m.ok else init)
                     asked = True
                     if wide.ok[0]:
                         poses[n], cov[n], ok[n] = wide.poses[0], wide.cov[0], True
@@ -248,7 +248,7 @@ class HybridOdometry:
         """Pair (i, j), row ``n``: the fallback's answer replaces the row's where the scans agree with it more
         (or where the row has none); returns whether it did."""
         self.arbitrations += 1
-        wide = self.fallback.estimate(seq, [i], [j])
+        wide = self._ask_fallback(seq, i, j, poses[n])
         if not (wide.ok[0] and np.all(np.isfinite(wide.poses[0]))):
             return False
         candidates = np.stack([poses[n], wide.poses[0]])[:, None] if ok[n] else wide.poses[None]
@@ -258,6 +258,13 @@ class HybridOdometry:
         poses[n], cov[n], ok[n] = wide.poses[0], wide.cov[0], True
         self.arbitration_swaps += 1
         return True
+
+    def _ask_fallback(self, seq: Sequence, i: int, j: int, guess: np.ndarray) -> Estimates:
+        """The fallback's estimate of pair (i, j); a coarse-to-fine matcher's coarse search is seeded with
+        ``guess``, this pair's answer so far: the same answer, found sooner."""
+        if isinstance(self.fallback, CoarseToFineCSM) and np.all(np.isfinite(guess)):
+            return self.fallback.estimate(seq, [i], [j], seeds=np.asarray(guess, np.float64)[None])
+        return self.fallback.estimate(seq, [i], [j])
 
     def reset_counts(self) -> None:
         """Zero the counters (``gridodom.compare`` does before each benchmark)."""

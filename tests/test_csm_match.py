@@ -209,6 +209,28 @@ def test_coarse_to_fine_finds_a_large_motion_and_refines_it_with_the_fine_match(
     np.testing.assert_allclose(out.cov[0], again.covariance)
 
 
+def test_coarse_to_fine_seeded_with_any_guess_gives_the_same_estimates():
+    from baselines.csm import CoarseToFineCSM
+
+    seq = make_sequence(n=4, beams=360, seed=5, step_m=0.6, turn_deg=15.0)
+    coarse = MatcherConfig(resolution_m=0.03, sigma_m=0.08, linear_window_m=1.0, angular_window_deg=30.0)
+    fine = MatcherConfig(linear_window_m=0.15, angular_window_deg=5.0)
+    est = CoarseToFineCSM(coarse, fine)
+    prev, cur = np.arange(3), np.arange(1, 4)
+    plain = est.estimate(seq, prev, cur)
+    near = plain.poses + [0.02, -0.01, 0.005]  # another method's answer, close
+    far = np.array([[0.9, -0.9, 0.5], [5.0, 0.0, 0.0], [np.nan, 0.0, 0.0]])  # wrong, outside, not finite
+    for seeds in (near, far):
+        out = est.estimate(seq, prev, cur, seeds=seeds)
+        np.testing.assert_array_equal(out.poses, plain.poses)
+        np.testing.assert_array_equal(out.cov, plain.cov)
+        np.testing.assert_array_equal(out.ok, plain.ok)
+    # the seeded coarse search bounds fewer nodes
+    guess = plain.poses[0]
+    bare, seeded = (match(seq.scan(0), seq.scan(1), None, coarse, covariance=False, seed=g) for g in (None, guess))
+    assert seeded.lattice_index == bare.lattice_index and seeded.evaluated < bare.evaluated
+
+
 @pytest.mark.parametrize("search", ["window", "neighbourhood"])
 def test_a_match_without_its_covariance_finds_the_same_pose(search):
     seq = make_sequence(n=2, beams=360, seed=5, step_m=0.6, turn_deg=15.0)

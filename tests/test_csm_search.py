@@ -237,3 +237,36 @@ def test_prior_penalty_by_hand():
     np.testing.assert_array_equal(p.cols, np.rint(QMAX * 2.0 * 0.5 * np.array([1, 0, 1, 4, 9])).astype(np.int64))
     np.testing.assert_array_equal(p.rows, np.rint(QMAX * 2.0 * 0.5 * np.array([4, 1, 0, 1, 4])).astype(np.int64))
     assert p.heading.tolist() == [0]
+
+
+def test_a_seed_leaves_the_answer_and_prunes_when_good():
+    seq = make_sequence(n=3, beams=120, seed=5)
+    motion = np.array([0.12, -0.08, 0.05])
+    ref = seq.points(0)
+    qry = se2.transform_points(se2.inverse(motion), ref)
+    w, f, vol, pyr, cells, ex, bb, q = _both(ref, qry, lin=0.3, ang=6.0)
+    boxes = box_max(f, w)
+    plain = branch_and_bound(boxes, q, w, f)
+    assert plain[:2] == ex
+    rng = np.random.default_rng(0)
+    corners = [(0, 0, 0), (w.num_angles - 1, w.num_offsets - 1, w.num_offsets - 1)]
+    randoms = [tuple(int(rng.integers(0, n)) for n in (w.num_angles, w.num_offsets, w.num_offsets)) for _ in range(20)]
+    for seed in [ex[1], *corners, *randoms]:
+        seeded = branch_and_bound(boxes, q, w, f, seed=seed)
+        assert seeded[:2] == ex, seed  # the same best and the same index, whatever the seed
+    # seeded with the optimum, fewer nodes are bounded than from no seed
+    assert branch_and_bound(boxes, q, w, f, seed=ex[1])[2] < plain[2]
+    with pytest.raises(ValueError, match="seed"):
+        branch_and_bound(boxes, q, w, f, seed=(w.num_angles, 0, 0))
+
+
+def test_index_of_inverts_pose():
+    w = search_window(np.array([[10.0, 0.0], [1.0, 1.0]]), 0.05, 0.5, 1.0, init=np.array([0.3, -0.2, 0.1]))
+    for k, dr, dc in [(-4, 10, -10), (0, 0, 0), (3, -2, 7)]:
+        p = w.pose(k, dr, dc)
+        assert w.index_of(p) == (k + w.angular_steps, dr + w.linear_cells, dc + w.linear_cells)
+        # off the node by less than half a step: the same node
+        assert w.index_of(p + [0.02, -0.02, 0.4 * w.angular_step_rad]) == w.index_of(p)
+    assert w.index_of(w.pose(0, 0, 0) + [0.6, 0.0, 0.0]) is None  # beyond the window
+    assert w.index_of(w.pose(0, 0, 0) + [0.0, 0.0, 2 * np.pi]) == w.index_of(w.pose(0, 0, 0))  # turns wrap
+    assert w.index_of([np.nan, 0.0, 0.0]) is None

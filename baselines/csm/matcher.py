@@ -141,21 +141,21 @@ def _failed(reason: str, init, window: SearchWindow | None, n: int = 0, score=0.
 
 
 def match(reference, query, init=None, config: MatcherConfig | None = None, prior: PosePrior | None = None,
-          covariance: bool = True) -> Match:
+          covariance: bool = True, seed=None) -> Match:
     """Match ``query`` against ``reference`` (Scans or (M, 2) points in their robot frames).
 
     ``init`` (3,) centres the search window (e.g. an odometry increment); None
     means zero motion. ``prior``: score x prior is maximised instead of the score. Returns the
-    query's pose in the reference frame. ``covariance=False``: the pose only (``match_points``).
+    query's pose in the reference frame. ``covariance=False``, ``seed``: as in ``match_points``.
     """
     cfg = config or MatcherConfig()
     ref = scan_points(reference, cfg, query=False, name="reference")
     qry = scan_points(query, cfg, query=True, name="query")
-    return match_points(ref, qry, init, cfg, prior=prior, covariance=covariance)
+    return match_points(ref, qry, init, cfg, prior=prior, covariance=covariance, seed=seed)
 
 
 def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherConfig | None = None,
-                 size=None, prior: PosePrior | None = None, covariance: bool = True) -> Match:
+                 size=None, prior: PosePrior | None = None, covariance: bool = True, seed=None) -> Match:
     """``match`` on prepared points: ``scan_points`` of the reference and of the query.
 
     ``size``: the window's (linear_window_m, angular_window_deg[, angular_step_deg])
@@ -163,6 +163,9 @@ def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherCon
     ``covariance=False``: the same pose, without the covariance's search (the window's uniform
     covariance stands in): for a match that only centres another one (``CoarseToFineCSM``'s coarse
     stage), where that search can cost as much as the match.
+    ``seed``: a pose (3,) believed near the optimum (another search's answer): the branch and bound scores its
+    lattice node first and prunes against it, so the same match costs less (``branch_and_bound``); ignored by the
+    exhaustive search and where it lies outside the window.
     """
     cfg = config or MatcherConfig()
     init = np.zeros(3) if init is None else se2.as_pose(init, "match: init").reshape(3).copy()
@@ -192,7 +195,8 @@ def match_points(ref: np.ndarray, qry: np.ndarray, init=None, config: MatcherCon
     else:
         pyr = box_max(fld, window, reuse=True)  # used up below, before any other match
         best, idx, evaluated, leaves, complete = branch_and_bound(
-            pyr, qry, window, fld, -1 if basin else drop, cfg.covariance_max_candidates, prior=pen)
+            pyr, qry, window, fld, -1 if basin else drop, cfg.covariance_max_candidates, prior=pen,
+            seed=None if seed is None else window.index_of(seed))
     best_score = best + (pen.penalty(idx) if pen is not None else 0)  # the likelihood part of the objective
     ratio = best_score / (QMAX * len(qry)) if best_score > 0 else 0.0
     k, dr, dc = idx[0] - window.angular_steps, idx[1] - window.linear_cells, idx[2] - window.linear_cells

@@ -86,28 +86,45 @@ class CoarseToFineCSM:
         self.fine = CSMOdometry(fine)
         self.name = name
 
-    def estimate(self, seq: Sequence, prev, cur) -> Estimates:
+    def estimate(self, seq: Sequence, prev, cur, seeds=None) -> Estimates:
+        """``PairEstimator.estimate``; ``seeds`` (N, 3): a pose per pair believed near its answer (another
+        method's), which the coarse search prunes against from the start: the same answers, sooner
+        (``match_points``)."""
         prev = np.asarray(prev, np.int64).reshape(-1)
         cur = np.asarray(cur, np.int64).reshape(-1)
+        if seeds is not None:
+            seeds = np.asarray(seeds, np.float64).reshape(len(prev), 3)
         poses = np.zeros((len(prev), 3))
         cov = np.zeros((len(prev), 3, 3))
         ok = np.zeros(len(prev), bool)
-        coarse, fine = self.coarse, self.fine
         for n, (i, j) in enumerate(zip(prev, cur)):
             i, j = int(i), int(j)
-            ref, qry = seq.scan(i), seq.scan(j)
-            guess, prior = coarse.initial_guess(seq, i, j), coarse.prior(seq, i, j)
-            first = match(ref, qry, guess, coarse.config, prior, covariance=False)
-            interrupt.check()
-            coarse._remember(seq, i, j, first)
-            if not first.ok:
-                poses[n], cov[n] = first.pose, first.covariance
-                continue
-            m = match(ref, qry, first.pose, fine.config, fine.prior(seq, i, j))
-            if not m.ok:  # the pair keeps the coarse match: now its covariance is wanted
-                m = match(ref, qry, guess, coarse.config, prior)
-            poses[n], cov[n], ok[n] = m.pose, m.covariance, True
+            first = self.basin(seq, i, j, None if seeds is None else seeds[n])
+            poses[n], cov[n], ok[n] = self.settle(seq, i, j, first)
         return Estimates(poses, cov, ok)
+
+    def basin(self, seq: Sequence, i: int, j: int, seed=None) -> Match:
+        """The coarse match of pair (i, j) (no covariance): the basin the fine match searches; ``seed`` as in
+        ``estimate``."""
+        coarse = self.coarse
+        first = match(seq.scan(i), seq.scan(j), coarse.initial_guess(seq, i, j), coarse.config,
+                      coarse.prior(seq, i, j), covariance=False, seed=seed)
+        interrupt.check()
+        coarse._remember(seq, i, j, first)
+        return first
+
+    def settle(self, seq: Sequence, i: int, j: int, first: Match) -> tuple[np.ndarray, np.ndarray, bool]:
+        """(pose, covariance, ok) of pair (i, j) from its coarse match ``first``: the fine match around it; where
+        that fails, the coarse match with its covariance; a failed coarse match is a failed pair."""
+        if not first.ok:
+            return first.pose, first.covariance, False
+        ref, qry = seq.scan(i), seq.scan(j)
+        m = match(ref, qry, first.pose, self.fine.config, self.fine.prior(seq, i, j))
+        if not m.ok:  # the pair keeps the coarse match: now its covariance is wanted
+            coarse = self.coarse
+            m = match(ref, qry, coarse.initial_guess(seq, i, j), coarse.config, coarse.prior(seq, i, j),
+                      seed=first.lattice_pose)
+        return m.pose, m.covariance, True
 
 
 class SigmaSelectingCSM:

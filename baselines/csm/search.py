@@ -45,6 +45,7 @@ a second search pruned against the optimum found by a plain first one.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numba as nb
@@ -59,6 +60,7 @@ __all__ = ["SearchWindow", "QueryCells", "ScorePrior", "score_prior", "search_wi
 
 
 NO_SCORE = -(1 << 62)  # below any objective: "no best yet"
+SEEDED = NO_SCORE + 1  # _bnb's ``known[0]``: (known[1:]) is a candidate to score and prune against from the start
 MAX_PENALTY = 1 << 40  # prior penalties are capped here (far beyond any score), so sums stay in int64
 TWO_PASS_CANDIDATES = 200_000  # branch_and_bound: from this many candidates, collect leaves in a second pass
 BOX_SIZE_RATIO = 1.2  # box_sizes: a square size within this factor of a larger one is rounded up to it
@@ -187,6 +189,21 @@ class SearchWindow:
         """Relative pose of lattice index (k, dr, dc) (offsets, not shifted indices)."""
         return np.array([self.init[0] + dc * self.resolution_m, self.init[1] - dr * self.resolution_m,
                          self.init[2] + k * self.angular_step_rad])
+
+    def index_of(self, pose) -> tuple[int, int, int] | None:
+        """The shifted index (k, dr, dc) of the lattice node nearest ``pose`` (3,), None where it lies outside
+        the window (the inverse of ``pose``, up to rounding)."""
+        p = np.asarray(pose, np.float64).reshape(3)
+        if not np.all(np.isfinite(p)):
+            return None
+        turn = math.remainder(p[2] - self.init[2], 2.0 * math.pi)
+        k = round(turn / self.angular_step_rad) if self.angular_step_rad > 0 else 0
+        dc = round((p[0] - self.init[0]) / self.resolution_m)
+        dr = round((self.init[1] - p[1]) / self.resolution_m)
+        lin = self.linear_cells
+        if abs(k) > self.angular_steps or abs(dr) > lin or abs(dc) > lin:
+            return None
+        return k + self.angular_steps, dr + lin, dc + lin
 
 
 @dataclass(frozen=True)
@@ -651,7 +668,10 @@ def _bnb(levels, size_lev, width, px, py, pcls, hmap, bounds, lin, a_top, h_top,
     n_out = 0
     best = NO_SCORE
     bk, br, bc = 0, 0, 0
-    if known[0] > NO_SCORE:  # the optimum from an earlier search: prune against it from the start
+    if known[0] == SEEDED:  # a candidate (a guess): its exact score is the running best from the start
+        best, bk, br, bc = bound(known[1], 0, 0, known[2], known[3]), known[1], known[2], known[3]
+        evaluated += 1
+    elif known[0] > NO_SCORE:  # the optimum from an earlier search: prune against it from the start
         best, bk, br, bc = known[0], known[1], known[2], known[3]
     ch_s = np.empty(4, np.int64)
     ch_k = np.empty(4, np.int64)
@@ -753,7 +773,8 @@ def box_max(field: LikelihoodField, window: SearchWindow, reuse: bool = False) -
 
 
 def branch_and_bound(pyr, query_points, window: SearchWindow, field: LikelihoodField,
-                     margin: int = -1, cap: int = 0, two_pass: bool | None = None, prior: ScorePrior | None = None):
+                     margin: int = -1, cap: int = 0, two_pass: bool | None = None, prior: ScorePrior | None = None,
+                     seed=None):
     """Exact best candidate by branch and bound over max-pooled copies of ``field``'s table.
 
     ``pyr`` is ``box_max(field, window)`` or ``max_pyramid(field.table,
@@ -764,6 +785,12 @@ def branch_and_bound(pyr, query_points, window: SearchWindow, field: LikelihoodF
     score) (shifted indices, unsorted; at most ``cap``, else ``complete`` is
     False), the input of the covariance. With a ``prior`` the objective is the score minus the
     prior's penalty, in the best, the leaves and the bounds alike.
+
+    ``seed``: a candidate (k, dr, dc) (shifted indices) believed good, e.g. another
+    matcher's answer: its exact score is the best from the start, so nodes below
+    it are pruned before any leaf is reached. The answer is the same with or
+    without it (the best score, the smallest index among equals); only the work
+    falls, by how close the seed's score is to the optimum's.
     """
     if isinstance(pyr, BoxMax):
         levels, sizes = pyr.levels, np.asarray(pyr.sizes, np.int64)
@@ -789,6 +816,13 @@ def branch_and_bound(pyr, query_points, window: SearchWindow, field: LikelihoodF
             *_prior_arrays(prior, window))
     known = np.full(4, -1, np.int64)
     known[0] = NO_SCORE
+    if seed is not None:
+        k, r, c = (int(v) for v in seed)
+        lin = window.linear_cells
+        if not (0 <= k < window.num_angles and 0 <= r <= 2 * lin and 0 <= c <= 2 * lin):
+            raise ValueError(f"branch_and_bound: seed {tuple(seed)} lies outside the window's "
+                             f"{window.num_angles} x {2 * lin + 1} x {2 * lin + 1} candidates")
+        known[:] = (SEEDED, k, r - lin, c - lin)
     ev0 = 0
     if two_pass is None:  # measured on freiburg-079: two passes pay from a few 1e5 candidates on
         two_pass = window.num_candidates >= TWO_PASS_CANDIDATES
