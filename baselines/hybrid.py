@@ -231,7 +231,8 @@ class HybridOdometry:
                         poses[n], cov[n], ok[n] = wide.poses[0], wide.cov[0], True
                         self._steps.append(_step_size(wide.poses[0]))
                         continue
-                m = match_points(ref, qry, None, self.matcher)  # the full CSM window, around zero motion
+                # the full CSM window, around zero motion (its search seeded with the small window's answer)
+                m = match_points(ref, qry, None, self.matcher, seed=m.lattice_pose if m.ok else None)
             elif m.ok:
                 self._scores.append(m.score)
             if m.ok:

@@ -136,7 +136,7 @@ methods:
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: hybrid-universal-wide
-    description: "the keyframe hybrid (preset keyframe-wide): the shipped network's search centres a small window; failed, border, poor or short steps go to csm-bnb-wide"
+    description: "the keyframe hybrid (preset keyframe-wide): the shipped network after the coarse one's 4-start screen centres a small window; failed, border, poor, short or unsure steps go to csm-bnb-wide"
     family: hybrid
     factory: hybrid
     args: {name: hybrid-universal-wide, preset: keyframe-wide}

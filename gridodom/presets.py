@@ -59,12 +59,6 @@ KEYFRAME_SEARCH: dict = {
     "screen_keep": 3, "keyframe_m": 0.0, "starts": _KEYFRAME_STARTS,
     "proposer": COARSE_PROPOSER, "proposer_passes": 2, "proposer_keyframe_passes": 0, "proposer_checks": True,
 }
-# the search as the network ran it alone before (its own 2 passes from every start, the best 3 two more and two
-# backward); the keyframe hybrid's network still searches so
-_KEYFRAME_OWN_SEARCH: dict = {
-    "passes": 4, "check_passes": 2, "agree_weight": SEARCH_AGREE_WEIGHT, "motion_start": True, "motion_weight": 5.0,
-    "screen_keep": 3, "screen_passes": 2, "keyframe_m": 0.0, "starts": _KEYFRAME_STARTS,
-}
 NETWORK_PRESETS: dict[str, dict] = {
     "stream": {},  # the checkpoint's own setting (10 Hz streams)
     "keyframe-search": KEYFRAME_SEARCH,
@@ -76,22 +70,28 @@ NETWORK_PRESETS: dict[str, dict] = {
 # under stays
 _KEYFRAME_HYBRID = {"fallback_coarse": MATCHER_PRESETS["wide-coarse"], "fallback_fine": MATCHER_PRESETS["wide-fine"],
                     "escalate_short_factor": 0.85, "arbitrate_window_m": 0.2}
+# both keyframe hybrids of the shipped networks: two starts (zero motion and 0.7 m ahead), each turned by the pair's two
+# best heading proposals; the small window capped at 0.15 m / 5 deg, and where the network's covariance reaches that
+# cap the wide matcher matches the pair too
+_KEYFRAME_TWO_STARTS = {**_KEYFRAME_HYBRID, "check_passes": 1, "starts": [(0.0, 0.0, 0.0), (0.7, 0.0, 0.0)],
+                        "heading_proposals": 2, "screen_keep": 1, "arbitrate_window_m": 0.15, "max_window_m": 0.15,
+                        "max_window_deg": 5.0}
 HYBRID_PRESETS: dict[str, dict] = {
     "stream": {},
-    # the network searches as on keyframe logs alone
-    "keyframe-wide": {**_KEYFRAME_HYBRID, **_KEYFRAME_OWN_SEARCH},
+    # the shipped network's (``pretrained``): the coarse network makes one pass from each of the four starts, the
+    # network one pass from the answer the scans and covariance like best, the coarse one its backward check (one
+    # universal and six coarse passes a pair; chosen on intel, aces held out: results/cost)
+    "keyframe-wide": {**_KEYFRAME_TWO_STARTS, "passes": 1, "proposer": COARSE_PROPOSER, "proposer_passes": 1,
+                      "proposer_checks": True},
     # the network asked less: two starts (zero motion and 0.7 m ahead) turned by the pair's best heading proposal,
     # 3 passes and 1 backward check each, no previous-step start (its rounds of re-searches cost more passes than
     # the rest): 8 passes a pair instead of ~40
     "keyframe-lean": {**_KEYFRAME_HYBRID, "passes": 3, "check_passes": 1, "starts": [(0.0, 0.0, 0.0), (0.7, 0.0, 0.0)],
                       "heading_proposals": 1},
-    # the shipped coarse network's (``pretrained-coarse``): each start turned by the pair's two best heading
-    # proposals, one pass from all four, then 1 more and a backward check from the one the scans and covariance
-    # like best (6 passes a pair); the small window capped at 0.15 m / 5 deg, and where the network's covariance
-    # reaches that cap the wide matcher matches the pair too (chosen on intel, aces held out: results/cost)
-    "keyframe-coarse": {**_KEYFRAME_HYBRID, "passes": 2, "check_passes": 1, "starts": [(0.0, 0.0, 0.0), (0.7, 0.0, 0.0)],
-                        "heading_proposals": 2, "screen_keep": 1, "screen_passes": 1, "arbitrate_window_m": 0.15,
-                        "max_window_m": 0.15, "max_window_deg": 5.0},
+    # the shipped coarse network's (``pretrained-coarse``): one pass from each of the four starts, then 1 more and a
+    # backward check from the one the scans and covariance like best (6 passes a pair; chosen on intel, aces held
+    # out: results/cost)
+    "keyframe-coarse": {**_KEYFRAME_TWO_STARTS, "passes": 2, "screen_passes": 1},
 }
 
 

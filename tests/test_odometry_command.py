@@ -152,10 +152,12 @@ def test_the_keyframe_hybrid_escalates_short_steps_to_the_wide_matcher():
     keyframe = build_method("hybrid", "pretrained", sparse=True)
     assert keyframe.fallback is not None and keyframe.escalate_short_factor == wide["escalate_short_factor"] > 0
     assert keyframe.arbitrate_window_m == wide["arbitrate_window_m"] > 0  # unsure proposals: the scans choose
-    assert len(keyframe.network.starts) == len(KEYFRAME_SEARCH["starts"]) > 1  # its network searches too
+    # its network searches too, behind the coarse network's screen: one pass of its own a pair
+    assert len(keyframe.network.starts) == len(wide["starts"]) > 1 and keyframe.network.heading_proposals == 2
+    assert keyframe.network.proposer_passes == 1 and keyframe.network.passes == 1 and keyframe.network.search.proposes
     searching = build_method("network", "pretrained", sparse=True)
     assert len(searching.starts) > 1 and searching.agree_weight == KEYFRAME_SEARCH["agree_weight"] > 0
-    assert searching.motion_start and keyframe.network.motion_start  # the previous step is a start too
+    assert searching.motion_start  # the previous step is a start too
     stream = build_method("hybrid", "pretrained", sparse=False)
     assert stream.fallback is None and stream.escalate_short_factor == stream.arbitrate_window_m == 0.0
     assert stream.network.starts is None

@@ -76,8 +76,9 @@ def test_the_shipped_coarse_proposer_loads_safely_and_is_the_keyframe_hybrids_de
     assert isinstance(hyb, HybridOdometry) and hyb.network.encoder.spec.size_cells == ckpt["encoder"]["args"]["size_cells"]
     assert hyb.max_window_m == want["max_window_m"] and hyb.network.heading_proposals == want["heading_proposals"] == 2
     assert hyb.network.screen_keep == 1 and hyb.fallback is not None and hyb.escalate_short_factor > 0
-    # another network runs the full search; the 10 Hz hybrid keeps the universal network
-    assert len(build_method("hybrid", PRETRAINED, sparse=True).network.starts) == len(hybrid_preset("keyframe-wide")["starts"])
+    # the universal network searches behind the coarse one's screen; the 10 Hz hybrid keeps the universal network
+    universal = build_method("hybrid", PRETRAINED, sparse=True).network
+    assert universal.encoder.spec.size_cells == 224 and universal.proposer_passes == hybrid_preset("keyframe-wide")["proposer_passes"]
     assert build_method("hybrid", None, sparse=False).network.encoder.spec.size_cells == 224
     seq = make_sequence(n=3, beams=360, seed=1, step_m=0.6, turn_deg=20.0)
     est = hyb.estimate(seq, np.array([0, 1]), np.array([1, 2]))
