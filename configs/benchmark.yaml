@@ -136,14 +136,14 @@ methods:
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: hybrid-universal-wide
-    description: "the keyframe hybrid (preset keyframe-wide): the shipped network after the coarse one's 4-start screen centres a small window; failed, border, poor, short or unsure steps go to csm-bnb-wide"
+    description: "the keyframe hybrid of gridodom odometry (preset keyframe-wide): the shipped network behind the coarse one's screen sets a small window; failed, border, poor, short or unsure steps go to csm-bnb-wide"
     family: hybrid
     factory: hybrid
     args: {name: hybrid-universal-wide, preset: keyframe-wide}
     checkpoint: pretrained
     benchmarks: [intel, aces]
   - name: hybrid-coarse-wide
-    description: "the keyframe hybrid of gridodom odometry (preset keyframe-coarse): the shipped coarse network's 6-pass search centres a small window; failed, border, poor, short or unsure steps go to csm-bnb-wide"
+    description: "the coarse network's keyframe hybrid (preset keyframe-coarse, --checkpoint pretrained-coarse): its 6-pass search centres a small window; failed, border, poor, short or unsure steps go to csm-bnb-wide"
     family: hybrid
     factory: hybrid
     args: {name: hybrid-coarse-wide, preset: keyframe-coarse}

@@ -80,7 +80,7 @@ HYBRID_PRESETS: dict[str, dict] = {
     "stream": {},
     # the shipped network's (``pretrained``): the coarse network makes one pass from each of the four starts, the
     # network one pass from the answer the scans and covariance like best, the coarse one its backward check (one
-    # universal and six coarse passes a pair; chosen on intel, aces held out: results/cost)
+    # universal and five coarse passes a pair; chosen on intel, aces held out: results/cost)
     "keyframe-wide": {**_KEYFRAME_TWO_STARTS, "passes": 1, "proposer": COARSE_PROPOSER, "proposer_passes": 1,
                       "proposer_checks": True},
     # the network asked less: two starts (zero motion and 0.7 m ahead) turned by the pair's best heading proposal,

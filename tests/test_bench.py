@@ -38,7 +38,8 @@ def test_the_regimes_report_the_shipped_keyframe_hybrid_beside_the_wide_matcher(
     from gridodom.commands.bench import bench_regimes
 
     res = bench_regimes(stream_scans=6, keyframe_scans=6)
-    assert res["keyframe_hybrid_passes_per_pair"] == 6  # the shipped coarse network's keyframe-coarse search
+    # the shipped network's keyframe-wide search: one pass of its own, the coarse one's screen and backward check
+    assert res["keyframe_hybrid_passes_per_pair"] == 1 and res["keyframe_hybrid_proposer_passes_per_pair"] == 5
     # the universal network's search: the coarse proposer from every start (10 + the previous step's answer,
     # 2 passes each), the network itself only on the kept answers
     assert res["keyframe_proposer_passes_per_pair"] > 20 > res["keyframe_passes_per_pair"] >= 3

@@ -209,8 +209,8 @@ def test_the_benchmark_rows_name_the_presets_that_the_command_runs():
     from gridodom.presets import HYBRID_PRESETS, MATCHER_PRESETS, NETWORK_PRESETS
     rows = {m["name"]: m.get("args", {}) for m in yaml.safe_load(open("configs/benchmark.yaml"))["methods"]}
     assert rows["gridnet-universal-search"]["preset"] == "keyframe-search" in NETWORK_PRESETS
-    assert rows["hybrid-universal-wide"]["preset"] == "keyframe-wide" in HYBRID_PRESETS
-    assert rows["hybrid-coarse-wide"]["preset"] == "keyframe-coarse" in HYBRID_PRESETS  # the command's default
+    assert rows["hybrid-universal-wide"]["preset"] == "keyframe-wide" in HYBRID_PRESETS  # the command's default
+    assert rows["hybrid-coarse-wide"]["preset"] == "keyframe-coarse" in HYBRID_PRESETS
     assert {"wide-coarse", "wide-fine"} <= set(MATCHER_PRESETS) and rows["csm-bnb-wide"]["preset"] == "wide"
     assert rows["csm-bnb-odom-prior"]["preset"] == "csm-odom-prior" and "overrides" not in rows["csm-bnb-odom-prior"]
     for name, args in rows.items():  # no row copies a preset's values any more

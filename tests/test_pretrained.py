@@ -62,7 +62,7 @@ def test_pretrained_without_shipped_weights_says_so(tmp_path, monkeypatch):
         checkpoint.pretrained_path("pretrained-fine")
 
 
-def test_the_shipped_coarse_proposer_loads_safely_and_is_the_keyframe_hybrids_default():
+def test_the_shipped_coarse_proposer_loads_safely_and_screens_the_keyframe_hybrid():
     from baselines.hybrid import HybridOdometry
     from gridodom.commands.odometry import build_method
     from gridodom.presets import hybrid_preset
@@ -71,14 +71,17 @@ def test_the_shipped_coarse_proposer_loads_safely_and_is_the_keyframe_hybrids_de
     assert path.stat().st_size <= 4 * 2**20 and path.parent == checkpoint.pretrained_path().parent
     ckpt = load_checkpoint(checkpoint.PRETRAINED_COARSE)  # weights only
     assert "train" not in ckpt and ckpt["encoder"]["args"]["size_cells"] < 224  # the coarse grids
-    want = hybrid_preset("keyframe-coarse")
-    hyb = build_method("hybrid", None, sparse=True)  # the default on a keyframe log
-    assert isinstance(hyb, HybridOdometry) and hyb.network.encoder.spec.size_cells == ckpt["encoder"]["args"]["size_cells"]
+    want = hybrid_preset("keyframe-wide")
+    hyb = build_method("hybrid", None, sparse=True)  # the default on a keyframe log: the universal network ...
+    assert isinstance(hyb, HybridOdometry) and hyb.network.encoder.spec.size_cells == 224
+    proposer = hyb.network.proposer_network()  # ... behind the coarse network's screen
+    assert proposer is not None and proposer.encoder.spec.size_cells == ckpt["encoder"]["args"]["size_cells"]
     assert hyb.max_window_m == want["max_window_m"] and hyb.network.heading_proposals == want["heading_proposals"] == 2
     assert hyb.network.screen_keep == 1 and hyb.fallback is not None and hyb.escalate_short_factor > 0
-    # the universal network searches behind the coarse one's screen; the 10 Hz hybrid keeps the universal network
-    universal = build_method("hybrid", PRETRAINED, sparse=True).network
-    assert universal.encoder.spec.size_cells == 224 and universal.proposer_passes == hybrid_preset("keyframe-wide")["proposer_passes"]
+    assert hyb.network.passes == hyb.network.proposer_passes == 1
+    # --checkpoint pretrained-coarse: the coarse network alone, as keyframe-coarse; the 10 Hz hybrid: the universal one
+    coarse = build_method("hybrid", checkpoint.PRETRAINED_COARSE, sparse=True).network
+    assert coarse.encoder.spec.size_cells < 224 and coarse.passes == hybrid_preset("keyframe-coarse")["passes"] == 2
     assert build_method("hybrid", None, sparse=False).network.encoder.spec.size_cells == 224
     seq = make_sequence(n=3, beams=360, seed=1, step_m=0.6, turn_deg=20.0)
     est = hyb.estimate(seq, np.array([0, 1]), np.array([1, 2]))

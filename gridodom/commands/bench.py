@@ -203,7 +203,8 @@ def bench_regimes(checkpoint: str = "pretrained", keyframe_log: str = "samples/a
     simulated 10 Hz stream (the checkpoint's own setting) and on a keyframe log (the ``keyframe-search``
     preset); single-pass pairs/s; FLOPs of one pass and the achieved GFLOP/s against the CPU's peak. And the keyframe
     hybrid that ``gridodom odometry --method hybrid`` runs on that log with ``hybrid_checkpoint`` (None: its default,
-    the shipped coarse network), the wide matcher's share of its pairs included, beside the wide matcher alone."""
+    the shipped network behind the coarse one's screen), the wide matcher's share of its pairs included, beside the
+    wide matcher alone."""
     res = resolve(load_config(SimConfig, "configs/sim.yaml"))
     stream = simulate_sequence(res, plan_split(res, "test")[0]).sequence
     (keyframes,) = read_input(keyframe_log)[:1]
@@ -224,12 +225,14 @@ def bench_regimes(checkpoint: str = "pretrained", keyframe_log: str = "samples/a
     for name, est in (("keyframe_hybrid", build_method("hybrid", hybrid_checkpoint, sparse=True)),
                       ("keyframe_csm_wide", build_method("csm-wide"))):
         net = getattr(est, "network", None)
-        seen = count_passes(net) if net is not None else {"rows": 0}
+        seen = count_passes(net) if net is not None else {"rows": 0, "proposer_rows": 0}
         run_sequence(est, keyframes, max_steps=8, progress=False)  # warm-up (numba's kernels, the network)
-        seen["rows"] = 0
+        seen["rows"] = seen["proposer_rows"] = 0
         r = run_sequence(est, keyframes, max_steps=keyframe_scans, progress=False)
         if net is not None:
             out[f"{name}_passes_per_pair"] = seen["rows"] / r.steps
+            if net.proposer_network() is not None and net.proposer_passes:
+                out[f"{name}_proposer_passes_per_pair"] = seen["proposer_rows"] / r.steps
         out[f"{name}_ms_per_pair"] = 1000 * r.seconds / r.steps
     single = NetworkEstimator.from_checkpoint(checkpoint, precision="auto", passes=1, keyframe_m=0.0,
                                               proposer_passes=0, proposer_keyframe_passes=0)
@@ -273,8 +276,8 @@ def main(argv=None) -> int:
     p.add_argument("--regimes", action="store_true",
                    help="the shipped network (or --checkpoint) per regime: passes and ms per pair on a simulated "
                         "10 Hz stream and on a keyframe log (--keyframe-log), single-pass pairs/s, GFLOP/s "
-                        "against the CPU's peak; and the keyframe hybrid (its default network, the shipped coarse "
-                        "one, or --checkpoint) beside the wide matcher on that log")
+                        "against the CPU's peak; and the keyframe hybrid (its default networks or --checkpoint) "
+                        "beside the wide matcher on that log")
     p.add_argument("--keyframe-log", default="samples/aces-corrected.log.gz", help="--regimes: the keyframe log")
     args = p.parse_args(argv)
     if args.regimes:

@@ -13,15 +13,17 @@ is unsure, keeping the answer the scans agree with more). There the network
 alone searches from the starts of the ``keyframe-search`` preset (gridodom.presets)
 and from the previous step's answer, the shipped coarse network walking every
 start and the network finishing the best three, each answer checked backwards
-and by how many scan points agree under it; the hybrid's network is the shipped
-coarse one (``pretrained-coarse``), searching as the ``keyframe-coarse`` preset says (two starts, each turned by the pair's two best heading proposals), and
-any other ``--checkpoint`` searches as ``keyframe-wide``.
+and by how many scan points agree under it; the hybrid's network searches as the
+``keyframe-wide`` preset says: the coarse network makes one pass from two starts,
+each turned by the pair's two best heading proposals, and the network one pass from
+the answer the scans like best (``--checkpoint pretrained-coarse``: the coarse
+network alone, as ``keyframe-coarse``).
 
 Steps: check ``--out`` and the checkpoint before any work; read the input into sequences; choose the method (``auto``: the hybrid
 with ``--checkpoint``; else the matcher with the wheel odometry as its window centre and a prior in its score
 where every sequence has odometry and a sample of pairs matched from the scans alone agrees with it
 (``baselines.odometry_check``; odometry that lies is named and not used); else the keyframe hybrid (the shipped
-coarse network, the wide-window matcher where it is unsure) for sparse logs, scans matched (every ``--skip``-th)
+networks, the wide-window matcher where they are unsure) for sparse logs, scans matched (every ``--skip``-th)
 more than ``SPARSE_INTERVAL_S`` apart, and the 10 Hz matcher otherwise; what it chose and why is printed); write
 the resolved settings (``settings.json``); run the method
 through the evaluation pipeline (``report.evaluate_and_write``: TUM trajectories, PNGs, ``estimates/``,
@@ -124,7 +126,7 @@ def method_choice(sequences: list[Sequence], checkpoint: str | None, skip: int =
         why = f"wheel odometry not used: {untrusted[0].reason}; "
     else:
         why = ""
-    # on keyframe logs the hybrid (the shipped coarse network centring the matcher, the wide matcher where it is
+    # on keyframe logs the hybrid (the shipped networks centring the matcher, the wide matcher where they are
     # unsure) failed as few steps as the wide matcher or fewer on every log measured (results/cost)
     keyframe, because = ("hybrid", "; the hybrid fails as few steps or fewer there") if learned else ("csm-wide", "")
     if interval <= 0:
@@ -153,8 +155,8 @@ def choose_method(sequences: list[Sequence], checkpoint: str | None, skip: int =
 def method_presets(name: str, sparse: bool = False, checkpoint: str | None = None) -> dict[str, dict]:
     """The presets (``gridodom.presets``) that method ``name`` runs with: ``{kind: {preset name: values}}``.
 
-    The keyframe hybrid (``sparse``) runs the shipped coarse network's preset where ``checkpoint`` is that network
-    or None (its default), and the full search of ``keyframe-wide`` with any other network.
+    The keyframe hybrid (``sparse``) runs ``keyframe-wide`` (the coarse network's screen, then one pass of the
+    network), and the coarse network's own preset where ``checkpoint`` is that network.
     """
     if name in CSM_METHODS or name == "fused":
         return {"matcher": {name: matcher_preset(name)}}
@@ -164,20 +166,18 @@ def method_presets(name: str, sparse: bool = False, checkpoint: str | None = Non
         preset = "keyframe-search" if sparse else "stream"
         return {"network": {preset: network_preset(preset)}}
     if name == "hybrid":
-        preset = ("keyframe-coarse" if _network_checkpoint(checkpoint, name, sparse) == _coarse() else "keyframe-wide") \
+        preset = ("keyframe-coarse" if _network_checkpoint(checkpoint) == _coarse() else "keyframe-wide") \
             if sparse else "stream"
         return {"hybrid": {preset: hybrid_preset(preset)}}
     raise ConfigError(f"unknown method {name!r}; one of {', '.join(METHODS)}")
 
 
-def _network_checkpoint(checkpoint: str | None, name: str = "network", sparse: bool = False) -> str:
-    """``checkpoint``, or the name of the shipped weights method ``name`` runs by default: the coarse proposer for
-    the keyframe hybrid, else the universal network (gridodom.checkpoint imports torch: imported here)."""
+def _network_checkpoint(checkpoint: str | None) -> str:
+    """``checkpoint``, or the name of the shipped weights, the universal network (gridodom.checkpoint imports torch:
+    imported here)."""
     from gridodom.checkpoint import PRETRAINED
 
-    if checkpoint:
-        return str(checkpoint)
-    return _coarse() if name == "hybrid" and sparse else PRETRAINED
+    return str(checkpoint) if checkpoint else PRETRAINED
 
 
 def _coarse() -> str:
@@ -190,9 +190,8 @@ def build_method(name: str, checkpoint: str | None = None, csm_config: str = CSM
                  sparse: bool = False):
     """The ``PairEstimator`` of ``name`` (one of ``METHODS`` but auto).
 
-    ``network`` and ``hybrid`` take ``checkpoint`` (default: the shipped weights, ``"pretrained"``; the keyframe
-    hybrid's, ``"pretrained-coarse"``); on a ``sparse`` (keyframe) log the hybrid's escalations go to the wide
-    coarse-to-fine matcher.
+    ``network`` and ``hybrid`` take ``checkpoint`` (default: the shipped weights, ``"pretrained"``); on a ``sparse``
+    (keyframe) log the hybrid's escalations go to the wide coarse-to-fine matcher.
     """
     presets = method_presets(name, sparse, checkpoint)
     if name in CSM_METHODS:
@@ -205,7 +204,7 @@ def build_method(name: str, checkpoint: str | None = None, csm_config: str = CSM
         return FusedOdometry(inner, inner.config.odometry_noise, name="fused")  # the config's robot noise
     # The networks import torch (and torchvision): imported here, where one is built, so that a matcher run and
     # ``--help`` load neither.
-    checkpoint = _network_checkpoint(checkpoint, name, sparse)
+    checkpoint = _network_checkpoint(checkpoint)
     (kw,) = next(iter(presets.values())).values()
     if name == "network":
         from gridodom.odometer import estimator_from_checkpoint
@@ -321,7 +320,7 @@ def run_settings(sequences: list[Sequence], method: str, choice: MethodChoice, c
         "gridodom_version": __version__,
         **(source or {}),  # the input and how it was read, and the command line
         "method": {"requested": method, "run": choice.name, "reason": choice.reason},
-        "checkpoint": _network_checkpoint(checkpoint, choice.name, sparse) if choice.name in NETWORK_METHODS
+        "checkpoint": _network_checkpoint(checkpoint) if choice.name in NETWORK_METHODS
         else checkpoint,
         "csm_config": str(csm_config),
         "overrides": list(overrides),
@@ -477,7 +476,7 @@ def check_paths(out: Path, method: str, checkpoint: str | None) -> None:
     if not os.access(parent, os.W_OK | os.X_OK):
         raise ConfigError(f"--out {out}: {parent} is not writable")
     if method in NETWORK_METHODS or checkpoint:
-        # torch: only where a network runs; the defaults are both shipped networks (the keyframe hybrid's coarse one)
+        # torch: only where a network runs; the defaults are both shipped networks (the coarse one screens)
         from gridodom.checkpoint import PRETRAINED, PRETRAINED_COARSE, load_checkpoint
 
         for name in [checkpoint] if checkpoint else [PRETRAINED, PRETRAINED_COARSE]:
@@ -492,8 +491,8 @@ def main(argv=None) -> int:
     p.add_argument("--method", default="auto", choices=METHODS)
     p.add_argument("--checkpoint", default=None,
                    help="network checkpoint or run folder for the methods network and hybrid (default: "
-                        "'pretrained', the shipped weights; on a keyframe log the hybrid's is 'pretrained-coarse', "
-                        "the shipped coarse proposer)")
+                        "'pretrained', the shipped weights; 'pretrained-coarse' is the shipped coarse "
+                        "network, which screens the keyframe searches)")
     p.add_argument("--csm-config", default=CSM_CONFIG, help="the matcher's config")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a matcher config key")
     p.add_argument("--scan-topic", default=None, help="ROS bags: the LaserScan topic (default: the only one)")

@@ -1,0 +1,57 @@
+"""The keyframe hybrids of the two shipped networks, interleaved in one process: `keyframe-coarse` (the coarse network
+alone) against `keyframe-wide` (the coarse network's screen, then one pass of the universal network) and a variant
+with two coarse passes before the screen; failed steps, seg10, ms and passes a pair.
+
+python results/cost/keyframe_wide.py DATA REPS [VARIANT ...]      (whole test split, every pair)
+python results/cost/keyframe_wide.py DATA --skip K [VARIANT ...]  (every K-th scan: a 10 Hz log as a keyframe log)
+"""
+
+import argparse
+import os
+
+import torch
+
+from baselines.methods import hybrid
+from gridodom import se2
+from gridodom.cli import load_sequences
+from gridodom.evaluation import evaluate, run_sequence
+from gridodom.metrics import failed_steps
+from gridodom.report import machine_info
+from gridodom.speed import count_passes
+
+VARIANTS = {
+    "keyframe-coarse": ("pretrained-coarse", {"preset": "keyframe-coarse"}),
+    "keyframe-wide": ("pretrained", {"preset": "keyframe-wide"}),
+    "wide-2-coarse": ("pretrained", {"preset": "keyframe-wide", "proposer_passes": 2}),
+}
+
+p = argparse.ArgumentParser()
+p.add_argument("data")
+p.add_argument("reps", nargs="?", type=int, default=1)
+p.add_argument("variants", nargs="*", default=list(VARIANTS))
+p.add_argument("--skip", type=int, default=1)
+a = p.parse_args()
+torch.set_num_threads(2)
+m = machine_info()
+print(f"# {m['cpu']} ({', '.join(m['cpu_flags'])}); threads 2; load {os.getloadavg()[0]:.2f}", flush=True)
+seqs = load_sequences([a.data], "test")
+for _ in range(a.reps):
+    for name in a.variants:
+        ckpt, kw = VARIANTS[name]
+        est = hybrid(ckpt, name=name, **kw)
+        seen = count_passes(est.network)
+        if a.skip == 1:
+            s = evaluate(est, seqs, progress=False).summary
+            fails, steps, ms, seg = round(s["fail_rate"] * s["steps"]), s["steps"], s["ms_per_pair"], s["seg10_trans_pct"]
+        else:  # every skip-th scan; the failures of the chained steps against the reference
+            fails = steps = 0
+            secs = 0.0
+            for q in seqs:
+                r = run_sequence(est, q, skip=a.skip, progress=False)
+                err = se2.relative(se2.relative(r.ref_poses[:-1], r.ref_poses[1:]), r.est_rel)
+                f = failed_steps(err, r.flagged)
+                fails, steps, secs = fails + int(f.sum()), steps + len(f), secs + r.seconds
+            ms, seg = 1e3 * secs / steps, float("nan")
+        print(f"{a.data} every {a.skip}: {name}: failed {fails} of {steps} ({100 * fails / steps:.2f} %), seg10 {seg:.2f} %, "
+              f"{ms:.2f} ms/pair, passes {seen['rows'] / steps:.2f} ({ckpt}) + {seen['proposer_rows'] / steps:.2f} (its proposer); "
+              f"load {os.getloadavg()[0]:.2f} | {est.counts_note()}", flush=True)
