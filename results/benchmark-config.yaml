@@ -377,8 +377,9 @@ methods:
   benchmarks:
   - intel
   - aces
-  description: 'the keyframe hybrid (preset keyframe-wide): the shipped network''s
-    search centres a small window; failed, border, poor or short steps go to csm-bnb-wide'
+  description: 'the keyframe hybrid of gridodom odometry (preset keyframe-wide): the
+    shipped network behind the coarse one''s screen sets a small window; failed, border,
+    poor, short or unsure steps go to csm-bnb-wide'
   max_steps: null
   family: hybrid
   odometry: false
@@ -392,8 +393,8 @@ methods:
   benchmarks:
   - intel
   - aces
-  description: 'the keyframe hybrid of gridodom odometry (preset keyframe-coarse):
-    the shipped coarse network''s 6-pass search centres a small window; failed, border,
+  description: 'the coarse network''s keyframe hybrid (preset keyframe-coarse, --checkpoint
+    pretrained-coarse): its 6-pass search centres a small window; failed, border,
     poor, short or unsure steps go to csm-bnb-wide'
   max_steps: null
   family: hybrid
