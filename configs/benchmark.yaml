@@ -170,7 +170,7 @@ methods:
     benchmarks: [sim]
     max_steps: 100
   - name: csm-bnb-wide
-    description: "the CSM for keyframe logs: a +-2 m / +-45 deg window on a blurred field centring a small sharp one"
+    description: "the CSM for keyframe logs: a +-2 m / +-45 deg window on a blurred field (branch and bound) centring a small sharp one (exhaustive)"
     family: matcher
     factory: csm_coarse_to_fine
     args: {config: configs/csm.yaml, preset: wide, name: csm-bnb-wide}

@@ -37,8 +37,10 @@ MATCHER_PRESETS: dict[str, list[str]] = {
     "wide-coarse": ["matcher.linear_window_m=2.0", "matcher.angular_window_deg=45.0", "matcher.resolution_m=0.1",
                     "matcher.angular_step_deg=1.0", "matcher.sigma_m=0.3", "matcher.covariance_beta=0.3",
                     "matcher.refine=false", "matcher.covariance_search=neighbourhood"],
+    # (its ~15,000 candidates searched exhaustively: the same pose and covariance as branch and bound's, whose
+    # max-pooled levels of the whole field cost more than scoring them all; results/cost)
     "wide-fine": ["matcher.linear_window_m=0.2", "matcher.angular_window_deg=5.0", "matcher.resolution_m=0.05",
-                  "matcher.sigma_m=0.1", "matcher.covariance_beta=0.3"],
+                  "matcher.sigma_m=0.1", "matcher.covariance_beta=0.3", "matcher.method=exhaustive"],
 }
 
 # Keyframe logs (steps of ~1 m / 20-80 deg): the network searches from these starts (dx m, dy m, dtheta deg): a
