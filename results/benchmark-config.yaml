@@ -462,7 +462,7 @@ methods:
   - intel
   - aces
   description: 'the CSM for keyframe logs: a +-2 m / +-45 deg window on a blurred
-    field centring a small sharp one'
+    field (branch and bound) centring a small sharp one (exhaustive)'
   max_steps: null
   family: matcher
   odometry: false

@@ -1,9 +1,10 @@
 """The keyframe hybrids of the two shipped networks, interleaved in one process: `keyframe-coarse` (the coarse network
 alone) against `keyframe-wide` (the coarse network's screen, then one pass of the universal network) and a variant
-with two coarse passes before the screen; failed steps, seg10, ms and passes a pair.
+with two coarse passes before the screen, the 40-pass search keyframe-wide ran before and the wide matcher; failed
+steps, seg10, ms and passes a pair.
 
-python results/cost/keyframe_wide.py DATA REPS [VARIANT ...]      (whole test split, every pair)
-python results/cost/keyframe_wide.py DATA --skip K [VARIANT ...]  (every K-th scan: a 10 Hz log as a keyframe log)
+python results/cost/keyframe_wide.py DATA REPS [VARIANT ...]            (whole test split, every pair)
+python results/cost/keyframe_wide.py DATA REPS [VARIANT ...] --skip K   (every K-th scan: a 10 Hz log as a keyframe log)
 """
 
 import argparse
@@ -11,18 +12,25 @@ import os
 
 import torch
 
-from baselines.methods import hybrid
+from baselines.methods import csm_coarse_to_fine, hybrid
 from gridodom import se2
 from gridodom.cli import load_sequences
 from gridodom.evaluation import evaluate, run_sequence
 from gridodom.metrics import failed_steps
+from gridodom.presets import _KEYFRAME_HYBRID, KEYFRAME_SEARCH
 from gridodom.report import machine_info
 from gridodom.speed import count_passes
 
+# the search keyframe-wide ran until 2026-12-25: the network's own 2 passes from 10 starts, the best 3 two more
+OLD_WIDE = {**_KEYFRAME_HYBRID, **{k: KEYFRAME_SEARCH[k] for k in ("agree_weight", "motion_start", "motion_weight",
+                                                                  "screen_keep", "keyframe_m", "starts")},
+            "passes": 4, "check_passes": 2, "screen_passes": 2}
 VARIANTS = {
     "keyframe-coarse": ("pretrained-coarse", {"preset": "keyframe-coarse"}),
     "keyframe-wide": ("pretrained", {"preset": "keyframe-wide"}),
     "wide-2-coarse": ("pretrained", {"preset": "keyframe-wide", "proposer_passes": 2}),
+    "old-40-pass": ("pretrained", OLD_WIDE),
+    "csm-wide": (None, {}),
 }
 
 p = argparse.ArgumentParser()
@@ -38,8 +46,8 @@ seqs = load_sequences([a.data], "test")
 for _ in range(a.reps):
     for name in a.variants:
         ckpt, kw = VARIANTS[name]
-        est = hybrid(ckpt, name=name, **kw)
-        seen = count_passes(est.network)
+        est = hybrid(ckpt, name=name, **kw) if ckpt else csm_coarse_to_fine(preset="wide", name=name)
+        seen = count_passes(est.network) if ckpt else {"rows": 0, "proposer_rows": 0}
         if a.skip == 1:
             s = evaluate(est, seqs, progress=False).summary
             fails, steps, ms, seg = round(s["fail_rate"] * s["steps"]), s["steps"], s["ms_per_pair"], s["seg10_trans_pct"]
@@ -54,4 +62,4 @@ for _ in range(a.reps):
             ms, seg = 1e3 * secs / steps, float("nan")
         print(f"{a.data} every {a.skip}: {name}: failed {fails} of {steps} ({100 * fails / steps:.2f} %), seg10 {seg:.2f} %, "
               f"{ms:.2f} ms/pair, passes {seen['rows'] / steps:.2f} ({ckpt}) + {seen['proposer_rows'] / steps:.2f} (its proposer); "
-              f"load {os.getloadavg()[0]:.2f} | {est.counts_note()}", flush=True)
+              f"load {os.getloadavg()[0]:.2f}" + (f" | {est.counts_note()}" if ckpt else ""), flush=True)
