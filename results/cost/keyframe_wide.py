@@ -30,6 +30,10 @@ VARIANTS = {
     "keyframe-wide": ("pretrained", {"preset": "keyframe-wide"}),
     "wide-2-coarse": ("pretrained", {"preset": "keyframe-wide", "proposer_passes": 2}),
     "old-40-pass": ("pretrained", OLD_WIDE),
+    # the small window on the wide fine stage's field (0.05 m cells, sigma 0.1 m) instead of the 10 Hz one (0.02, 0.015)
+    "wide-fine-window": ("pretrained", {"preset": "keyframe-wide", "overrides": ["matcher.resolution_m=0.05",
+                                                                                 "matcher.sigma_m=0.1",
+                                                                                 "matcher.covariance_beta=0.3"]}),
     "csm-wide": (None, {}),
 }
 
