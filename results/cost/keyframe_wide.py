@@ -29,6 +29,7 @@ VARIANTS = {
     "keyframe-coarse": ("pretrained-coarse", {"preset": "keyframe-coarse"}),
     "keyframe-wide": ("pretrained", {"preset": "keyframe-wide"}),
     "wide-2-coarse": ("pretrained", {"preset": "keyframe-wide", "proposer_passes": 2}),
+    "wide-3-headings": ("pretrained", {"preset": "keyframe-wide", "heading_proposals": 3}),
     "old-40-pass": ("pretrained", OLD_WIDE),
     # the small window on the wide fine stage's field (0.05 m cells, sigma 0.1 m) instead of the 10 Hz one (0.02, 0.015)
     "wide-fine-window": ("pretrained", {"preset": "keyframe-wide", "overrides": ["matcher.resolution_m=0.05",
