@@ -30,6 +30,13 @@ VARIANTS = {
     "keyframe-wide": ("pretrained", {"preset": "keyframe-wide"}),
     "wide-2-coarse": ("pretrained", {"preset": "keyframe-wide", "proposer_passes": 2}),
     "wide-3-headings": ("pretrained", {"preset": "keyframe-wide", "heading_proposals": 3}),
+    "wide-4-starts": ("pretrained", {"preset": "keyframe-wide", "starts": [(0.0, 0.0, 0.0), (0.7, 0.0, 0.0),
+                                                                         (0.7, 0.0, -0.61), (0.7, 0.0, 0.61)]}),
+    "wide-6-starts": ("pretrained", {"preset": "keyframe-wide", "starts": [(0.0, 0.0, 0.0), (0.7, 0.0, 0.0),
+                                                                         (0.7, 0.0, -0.61), (0.7, 0.0, 0.61),
+                                                                         (1.05, 0.0, 0.0), (1.4, 0.0, 0.0)]}),
+    "wide-keep-3": ("pretrained", {"preset": "keyframe-wide", "screen_keep": 3}),
+    "wide-motion": ("pretrained", {"preset": "keyframe-wide", "motion_start": True, "motion_weight": 5.0}),
     "old-40-pass": ("pretrained", OLD_WIDE),
     # the small window on the wide fine stage's field (0.05 m cells, sigma 0.1 m) instead of the 10 Hz one (0.02, 0.015)
     "wide-fine-window": ("pretrained", {"preset": "keyframe-wide", "overrides": ["matcher.resolution_m=0.05",
