@@ -64,15 +64,15 @@ from data_tools.readers import read_input
 from gridodom.cli import run_main
 from gridodom.commands.label import LabelRules, label_sequences, labelling_method
 from gridodom.commands.odometry import build_method, is_sparse
-from gridodom.errors import ConfigError, DataFormatError
+from gridodom.errors import CheckpointError, ConfigError, DataFormatError
 from gridodom.interrupt import Interrupted
-from gridodom.io import atomic_write_json, atomic_write_text, write_dataset
-from gridodom.presets import CSM_CONFIG
+from gridodom.io import atomic_write_bytes, atomic_write_json, atomic_write_text, write_dataset
+from gridodom.presets import CSM_CONFIG, network_preset
 from gridodom.scan import Sequence
+from gridodom.search import SearchOptions
 
 __all__ = ["ADAPT_RULES", "ADAPT_LR", "MIN_PAIRS", "MIN_KEPT_SHARE", "SIM_CONFIG", "LABEL_SHARE", "PROPOSER_SHARE",
-           "AdaptResult",
-           "split_holdout", "adapt_config", "adapt", "main"]
+           "AdaptResult", "split_holdout", "adapt_config", "proposer_to_adapt", "adapt", "main"]
 
 logger = logging.getLogger(__name__)
 
@@ -240,9 +240,6 @@ def _release(run_dir: Path, shipped: dict, out: Path, proposers: dict | None = N
 def _kept_proposers(shipped: dict, out: Path) -> dict:
     """The proposers a checkpoint adapted before carries (its ``proposers`` record), copied into ``out`` beside the
     checkpoint adapted from it, so that it keeps running behind them."""
-    from gridodom.errors import CheckpointError
-    from gridodom.io import atomic_write_bytes
-
     record = dict(shipped.get("proposers") or {})
     for file in record.values():
         src = Path(shipped["path"]).parent / file
@@ -258,10 +255,8 @@ def proposer_to_adapt(shipped: dict, sparse: bool) -> tuple[str, dict] | None:
     log's regime (``keyframe-search`` on a keyframe log, the checkpoint's own record on a stream) runs a proposer
     whose checkpoint carries a training config; None otherwise. For a checkpoint adapted before, the proposer
     adapted with it (its ``proposers`` record)."""
-    from gridodom.checkpoint import load_checkpoint
+    from gridodom.checkpoint import load_checkpoint  # torch: imported where a network is
     from gridodom.odometer import own_proposer
-    from gridodom.presets import network_preset
-    from gridodom.search import SearchOptions
 
     search = SearchOptions.from_dict(shipped.get("inference") or {})
     if sparse:
