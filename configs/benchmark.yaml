@@ -129,10 +129,10 @@ methods:
     checkpoint: pretrained
     benchmarks: [intel, aces]
   - name: hybrid-universal
-    description: "the hybrid with the shipped network as its proposal"
+    description: "the 10 Hz hybrid of gridodom odometry (preset stream): one pass of the shipped network centres a small window of every heading"
     family: hybrid
     factory: hybrid
-    args: {name: hybrid-universal}
+    args: {name: hybrid-universal, preset: stream}
     checkpoint: pretrained
     benchmarks: [sim, freiburg-079-last30, hard-corridor, hard-fastturn, hard-people, hard-fov180]
   - name: hybrid-universal-wide

@@ -79,7 +79,10 @@ _KEYFRAME_TWO_STARTS = {**_KEYFRAME_HYBRID, "check_passes": 1, "starts": [(0.0, 
                         "heading_proposals": 2, "screen_keep": 1, "arbitrate_window_m": 0.15, "max_window_m": 0.15,
                         "max_window_deg": 5.0}
 HYBRID_PRESETS: dict[str, dict] = {
-    "stream": {},
+    # 10 Hz streams: one pass of the network, and a small window that searches every heading of the full window's
+    # lattice, so that its answer is the full window's wherever that lies inside it (and the network's proposal,
+    # pass for pass, moves it no more); chosen on the val splits: results/cost
+    "stream": {"passes": 1, "angular_step_factor": 1},
     # the shipped network's (``pretrained``): the coarse network makes one pass from each of the four starts, the
     # network one pass from the answer the scans and covariance like best, the coarse one its backward check (one
     # universal and five coarse passes a pair; chosen on intel, aces held out: results/cost)

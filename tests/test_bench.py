@@ -40,8 +40,10 @@ def test_the_regimes_report_the_shipped_keyframe_hybrid_beside_the_wide_matcher(
     res = bench_regimes(stream_scans=6, keyframe_scans=6)
     # the shipped network's keyframe-wide search: one pass of its own, the coarse one's screen and backward check
     assert res["keyframe_hybrid_passes_per_pair"] == 1 and res["keyframe_hybrid_proposer_passes_per_pair"] == 5
+    assert res["stream_hybrid_passes_per_pair"] == 1  # at 10 Hz one pass, a window of every heading
     # the universal network's search: the coarse proposer from every start (10 + the previous step's answer,
     # 2 passes each), the network itself only on the kept answers
     assert res["keyframe_proposer_passes_per_pair"] > 20 > res["keyframe_passes_per_pair"] >= 3
     assert all(res[k] > 0 for k in ("keyframe_hybrid_ms_per_pair", "keyframe_csm_wide_ms_per_pair",
+                                    "stream_hybrid_ms_per_pair", "stream_csm_ms_per_pair",
                                     "single_pass_pairs_per_s", "peak_gflops"))

@@ -163,6 +163,24 @@ def test_small_windows_search_every_second_heading_of_the_full_lattice():
         HybridOdometry(NoisyProposal(), angular_step_factor=1.5)
 
 
+def test_with_every_heading_the_answer_does_not_depend_on_where_in_the_window_the_proposal_lies():
+    """Every heading of the full lattice: proposals a fraction of a cell and of a heading step apart (a pass more or
+    less of the network) search windows that share the optimum, and return the same pose."""
+    from baselines.csm.matcher import match
+
+    seq = make_sequence(10, beams=360, seed=7)
+    matcher = MatcherConfig(resolution_m=0.02, sigma_m=0.03)
+    prev, cur = np.arange(9), np.arange(1, 10)
+    got = [HybridOdometry(NoisyProposal(err), matcher, angular_step_factor=1).estimate(seq, prev, cur).poses
+           for err in ((0.013, -0.006, np.radians(0.31)), (0.004, 0.009, np.radians(-0.42)))]
+    np.testing.assert_allclose(got[0], got[1], atol=1e-9)
+    # ... the full window's answers (matched around zero motion)
+    full = HybridOdometry(NoisyProposal(), matcher, escalate=False)
+    for n, (i, j) in enumerate(zip(prev, cur)):
+        np.testing.assert_allclose(got[0][n], match(seq.scan(int(i)), seq.scan(int(j)), None, full.matcher).pose,
+                                   atol=1e-9)
+
+
 class _Recorder:
     """A fallback matcher that answers the reference motion and counts its calls."""
 

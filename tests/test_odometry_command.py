@@ -161,6 +161,9 @@ def test_the_keyframe_hybrid_escalates_short_steps_to_the_wide_matcher():
     stream = build_method("hybrid", "pretrained", sparse=False)
     assert stream.fallback is None and stream.escalate_short_factor == stream.arbitrate_window_m == 0.0
     assert stream.network.starts is None
+    # at 10 Hz one pass of the network, and a window of every heading: its answer is the full window's where that lies
+    # inside it, whatever the pass count
+    assert stream.network.passes == 1 and not stream.network.search.proposes and stream.angular_step_factor == 1
     # keyframe matches: the network alone on a 10 Hz stream (the shipped weights' record), not where it searches
     # and not as the hybrid's proposal (the CSM re-matches every pair)
     assert build_method("network", "pretrained", sparse=False).keyframe_m > 0

@@ -201,10 +201,10 @@ def bench_regimes(checkpoint: str = "pretrained", keyframe_log: str = "samples/a
                   stream_scans: int = 300, keyframe_scans: int = 120, hybrid_checkpoint: str | None = None) -> dict:
     """The shipped network per regime: network passes per pair and ms per pair over consecutive pairs, on a
     simulated 10 Hz stream (the checkpoint's own setting) and on a keyframe log (the ``keyframe-search``
-    preset); single-pass pairs/s; FLOPs of one pass and the achieved GFLOP/s against the CPU's peak. And the keyframe
-    hybrid that ``gridodom odometry --method hybrid`` runs on that log with ``hybrid_checkpoint`` (None: its default,
-    the shipped network behind the coarse one's screen), the wide matcher's share of its pairs included, beside the
-    wide matcher alone."""
+    preset); single-pass pairs/s; FLOPs of one pass and the achieved GFLOP/s against the CPU's peak. And the hybrids
+    that ``gridodom odometry --method hybrid`` runs with ``hybrid_checkpoint`` (None: its default, the shipped network;
+    on the keyframe log behind the coarse one's screen), their matchers' share of the time included, beside the
+    matcher each stands in for: csm on the stream, the wide matcher on the keyframe log."""
     res = resolve(load_config(SimConfig, "configs/sim.yaml"))
     stream = simulate_sequence(res, plan_split(res, "test")[0]).sequence
     (keyframes,) = read_input(keyframe_log)[:1]
@@ -222,13 +222,15 @@ def bench_regimes(checkpoint: str = "pretrained", keyframe_log: str = "samples/a
             out[f"{regime}_proposer_passes_per_pair"] = seen["proposer_rows"] / r.steps
         out[f"{regime}_ms_per_pair"] = 1000 * r.seconds / r.steps
         out[f"{regime}_pairs"] = r.steps
-    for name, est in (("keyframe_hybrid", build_method("hybrid", hybrid_checkpoint, sparse=True)),
-                      ("keyframe_csm_wide", build_method("csm-wide"))):
+    for name, est, seq in (("stream_hybrid", build_method("hybrid", hybrid_checkpoint), stream),
+                           ("stream_csm", build_method("csm"), stream),
+                           ("keyframe_hybrid", build_method("hybrid", hybrid_checkpoint, sparse=True), keyframes),
+                           ("keyframe_csm_wide", build_method("csm-wide"), keyframes)):
         net = getattr(est, "network", None)
         seen = count_passes(net) if net is not None else {"rows": 0, "proposer_rows": 0}
-        run_sequence(est, keyframes, max_steps=8, progress=False)  # warm-up (numba's kernels, the network)
+        run_sequence(est, seq, max_steps=8, progress=False)  # warm-up (numba's kernels, the network)
         seen["rows"] = seen["proposer_rows"] = 0
-        r = run_sequence(est, keyframes, max_steps=keyframe_scans, progress=False)
+        r = run_sequence(est, seq, max_steps=scans["keyframe" if seq is keyframes else "stream"], progress=False)
         if net is not None:
             out[f"{name}_passes_per_pair"] = seen["rows"] / r.steps
             if net.proposer_network() is not None and net.proposer_passes:
@@ -276,8 +278,8 @@ def main(argv=None) -> int:
     p.add_argument("--regimes", action="store_true",
                    help="the shipped network (or --checkpoint) per regime: passes and ms per pair on a simulated "
                         "10 Hz stream and on a keyframe log (--keyframe-log), single-pass pairs/s, GFLOP/s "
-                        "against the CPU's peak; and the keyframe hybrid (its default networks or --checkpoint) "
-                        "beside the wide matcher on that log")
+                        "against the CPU's peak; and the hybrids (their default networks or --checkpoint) beside "
+                        "the matchers they stand in for: csm on the stream, the wide matcher on the keyframe log")
     p.add_argument("--keyframe-log", default="samples/aces-corrected.log.gz", help="--regimes: the keyframe log")
     args = p.parse_args(argv)
     if args.regimes:
