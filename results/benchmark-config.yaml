@@ -354,6 +354,7 @@ methods:
   factory: hybrid
   args:
     name: hybrid-universal
+    preset: stream
   checkpoint: pretrained
   train: []
   benchmarks:
@@ -363,7 +364,8 @@ methods:
   - hard-fastturn
   - hard-people
   - hard-fov180
-  description: the hybrid with the shipped network as its proposal
+  description: 'the 10 Hz hybrid of gridodom odometry (preset stream): one pass of
+    the shipped network centres a small window of every heading'
   max_steps: null
   family: hybrid
   odometry: false
