@@ -88,7 +88,7 @@ def test_a_bag_with_one_laser_topic_needs_no_scan_topic(tmp_path, capsys):
 def test_odometry_that_lies_is_named_and_auto_matches_the_scans_alone(tmp_path, capsys):
     seq = make_sequence(n=40, beams=180, step_m=0.1, seed=5)
     seq = dataclasses.replace(seq, odometry=seq.poses.copy())
-    for name, s, run in (("true", seq, "csm-odom-prior"), ("scaled", corrupt_odometry(seq, scale=0.2), "csm")):
+    for name, s, run in (("true", seq, "csm-odom-prior"), ("scaled", corrupt_odometry(seq, scale=0.2), "hybrid")):
         path = save_sequence(tmp_path / f"{name}.npz", s)
         out = tmp_path / name
         assert run_main(od.main, [str(path), "--out", str(out), "--no-progress", "--no-plots", "--no-map"]) == 0

@@ -16,6 +16,8 @@ from gridodom.errors import ConfigError, ValidationError
 from gridodom.io import save_sequence, write_dataset
 from tests.synthetic import make_sequence
 
+STREAM_REASON = ("10 Hz stream: median 0.10 s between scans; the hybrid answers as the matcher does or better, "
+                 "in a fraction of its time")
 FAST = ["--set", "matcher.linear_window_m=0.25", "--set", "matcher.angular_window_deg=8", "--set",
         "matcher.resolution_m=0.04"]
 
@@ -26,9 +28,9 @@ def test_a_sequence_without_reference_gives_a_trajectory_and_estimates(tmp_path,
     save_sequence(tmp_path / "walk.npz", bare)
     assert run_main(main, [str(tmp_path / "walk.npz"), "--out", str(tmp_path / "out"), "--no-progress", *FAST]) == 0
     printed = capsys.readouterr().out
-    assert "method csm:" in printed and "real-time factor" in printed and "against the reference" not in printed
+    assert "method hybrid:" in printed and "real-time factor" in printed and "against the reference" not in printed
     # auto says what it chose and why; the time per scan leaves out the first step, which compiles
-    assert "auto: csm (10 Hz stream: median 0.10 s between scans)" in printed
+    assert f"auto: hybrid ({STREAM_REASON})" in printed
     assert "ms per scan after the first step (first step " in printed and "includes compiling)" in printed
     tum = np.loadtxt(tmp_path / "out" / "trajectories" / "walk.tum")
     assert tum.shape == (12, 8) and not (tmp_path / "out" / "trajectories" / "walk.ref.tum").exists()
@@ -40,7 +42,7 @@ def test_a_sequence_without_reference_gives_a_trajectory_and_estimates(tmp_path,
     assert np.linalg.norm(tum[-1, 1:3]) == pytest.approx(ref_end, abs=0.05)
     doc = json.loads((tmp_path / "out" / "metrics.json").read_text())
     assert doc["summary"]["steps"] == 11 and doc["summary"]["rms_trans_m"] is None
-    assert doc["config"]["reason"] == "10 Hz stream: median 0.10 s between scans"
+    assert doc["config"]["reason"] == STREAM_REASON
     # the map drawn from the estimate: the pair map_server reads, and the pictures
     maps = tmp_path / "out" / "maps"
     assert sorted(p.name for p in maps.iterdir()) == ["walk-trajectory.png", "walk.pgm", "walk.png", "walk.yaml"]
@@ -55,9 +57,10 @@ def test_a_sequence_without_reference_gives_a_trajectory_and_estimates(tmp_path,
     assert (img == 0).sum() > 300 and (img == 254).sum() > 1000  # walls and free floor
     # the settings of the run, next to its outputs
     settings = json.loads((tmp_path / "out" / "settings.json").read_text())
-    assert settings["method"] == {"requested": "auto", "run": "csm", "reason": "10 Hz stream: median 0.10 s between scans"}
+    assert settings["method"] == {"requested": "auto", "run": "hybrid", "reason": STREAM_REASON}
     assert settings["input"] == str((tmp_path / "walk.npz").resolve()) and settings["overrides"] == FAST[1::2]
-    assert settings["presets"] == {"matcher": {"csm": []}} and settings["map_resolution_m"] == 0.05
+    assert settings["presets"] == {"hybrid": {"stream": {"passes": 1, "angular_step_factor": 1}}}
+    assert settings["map_resolution_m"] == 0.05
     assert settings["matcher_config"]["matcher"]["linear_window_m"] == 0.25  # the override, resolved
     (record,) = settings["sequences"]
     assert record["beams"] == 180 and record["fov_deg"] == pytest.approx(360.0) and record["max_range_m"] == 12.0
@@ -91,7 +94,7 @@ def test_with_a_reference_the_figures_are_printed(tmp_path, capsys):
 def test_auto_picks_by_odometry_and_scan_interval():
     seq = make_sequence(n=5, beams=30)
     assert choose_method([seq], "ckpt.pt") == "hybrid"
-    assert choose_method([seq], None) == ("csm" if np.median(np.diff(seq.timestamps)) <= 0.5 else "csm-wide")
+    assert np.median(np.diff(seq.timestamps)) <= 0.5 and choose_method([seq], None) == "hybrid"  # the 10 Hz one
     sparse = type(seq)(seq.name, seq.ranges, seq.angles, seq.timestamps * 20, seq.sensor)
     assert choose_method([sparse], None) == "hybrid"  # the keyframe hybrid: fewer failed steps than csm-wide
     # every k-th scan of a 10 Hz log is a keyframe log too: the interval counted is that between matched scans
@@ -104,12 +107,13 @@ def test_auto_picks_by_odometry_and_scan_interval():
     # and why, in the words printed
     assert method_choice([seq], "ckpt.pt") == ("hybrid", "--checkpoint given")
     assert method_choice([with_odo], None) == ("csm-odom-prior", "every sequence has wheel odometry")
-    assert method_choice([seq], None) == ("csm", "10 Hz stream: median 0.10 s between scans")
+    assert method_choice([seq], None) == ("hybrid", STREAM_REASON)
+    assert method_choice([seq], None, learned=False) == ("csm", "10 Hz stream: median 0.10 s between scans")
     assert method_choice([sparse], None) == ("hybrid", "keyframe log: median 2 s between scans; the hybrid fails "
                                                        "as few steps or fewer there")
     assert method_choice([sparse], None, learned=False) == ("csm-wide", "keyframe log: median 2 s between scans")
     slow = type(seq)(seq.name, seq.ranges, seq.angles, seq.timestamps * 3, seq.sensor)
-    assert method_choice([slow], None) == ("csm", "3.33 Hz stream: median 0.30 s between scans")
+    assert method_choice([slow], None, learned=False) == ("csm", "3.33 Hz stream: median 0.30 s between scans")
     assert method_choice([slow], None, skip=2, learned=False) == ("csm-wide", "keyframe log: median 0.6 s between "
                                                                             "the scans matched")
     frozen = type(seq)(seq.name, seq.ranges, seq.angles, np.zeros(len(seq)), seq.sensor)
@@ -237,7 +241,7 @@ def test_a_matcher_run_imports_no_torch(tmp_path):
     save_sequence(tmp_path / "walk.npz", make_sequence(n=5, beams=180, seed=4, name="walk"))
     code = ("import json, sys; from gridodom.commands.entry import main; "
             f"rc = main(['odometry', {str(tmp_path / 'walk.npz')!r}, '--out', {str(tmp_path / 'out')!r}, "
-            f"'--no-progress', *{FAST!r}]); "
+            f"'--no-progress', '--method', 'csm', *{FAST!r}]); "
             "print(json.dumps({'rc': rc, 'loaded': [m for m in ('torch', 'torchvision') if m in sys.modules]}))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr

@@ -24,7 +24,8 @@ with ``--checkpoint``; else the matcher with the wheel odometry as its window ce
 where every sequence has odometry and a sample of pairs matched from the scans alone agrees with it
 (``baselines.odometry_check``; odometry that lies is named and not used); else the keyframe hybrid (the shipped
 networks, the wide-window matcher where they are unsure) for sparse logs, scans matched (every ``--skip``-th)
-more than ``SPARSE_INTERVAL_S`` apart, and the 10 Hz matcher otherwise; what it chose and why is printed); write
+more than ``SPARSE_INTERVAL_S`` apart, and the 10 Hz hybrid otherwise (one pass of the network centring a window of
+every heading: the 10 Hz matcher's answers, in a fraction of its time); what it chose and why is printed); write
 the resolved settings (``settings.json``); run the method
 through the evaluation pipeline (``report.evaluate_and_write``: TUM trajectories, PNGs, ``estimates/``,
 ``metrics.json``), timing each sequence's first step apart (it includes numba's compiling on a fresh install);
@@ -103,7 +104,7 @@ def is_sparse(sequences: list[Sequence], skip: int = 1) -> bool:
 
 
 class MethodChoice(NamedTuple):
-    """What ``--method auto`` runs and why, in words a user reads (``auto: csm (10 Hz stream: ...)``)."""
+    """What ``--method auto`` runs and why, in words a user reads (``auto: hybrid (10 Hz stream: ...)``)."""
 
     name: str
     reason: str
@@ -134,7 +135,12 @@ def method_choice(sequences: list[Sequence], checkpoint: str | None, skip: int =
                                             "keyframe log" + because)
     if interval > SPARSE_INTERVAL_S:
         return MethodChoice(keyframe, why + f"keyframe log: median {interval:.2g} s between {between}" + because)
-    return MethodChoice("csm", why + f"{1 / interval:.3g} Hz stream: median {interval:.2f} s between {between}")
+    # on a stream the hybrid's window of every heading gives the matcher's answer wherever it lies inside the window,
+    # and where it does not, it kept the network's basin against the matcher's alias (results/cost)
+    stream, because = ("hybrid", "; the hybrid answers as the matcher does or better, in a fraction of its "
+                                 "time") if learned else ("csm", "")
+    return MethodChoice(stream, why + f"{1 / interval:.3g} Hz stream: median {interval:.2f} s between {between}"
+                        + because)
 
 
 def check_wheel_odometry(sequences: list[Sequence], skip: int = 1, csm_config: str = CSM_CONFIG,
