@@ -40,6 +40,7 @@ VARIANTS = {
     "old-40-pass": ("pretrained", OLD_WIDE),
     # the small window searching every heading of the full lattice, not every 2nd (the 10 Hz hybrid's since 12-25)
     "wide-every-heading": ("pretrained", {"preset": "keyframe-wide", "angular_step_factor": 1}),
+    "coarse-every-heading": ("pretrained-coarse", {"preset": "keyframe-coarse", "angular_step_factor": 1}),
     # the small window on the wide fine stage's field (0.05 m cells, sigma 0.1 m) instead of the 10 Hz one (0.02, 0.015)
     "wide-fine-window": ("pretrained", {"preset": "keyframe-wide", "overrides": ["matcher.resolution_m=0.05",
                                                                                  "matcher.sigma_m=0.1",
