@@ -12,15 +12,14 @@ Steps, per pair of scans:
    candidates are a subset of the full-window CSM's;
 3. that window is searched exhaustively (a few thousand candidates: cheaper
    than building branch and bound's max-pooled levels) and the best pose is
-   refined sub-cell like the full CSM's (``baselines.csm``). Measured on
-   freiburg-079 (all 4790 pairs): with every heading of the full lattice the
-   poses are the full CSM's but for the 5 pairs below (per-step RMS equal,
-   10 m segment drift 1.005 % / 0.152 deg/m); with every 2nd heading 0.971 %
-   / 0.163 deg/m, per-step RMS equal, at half the cost of the headings. But
-   then the answer depends on which half: a proposal a fraction of a step
-   off in heading swaps the half, so the answers move with the network's
-   pass count. With every heading they hardly do (results/cost), so the
-   10 Hz preset (``stream``) runs one pass and every heading;
+   refined sub-cell like the full CSM's (``baselines.csm``). With every
+   heading of the full lattice the poses are the full CSM's wherever its
+   optimum lies inside the window (a best on its border moves it: step 4);
+   every 2nd heading halves the headings' cost, but then the answer depends
+   on which half: a proposal a fraction of a step off in heading swaps the
+   half, so the answers move with the network's pass count. With every
+   heading they hardly do (results/cost), so the 10 Hz preset (``stream``)
+   runs one pass and every heading;
 4. when the best candidate lies on the border of that window, the true
    optimum may lie outside it (the network was further off than its
    covariance said, e.g. on real data it never saw): a window of the same

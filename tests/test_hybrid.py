@@ -175,10 +175,8 @@ def test_with_every_heading_the_answer_does_not_depend_on_where_in_the_window_th
            for err in ((0.013, -0.006, np.radians(0.31)), (0.004, 0.009, np.radians(-0.42)))]
     np.testing.assert_allclose(got[0], got[1], atol=1e-9)
     # ... the full window's answers (matched around zero motion)
-    full = HybridOdometry(NoisyProposal(), matcher, escalate=False)
     for n, (i, j) in enumerate(zip(prev, cur)):
-        np.testing.assert_allclose(got[0][n], match(seq.scan(int(i)), seq.scan(int(j)), None, full.matcher).pose,
-                                   atol=1e-9)
+        np.testing.assert_allclose(got[0][n], match(seq.scan(int(i)), seq.scan(int(j)), None, matcher).pose, atol=1e-9)
 
 
 class _Recorder:

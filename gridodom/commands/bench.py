@@ -222,15 +222,16 @@ def bench_regimes(checkpoint: str = "pretrained", keyframe_log: str = "samples/a
             out[f"{regime}_proposer_passes_per_pair"] = seen["proposer_rows"] / r.steps
         out[f"{regime}_ms_per_pair"] = 1000 * r.seconds / r.steps
         out[f"{regime}_pairs"] = r.steps
-    for name, est, seq in (("stream_hybrid", build_method("hybrid", hybrid_checkpoint), stream),
-                           ("stream_csm", build_method("csm"), stream),
-                           ("keyframe_hybrid", build_method("hybrid", hybrid_checkpoint, sparse=True), keyframes),
-                           ("keyframe_csm_wide", build_method("csm-wide"), keyframes)):
+    for name, est, regime in (("stream_hybrid", build_method("hybrid", hybrid_checkpoint), "stream"),
+                              ("stream_csm", build_method("csm"), "stream"),
+                              ("keyframe_hybrid", build_method("hybrid", hybrid_checkpoint, sparse=True), "keyframe"),
+                              ("keyframe_csm_wide", build_method("csm-wide"), "keyframe")):
+        seq = data[regime][0]
         net = getattr(est, "network", None)
         seen = count_passes(net) if net is not None else {"rows": 0, "proposer_rows": 0}
         run_sequence(est, seq, max_steps=8, progress=False)  # warm-up (numba's kernels, the network)
         seen["rows"] = seen["proposer_rows"] = 0
-        r = run_sequence(est, seq, max_steps=scans["keyframe" if seq is keyframes else "stream"], progress=False)
+        r = run_sequence(est, seq, max_steps=scans[regime], progress=False)
         if net is not None:
             out[f"{name}_passes_per_pair"] = seen["rows"] / r.steps
             if net.proposer_network() is not None and net.proposer_passes:
