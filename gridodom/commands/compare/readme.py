@@ -91,8 +91,9 @@ def expect_markdown(results: dict[str, list[dict]], cfg: CompareConfig, machine:
                         f"{r}: the mean of {' and '.join(f'`{n}`' for n in names)}"
                         for r, names in cfg.readme_regimes.items())
     families = "; ".join(f"{f}: {what}" for f, what in FAMILIES.items())
-    text = (f"Each family's least 10 m segment drift ({regimes}): seg10 %, translation drift in % of the distance; "
-            f"fail, steps more than {FAIL_TRANS_M:g} m or {FAIL_ROT_DEG:g} deg off; ms/pair on {cpu}. "
+    timed = ", rows timed in turns" if cfg.timing_rounds else ""  # compare/timing.py
+    text = (f"Each family's least 10 m segment drift ({regimes}): seg10 %, translation drift, % of distance; "
+            f"fail, steps more than {FAIL_TRANS_M:g} m or {FAIL_ROT_DEG:g} deg off; ms/pair on {cpu}{timed}. "
             f"Families: {families}. All rows: [results/index.md]({_link(Path(results_dir) / 'index.md', readme)}).")
     return "\n".join(lines) + "\n\n" + text + "\n"
 

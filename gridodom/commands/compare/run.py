@@ -52,6 +52,7 @@ from gridodom.commands.compare.tables import (
     table_csv,
     table_markdown,
 )
+from gridodom.commands.compare.timing import MAX_PAIRS, time_in_turns
 from gridodom.commands.train import main as train_main
 from gridodom.config import save_config, to_dict
 from gridodom.errors import CheckpointError, ConfigError, GridodomError
@@ -68,6 +69,7 @@ from gridodom.runcache import (
     load_run,
     save_run,
 )
+from gridodom.threads import cpu_cores
 
 __all__ = ["COMMANDS", "Built", "CompareRun", "BenchmarkTables", "compare", "run_command", "run_key",
            "build_method", "evaluate_method"]
@@ -132,6 +134,7 @@ class BenchmarkTables:
     trajs: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # sequence -> method -> (N, 3) poses
     notes: list[str] = field(default_factory=list)  # the "On this benchmark" list
     scaled: list[str] = field(default_factory=list)  # "<method> x <scale>" of the calibrated methods
+    timed: list[tuple] = field(default_factory=list)  # (row, estimator, max steps) of the rows timed in turns
 
 
 def compare(cfg: CompareConfig, quick: bool = False, allow_train: bool = True, command: str = "",
@@ -210,6 +213,8 @@ def run_benchmark(run: CompareRun, b: BenchmarkSpec) -> None:
     for m in run.methods.values():
         if runs_on(m, b):
             evaluate_row(run, tab, m)
+    if run.cfg.timing_rounds and tab.timed:
+        time_rows(run, tab)
     run.results[b.name] = tab.rows
     write_benchmark_tables(run, tab)
     if run.cfg.plots:
@@ -498,6 +503,7 @@ def evaluate_row(run: CompareRun, tab: BenchmarkTables, m: MethodSpec) -> None:
     whole = m_steps == tab.max_steps  # Table 2 and the overlays compare whole trajectories only
     row = _row(name if whole else f"{name} (first {m_steps} steps)", ev.summary, est)
     tab.rows.append(row)
+    tab.timed.append((row, est, m_steps))
     if info.get("counts_note"):  # e.g. the hybrid: pairs it re-matched with the full window
         tab.notes.append(f"- {row['method']}: {info['counts_note']}\n")
         logger.info(f"{name}: {info['counts_note']}")
@@ -508,6 +514,31 @@ def evaluate_row(run: CompareRun, tab: BenchmarkTables, m: MethodSpec) -> None:
         if not run.cfg.overlay_methods or name in run.cfg.overlay_methods:
             for r in ev.results:
                 tab.trajs.setdefault(r.name, {})[name] = r.est_poses()
+
+
+def time_rows(run: CompareRun, tab: BenchmarkTables) -> None:
+    """The benchmark's rows timed again taking turns (``timing.time_in_turns``): a row's ``ms_per_pair`` (and
+    ``pairs_per_s``) become the median of its turns, its run's own time stays as ``run_ms_per_pair``."""
+    b, seq = tab.bench, tab.seqs[0]
+    entries = [(row["method"], est, row.get("ms_per_pair"), steps) for row, est, steps in tab.timed]
+    logger.info(f"== {b.name}: timing {len(entries)} rows in turns")
+    got = time_in_turns(entries, seq, b.skip, run.cfg.timing_rounds, run.cfg.timing_max_turn_s)
+    for row, _, _ in tab.timed:
+        t = got.get(row["method"])
+        row["run_ms_per_pair"] = row.get("ms_per_pair")
+        if t is None:
+            continue
+        row["ms_per_pair"] = t["ms_per_pair"]
+        row["pairs_per_s"] = 1e3 / t["ms_per_pair"] if t["ms_per_pair"] > 0 else None
+    spreads = sorted(t["spread"] for t in got.values())
+    untimed = [row["method"] for row, _, _ in tab.timed if row["method"] not in got]
+    tab.notes.append(
+        f"- ms/pair and pairs/s: timed again after every row had run, the rows taking turns "
+        f"({run.cfg.timing_rounds} rounds in a rotating order, each on {MAX_PAIRS} pairs of {seq.name} from a point "
+        f"that moves through it, a row slower than {run.cfg.timing_max_turn_s:g} s a turn on fewer of them; "
+        f"{cpu_cores()} threads), the median of a row's turns; run ms/pair is the row's own run" + (f"; its turns' spread (max - min over the median) {spreads[len(spreads) // 2]:.2f} "
+                                f"in the median row, {spreads[-1]:.2f} at most" if spreads else "")
+        + (f"; not timed in turns (a turn failed): {', '.join(untimed)}" if untimed else "") + "\n")
 
 
 def evaluate_skip(run: CompareRun, m: MethodSpec, b: BenchmarkSpec, seqs, k: int, max_steps: int | None) -> None:

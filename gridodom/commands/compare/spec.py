@@ -92,11 +92,19 @@ class CompareConfig:
     quick_max_steps: int = 40  # --quick: steps per sequence
     quick_benchmarks: list[str] = field(default_factory=list)  # --quick: only these (empty: all)
     plots: bool = True
+    # after a benchmark's rows ran, each is timed again on the same first pairs, the rows taking turns for this
+    # many rounds (0: off); its ms/pair is then the median of its turns, the run's own stays as run_ms_per_pair
+    # (gridodom/commands/compare/timing.py)
+    timing_rounds: int = 0
+    timing_max_turn_s: float = 3.0  # a slow row times fewer pairs a turn than the others, to take at most this
     overlay_methods: list[str] = field(default_factory=list)  # methods drawn in the trajectory overlays (empty: all)
     # the README's "what to expect" table: regime -> the benchmarks it averages over
     readme_regimes: dict[str, list[str]] = field(default_factory=_default_regimes)
 
     def __post_init__(self):
+        if self.timing_rounds < 0 or not self.timing_max_turn_s > 0:
+            raise ConfigError(f"timing_rounds must be >= 0 and timing_max_turn_s > 0, got {self.timing_rounds}, "
+                              f"{self.timing_max_turn_s}")
         for regime, names in self.readme_regimes.items():
             if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
                 raise ConfigError(f"readme_regimes.{regime}: expected a list of benchmark names, got {names!r}")

@@ -28,8 +28,8 @@ TABLE_COLUMNS = (
     ("seg20_trans_pct", "seg20 %"), ("seg2_rot_deg_per_m", "seg2 deg/m"),
     ("seg5_rot_deg_per_m", "seg5 deg/m"), ("seg10_rot_deg_per_m", "seg10 deg/m"),
     ("seg20_rot_deg_per_m", "seg20 deg/m"), ("nees_mean", "NEES"), ("cov95_coverage", "cov95"),
-    ("ms_per_pair", "ms/pair"), ("cpu_ms_per_pair", "CPU ms/pair"), ("pairs_per_s", "pairs/s"),
-    ("parameters", "params"),
+    ("ms_per_pair", "ms/pair"), ("run_ms_per_pair", "run ms/pair"), ("cpu_ms_per_pair", "CPU ms/pair"),
+    ("pairs_per_s", "pairs/s"), ("parameters", "params"),
 )
 
 HEADLINE_COLUMNS = (

@@ -1,0 +1,110 @@
+"""Timing a benchmark's rows taking turns: on a fake clock, so that what is asserted is the bookkeeping."""
+
+import numpy as np
+import pytest
+
+from gridodom.commands.compare import CompareConfig, compare, timing
+from gridodom.config import from_dict
+from gridodom.errors import ConfigError
+from gridodom.evaluation import Estimates
+from gridodom.io import write_dataset
+from tests.synthetic import make_sequence
+
+
+class Clock:
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self):
+        return self.now
+
+
+class Fake:
+    """Costs ``ms`` a pair on the fake clock (``first_ms`` a pair on its first call); records the calls."""
+
+    def __init__(self, name, clock, ms, first_ms=None, log=None, fail=False):
+        self.name, self.clock, self.ms, self.first_ms, self.log, self.fail = name, clock, ms, first_ms, log, fail
+        self.calls = 0
+
+    def estimate(self, seq, prev, cur):
+        if self.fail:
+            raise RuntimeError("broken on purpose")
+        ms = self.first_ms if self.calls == 0 and self.first_ms is not None else self.ms
+        self.calls += 1
+        self.clock.now += 1e-3 * ms * len(prev)
+        if self.log is not None:
+            self.log.append((self.name, len(prev), int(prev[0])))
+        return Estimates(np.zeros((len(prev), 3)), None, np.ones(len(prev), bool))
+
+
+@pytest.fixture
+def clock(monkeypatch):
+    c = Clock()
+    monkeypatch.setattr(timing.time, "perf_counter", c)
+    return c
+
+
+def test_turn_pairs_are_a_block_unless_that_takes_too_long():
+    assert timing.turn_pairs(2.0, 3.0, 10_000) == timing.MAX_PAIRS
+    assert timing.turn_pairs(20.0, 3.0, 10_000) == 150
+    assert timing.turn_pairs(5_000.0, 3.0, 10_000) == timing.MIN_PAIRS
+    assert timing.turn_pairs(None, 3.0, 10_000) == timing.MIN_PAIRS
+    assert timing.turn_pairs(float("nan"), 3.0, 10_000) == timing.MIN_PAIRS
+    assert timing.turn_pairs(2.0, 3.0, 30) == 30  # a short sequence
+
+
+def test_rows_take_turns_in_a_rotating_order_and_the_warm_up_does_not_count(clock):
+    seq = make_sequence(60, beams=30, seed=0, name="s")
+    log = []
+    rows = [("a", Fake("a", clock, 2.0, first_ms=500.0, log=log), 2.0, None),
+            ("b", Fake("b", clock, 8.0, log=log), 8.0, None),
+            ("c", Fake("c", clock, 1.0, log=log), 1.0, 10)]
+    got = timing.time_in_turns(rows, seq, 1, rounds=3, max_turn_s=0.2, progress=False)
+    assert got["a"]["ms_per_pair"] == pytest.approx(2.0)  # its slow first call was the warm-up round
+    assert got["b"]["ms_per_pair"] == pytest.approx(8.0)
+    assert got["c"]["ms_per_pair"] == pytest.approx(1.0)
+    assert all(g["rounds"] == 3 for g in got.values())
+    # the warm-up: a few pairs; then the block (the 59 pairs), b only those it estimates in 0.2 s, c its 10 steps
+    assert [(name, n) for name, n, _ in log[:3]] == [("a", 16), ("b", 16), ("c", 10)]
+    assert {name: n for name, n, _ in log[3:6]} == {"a": 59, "b": 25, "c": 10}
+    assert all(start == 0 for _, _, start in log)  # 59 pairs, fewer than a block: every round from the start
+    order = [name for name, _, _ in log]
+    assert order == ["a", "b", "c", "b", "c", "a", "c", "a", "b", "a", "b", "c"]
+
+
+def test_the_rounds_start_at_points_spread_over_a_long_sequence(clock):
+    seq = make_sequence(800, beams=30, seed=2, name="long")
+    log = []
+    rows = [("a", Fake("a", clock, 1.0, log=log), 1.0, None), ("b", Fake("b", clock, 1.0, log=log), 1.0, 100)]
+    timing.time_in_turns(rows, seq, 1, rounds=3, max_turn_s=10.0, progress=False)
+    a = [start for name, _, start in log if name == "a"]
+    b = [start for name, _, start in log if name == "b"]
+    span = 799 - timing.MAX_PAIRS
+    assert a == [0, 0, round(span / 2), span]
+    assert b == [0, 0, 0, 0]  # capped at its first 100 steps: each turn all of them
+
+
+def test_a_row_whose_turn_fails_keeps_no_figure_and_the_others_go_on(clock):
+    seq = make_sequence(20, beams=30, seed=1, name="s")
+    rows = [("ok", Fake("ok", clock, 3.0), 3.0, None), ("bad", Fake("bad", clock, 1.0, fail=True), 1.0, None)]
+    got = timing.time_in_turns(rows, seq, 1, rounds=2, max_turn_s=0.1, progress=False)
+    assert set(got) == {"ok"} and got["ok"]["ms_per_pair"] == pytest.approx(3.0)
+
+
+def test_compare_replaces_ms_per_pair_by_the_turns_and_keeps_the_run_time(tmp_path):
+    write_dataset(tmp_path / "ds", [(make_sequence(30, beams=90, seed=k, name=f"t{k}"), "test") for k in range(2)])
+    spec = {"out": str(tmp_path / "results"), "runs": str(tmp_path / "runs"), "plots": False,
+            "benchmarks": [{"name": "tiny", "data": str(tmp_path / "ds")}],
+            "methods": [{"name": "zero-motion", "factory": "zero_motion"},
+                        {"name": "csm", "factory": "csm", "args": {"config": "configs/csm.yaml"}}],
+            "skip_study": {"benchmarks": []}, "timing_rounds": 2, "timing_max_turn_s": 0.05}
+    res = compare(from_dict(CompareConfig, spec), allow_train=False)
+    rows = {r["method"]: r for r in res["tiny"]}
+    for r in rows.values():
+        assert r["run_ms_per_pair"] > 0 and r["ms_per_pair"] > 0
+        assert r["pairs_per_s"] == pytest.approx(1e3 / r["ms_per_pair"])
+    assert rows["csm"]["ms_per_pair"] > rows["zero-motion"]["ms_per_pair"]
+    md = (tmp_path / "results" / "tiny.md").read_text()
+    assert "run ms/pair" in md and "the rows taking turns (2 rounds" in md
+    with pytest.raises(ConfigError, match="timing_rounds"):
+        from_dict(CompareConfig, {**spec, "timing_rounds": -1})
