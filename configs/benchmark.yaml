@@ -4,9 +4,10 @@ out: results
 runs: runs/compare
 quick_max_steps: 40
 quick_benchmarks: [sim, freiburg-079]
-# after a benchmark's rows ran, each is timed again, the rows taking turns on the same 256 pairs a round (3 rounds;
-# a row slower than 3 s a turn times fewer): on a machine whose speed drifts, rows run minutes apart do not compare
-timing_rounds: 3
+# after a benchmark's rows ran, each is timed again, the rows taking turns on the same pairs (5 blocks of 256
+# spread over its sequences; a row slower than 3 s a turn on fewer): where the machine's speed drifts, rows run
+# minutes apart do not compare
+timing_rounds: 5
 timing_max_turn_s: 3.0
 # the README's what-to-expect table: regime -> the benchmarks it averages over
 readme_regimes: {"10 Hz sim": [sim], "10 Hz real": [freiburg-079-last30], "keyframe real": [intel, aces]}

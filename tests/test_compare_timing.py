@@ -53,13 +53,26 @@ def test_turn_pairs_are_a_block_unless_that_takes_too_long():
     assert timing.turn_pairs(2.0, 3.0, 30) == 30  # a short sequence
 
 
+def test_blocks_are_spread_over_the_sequences_laid_end_to_end():
+    m = timing.MAX_PAIRS
+    assert timing.block_starts([3000], 3) == [(0, 500 - m // 2), (0, 1500 - m // 2), (0, 2500 - m // 2)]
+    # four sequences of 500 pairs: centres at 250, 750, 1250, 1750 of 2000 -> one block in each, centred
+    assert timing.block_starts([500] * 4, 4) == [(q, 250 - m // 2) for q in range(4)]
+    # a sequence shorter than a block: its start
+    assert timing.block_starts([100, 100], 2) == [(0, 0), (1, 0)]
+    # a centre near a sequence's end: the block kept inside it (centre 150 of a 200-pair one)
+    assert timing.block_starts([200, 200], 4)[1] == (0, 0)
+    assert timing.block_starts([1000, 300], 2)[1] == (0, 1000 - m)  # centre 975: the block ends at 1000
+    assert timing.block_starts([300, 2000], 2) == [(1, 275 - m // 2), (1, 1425 - m // 2)]  # both in the long one
+
+
 def test_rows_take_turns_in_a_rotating_order_and_the_warm_up_does_not_count(clock):
-    seq = make_sequence(60, beams=30, seed=0, name="s")
+    seqs = [make_sequence(60, beams=30, seed=0, name="s")]
     log = []
     rows = [("a", Fake("a", clock, 2.0, first_ms=500.0, log=log), 2.0, None),
             ("b", Fake("b", clock, 8.0, log=log), 8.0, None),
             ("c", Fake("c", clock, 1.0, log=log), 1.0, 10)]
-    got = timing.time_in_turns(rows, seq, 1, rounds=3, max_turn_s=0.2, progress=False)
+    got = timing.time_in_turns(rows, seqs, 1, rounds=3, max_turn_s=0.2, progress=False)
     assert got["a"]["ms_per_pair"] == pytest.approx(2.0)  # its slow first call was the warm-up round
     assert got["b"]["ms_per_pair"] == pytest.approx(8.0)
     assert got["c"]["ms_per_pair"] == pytest.approx(1.0)
@@ -72,22 +85,29 @@ def test_rows_take_turns_in_a_rotating_order_and_the_warm_up_does_not_count(cloc
     assert order == ["a", "b", "c", "b", "c", "a", "c", "a", "b", "a", "b", "c"]
 
 
-def test_the_rounds_start_at_points_spread_over_a_long_sequence(clock):
-    seq = make_sequence(800, beams=30, seed=2, name="long")
+def test_every_row_estimates_the_same_blocks_in_every_sequence(clock):
+    seqs = [make_sequence(400, beams=30, seed=2, name="one"), make_sequence(600, beams=30, seed=3, name="two")]
     log = []
-    rows = [("a", Fake("a", clock, 1.0, log=log), 1.0, None), ("b", Fake("b", clock, 1.0, log=log), 1.0, 100)]
-    timing.time_in_turns(rows, seq, 1, rounds=3, max_turn_s=10.0, progress=False)
-    a = [start for name, _, start in log if name == "a"]
-    b = [start for name, _, start in log if name == "b"]
-    span = 799 - timing.MAX_PAIRS
-    assert a == [0, 0, round(span / 2), span]
-    assert b == [0, 0, 0, 0]  # capped at its first 100 steps: each turn all of them
+
+    class Logged(Fake):
+        def estimate(self, seq, prev, cur):
+            log.append((self.name, seq.name, int(prev[0]), len(prev)))
+            return super().estimate(seq, prev, cur)
+
+    rows = [("a", Logged("a", clock, 1.0), 1.0, None), ("b", Logged("b", clock, 1.0), 1.0, 100)]
+    got = timing.time_in_turns(rows, seqs, 1, rounds=2, max_turn_s=10.0, progress=False)
+    blocks = timing.block_starts([399, 599], 2)
+    a = [(s, p) for name, s, p, _ in log if name == "a"]
+    assert a == [("one", 0)] + [(seqs[q].name, first) for q, first in blocks]
+    assert {s for name, s, _, _ in log if name == "b"} == {"one", "two"}
+    assert all(p + n <= 100 for name, _, p, n in log if name == "b")  # its first 100 steps a sequence
+    assert got["a"]["pairs"] == timing.MAX_PAIRS and got["b"]["pairs"] == 100
 
 
 def test_a_row_whose_turn_fails_keeps_no_figure_and_the_others_go_on(clock):
     seq = make_sequence(20, beams=30, seed=1, name="s")
     rows = [("ok", Fake("ok", clock, 3.0), 3.0, None), ("bad", Fake("bad", clock, 1.0, fail=True), 1.0, None)]
-    got = timing.time_in_turns(rows, seq, 1, rounds=2, max_turn_s=0.1, progress=False)
+    got = timing.time_in_turns(rows, [seq], 1, rounds=2, max_turn_s=0.1, progress=False)
     assert set(got) == {"ok"} and got["ok"]["ms_per_pair"] == pytest.approx(3.0)
 
 
@@ -105,6 +125,6 @@ def test_compare_replaces_ms_per_pair_by_the_turns_and_keeps_the_run_time(tmp_pa
         assert r["pairs_per_s"] == pytest.approx(1e3 / r["ms_per_pair"])
     assert rows["csm"]["ms_per_pair"] > rows["zero-motion"]["ms_per_pair"]
     md = (tmp_path / "results" / "tiny.md").read_text()
-    assert "run ms/pair" in md and "the rows taking turns (2 rounds" in md
+    assert "run ms/pair" in md and "the rows taking turns in a rotating order on the same pairs (2 blocks" in md
     with pytest.raises(ConfigError, match="timing_rounds"):
         from_dict(CompareConfig, {**spec, "timing_rounds": -1})

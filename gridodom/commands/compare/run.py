@@ -518,11 +518,12 @@ def evaluate_row(run: CompareRun, tab: BenchmarkTables, m: MethodSpec) -> None:
 
 def time_rows(run: CompareRun, tab: BenchmarkTables) -> None:
     """The benchmark's rows timed again taking turns (``timing.time_in_turns``): a row's ``ms_per_pair`` (and
-    ``pairs_per_s``) become the median of its turns, its run's own time stays as ``run_ms_per_pair``."""
-    b, seq = tab.bench, tab.seqs[0]
+    ``pairs_per_s``) become its time over the turns' pairs, its run's own time stays as ``run_ms_per_pair``."""
+    b = tab.bench
     entries = [(row["method"], est, row.get("ms_per_pair"), steps) for row, est, steps in tab.timed]
     logger.info(f"== {b.name}: timing {len(entries)} rows in turns")
-    got = time_in_turns(entries, seq, b.skip, run.cfg.timing_rounds, run.cfg.timing_max_turn_s)
+    rounds = run.cfg.timing_rounds
+    got = time_in_turns(entries, tab.seqs, b.skip, rounds, run.cfg.timing_max_turn_s)
     for row, _, _ in tab.timed:
         t = got.get(row["method"])
         row["run_ms_per_pair"] = row.get("ms_per_pair")
@@ -530,14 +531,12 @@ def time_rows(run: CompareRun, tab: BenchmarkTables) -> None:
             continue
         row["ms_per_pair"] = t["ms_per_pair"]
         row["pairs_per_s"] = 1e3 / t["ms_per_pair"] if t["ms_per_pair"] > 0 else None
-    spreads = sorted(t["spread"] for t in got.values())
     untimed = [row["method"] for row, _, _ in tab.timed if row["method"] not in got]
     tab.notes.append(
-        f"- ms/pair and pairs/s: timed again after every row had run, the rows taking turns "
-        f"({run.cfg.timing_rounds} rounds in a rotating order, each on {MAX_PAIRS} pairs of {seq.name} from a point "
-        f"that moves through it, a row slower than {run.cfg.timing_max_turn_s:g} s a turn on fewer of them; "
-        f"{cpu_cores()} threads), the median of a row's turns; run ms/pair is the row's own run" + (f"; its turns' spread (max - min over the median) {spreads[len(spreads) // 2]:.2f} "
-                                f"in the median row, {spreads[-1]:.2f} at most" if spreads else "")
+        f"- ms/pair and pairs/s: timed again after every row had run, the rows taking turns in a rotating order "
+        f"on the same pairs ({rounds} blocks of up to {MAX_PAIRS} pairs spread over the benchmark's sequences; a "
+        f"row slower than {run.cfg.timing_max_turn_s:g} s a turn on the first pairs of each block; "
+        f"{cpu_cores()} threads): a row's time over those pairs; run ms/pair is the row's own run"
         + (f"; not timed in turns (a turn failed): {', '.join(untimed)}" if untimed else "") + "\n")
 
 

@@ -92,8 +92,8 @@ class CompareConfig:
     quick_max_steps: int = 40  # --quick: steps per sequence
     quick_benchmarks: list[str] = field(default_factory=list)  # --quick: only these (empty: all)
     plots: bool = True
-    # after a benchmark's rows ran, each is timed again on the same first pairs, the rows taking turns for this
-    # many rounds (0: off); its ms/pair is then the median of its turns, the run's own stays as run_ms_per_pair
+    # after a benchmark's rows ran, each is timed again, the rows taking turns on the same blocks of pairs for this
+    # many rounds (0: off); its ms/pair is then its time over those pairs, the run's own stays as run_ms_per_pair
     # (gridodom/commands/compare/timing.py)
     timing_rounds: int = 0
     timing_max_turn_s: float = 3.0  # a slow row times fewer pairs a turn than the others, to take at most this
