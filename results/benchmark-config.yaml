@@ -758,6 +758,8 @@ quick_benchmarks:
 - sim
 - freiburg-079
 plots: true
+timing_rounds: 5
+timing_max_turn_s: 3.0
 overlay_methods:
 - gridnet
 - gridnet-ft
