@@ -116,15 +116,22 @@ def test_compare_replaces_ms_per_pair_by_the_turns_and_keeps_the_run_time(tmp_pa
     spec = {"out": str(tmp_path / "results"), "runs": str(tmp_path / "runs"), "plots": False,
             "benchmarks": [{"name": "tiny", "data": str(tmp_path / "ds")}],
             "methods": [{"name": "zero-motion", "factory": "zero_motion"},
-                        {"name": "csm", "factory": "csm", "args": {"config": "configs/csm.yaml"}}],
+                        {"name": "csm", "factory": "csm", "args": {"config": "configs/csm.yaml"}},
+                        {"name": "csm-sigma-auto", "factory": "csm_sigma_auto",
+                         "args": {"config": "configs/csm.yaml", "name": "csm-sigma-auto"}}],
             "skip_study": {"benchmarks": []}, "timing_rounds": 2, "timing_max_turn_s": 0.05}
     res = compare(from_dict(CompareConfig, spec), allow_train=False)
     rows = {r["method"]: r for r in res["tiny"]}
     for r in rows.values():
         assert r["run_ms_per_pair"] > 0 and r["ms_per_pair"] > 0
         assert r["pairs_per_s"] == pytest.approx(1e3 / r["ms_per_pair"])
+    # the sigma chosen per sequence on its first call: a turn would not repeat that work, so the run's time stays
+    auto = rows["csm-sigma-auto"]
+    assert auto["ms_per_pair"] == auto["run_ms_per_pair"]
+    assert rows["csm"]["ms_per_pair"] != rows["csm"]["run_ms_per_pair"]
     assert rows["csm"]["ms_per_pair"] > rows["zero-motion"]["ms_per_pair"]
     md = (tmp_path / "results" / "tiny.md").read_text()
     assert "run ms/pair" in md and "the rows taking turns in a rotating order on the same pairs (2 blocks" in md
+    assert "its run's time kept (per-sequence work a turn would not repeat): csm-sigma-auto" in md
     with pytest.raises(ConfigError, match="timing_rounds"):
         from_dict(CompareConfig, {**spec, "timing_rounds": -1})

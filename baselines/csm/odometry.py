@@ -139,6 +139,10 @@ class SigmaSelectingCSM:
     chosen on three public CARMEN logs (results/sigma-auto): check it on others.
     """
 
+    # its sigma is chosen once per sequence (``choices``) and its pairs cost that choice's share: a comparison that
+    # times pairs again in turns (gridodom/commands/compare/timing.py) would not repeat it, so it keeps its run's time
+    per_sequence_setup = True
+
     def __init__(self, config: MatcherConfig, candidates=(0.015, 0.03, 0.05), triplets: int = 80, seed: int = 0,
                  name: str = ""):
         if not candidates or any(not (np.isfinite(c) and c > 0) for c in candidates):

@@ -520,7 +520,11 @@ def time_rows(run: CompareRun, tab: BenchmarkTables) -> None:
     """The benchmark's rows timed again taking turns (``timing.time_in_turns``): a row's ``ms_per_pair`` (and
     ``pairs_per_s``) become its time over the turns' pairs, its run's own time stays as ``run_ms_per_pair``."""
     b = tab.bench
-    entries = [(row["method"], est, row.get("ms_per_pair"), steps) for row, est, steps in tab.timed]
+    # a method whose first pairs of a sequence pay for work its others reuse (``per_sequence_setup``: a sigma chosen
+    # per sequence) would be timed without it: such a row keeps its run's time
+    setup = [row["method"] for row, est, _ in tab.timed if getattr(est, "per_sequence_setup", False)]
+    entries = [(row["method"], est, row.get("ms_per_pair"), steps) for row, est, steps in tab.timed
+               if row["method"] not in setup]
     logger.info(f"== {b.name}: timing {len(entries)} rows in turns")
     rounds = run.cfg.timing_rounds
     got = time_in_turns(entries, tab.seqs, b.skip, rounds, run.cfg.timing_max_turn_s)
@@ -531,13 +535,15 @@ def time_rows(run: CompareRun, tab: BenchmarkTables) -> None:
             continue
         row["ms_per_pair"] = t["ms_per_pair"]
         row["pairs_per_s"] = 1e3 / t["ms_per_pair"] if t["ms_per_pair"] > 0 else None
-    untimed = [row["method"] for row, _, _ in tab.timed if row["method"] not in got]
+    untimed = [row["method"] for row, _, _ in tab.timed if row["method"] not in got and row["method"] not in setup]
     tab.notes.append(
         f"- ms/pair and pairs/s: timed again after every row had run, the rows taking turns in a rotating order "
         f"on the same pairs ({rounds} blocks of up to {MAX_PAIRS} pairs spread over the benchmark's sequences; a "
         f"row slower than {run.cfg.timing_max_turn_s:g} s a turn on the first pairs of each block; "
         f"{cpu_cores()} threads): a row's time over those pairs; run ms/pair is the row's own run"
-        + (f"; not timed in turns (a turn failed): {', '.join(untimed)}" if untimed else "") + "\n")
+        + (f"; not timed in turns (a turn failed): {', '.join(untimed)}" if untimed else "")
+        + (f"; its run's time kept (per-sequence work a turn would not repeat): {', '.join(setup)}" if setup else "")
+        + "\n")
 
 
 def evaluate_skip(run: CompareRun, m: MethodSpec, b: BenchmarkSpec, seqs, k: int, max_steps: int | None) -> None:

@@ -13,7 +13,8 @@ the rows compare, and spread over the benchmark, so it stands for it. A row that
 ``MIN_PAIRS``). One round at the first sequence's start, of a few pairs, warms every row up (numba's kernels,
 the network's first call) and is not counted. Every turn runs at the process's CPU count in threads (the
 run's thread tuner follows the load; taking turns, the rows share it). A turn that raises leaves the row
-without this figure; the comparison goes on.
+without this figure; the comparison goes on. (A method that pays for per-sequence work on a sequence's first call,
+``per_sequence_setup``, is left out by the comparison: a turn would time it without that work.)
 """
 
 from __future__ import annotations
