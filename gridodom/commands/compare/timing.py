@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import logging
 import math
-import statistics
 import time
 
 from gridodom.evaluation import select_indices
@@ -66,8 +65,7 @@ def block_starts(lengths: list[int], rounds: int) -> list[tuple[int, int]]:
 def time_in_turns(entries, seqs, skip: int, rounds: int, max_turn_s: float, progress: bool = True) -> dict[str, dict]:
     """``entries``: (name, estimator, run ms per pair, max steps a sequence or None) of a benchmark's rows;
     ``seqs``: its sequences. Returns name -> {"ms_per_pair": time over the rounds' pairs, "pairs": pairs a turn,
-    "rounds": rounds counted, "spread": (max - min) / median of the rounds' times per pair (which the blocks'
-    pairs make differ, as much as the machine)}, for the rows whose every turn ran."""
+    "rounds": rounds counted}, for the rows whose every turn ran."""
     if rounds < 1 or not entries or not seqs:
         return {}
     pairs = []
@@ -118,8 +116,5 @@ def time_in_turns(entries, seqs, skip: int, rounds: int, max_turn_s: float, prog
         t = spent[name]
         if name in broken or len(t) < rounds:
             continue
-        per = [1e3 * dt / k for dt, k in t]
-        med = statistics.median(per)
-        out[name] = {"ms_per_pair": 1e3 * sum(dt for dt, _ in t) / sum(k for _, k in t), "pairs": n,
-                     "rounds": len(t), "spread": (max(per) - min(per)) / med if med > 0 else float("nan")}
+        out[name] = {"ms_per_pair": 1e3 * sum(dt for dt, _ in t) / sum(k for _, k in t), "pairs": n, "rounds": len(t)}
     return out
