@@ -48,7 +48,11 @@ Steps, per pair of scans:
 With a ``fallback`` matcher (a ``PairEstimator``; on keyframe logs the
 coarse-to-fine wide CSM) the escalated pairs, and those whose small window
 failed, go to it instead of the full window around zero motion, which cannot
-reach a keyframe step of a metre or more.
+reach a keyframe step of a metre or more. With ``fallback_turn_deg`` the wide
+matches of short steps and unsure proposals search only the headings within
+that of the answer so far at first (over the wide window's whole translation;
+the whole window where that best lies on their heading border): there the
+small window's heading is right and the step aliases along a corridor.
 
 The window is much smaller than the full-window CSM's, so the exact search is
 many times cheaper, while the final pose is the matcher's (sub-cell accurate).
@@ -90,7 +94,7 @@ class HybridOdometry:
                  escalate: bool = True, small_method: str = "exhaustive",
                  escalate_score_factor: float = 0.6, score_history: int = 50, max_walks: int = 2,
                  pipeline: bool = True, chunk: int = 64, angular_step_factor: int = 2, fallback=None,
-                 escalate_short_factor: float = 0.0, arbitrate_window_m: float = 0.0):
+                 escalate_short_factor: float = 0.0, arbitrate_window_m: float = 0.0, fallback_turn_deg: float = 0.0):
         if not (sigmas > 0 and 0 < min_window_m <= max_window_m and 0 < min_window_deg <= max_window_deg):
             raise ValueError("HybridOdometry: need sigmas > 0 and 0 < min <= max for both windows")
         self.network = network
@@ -116,6 +120,14 @@ class HybridOdometry:
         if arbitrate_window_m and fallback is None:
             raise ValueError("HybridOdometry: arbitrate_window_m needs a fallback matcher to ask")
         self.arbitrate_window_m = float(arbitrate_window_m)
+        if not (np.isfinite(fallback_turn_deg) and fallback_turn_deg >= 0):
+            raise ValueError(f"HybridOdometry: fallback_turn_deg must be finite and >= 0, got {fallback_turn_deg}")
+        if fallback_turn_deg and not isinstance(fallback, CoarseToFineCSM):
+            raise ValueError("HybridOdometry: fallback_turn_deg narrows a coarse-to-fine fallback's coarse search; "
+                             f"the fallback is {type(fallback).__name__}")
+        # a short step's or an unsure proposal's wide match: the coarse stage first searches the headings within
+        # this of the answer so far (CoarseToFineCSM.basin): those proposals alias a corridor's length, not its turn
+        self.fallback_turn_deg = float(fallback_turn_deg)
         self._steps: deque = deque(maxlen=int(score_history))  # recent estimated steps: (metres, radians)
         self._sequence = None  # the sequence the scores belong to
         if max_walks < 0:
@@ -228,7 +240,7 @@ class HybridOdometry:
                 self.score_escalations += m.ok and not border and not short
                 self.short_escalations += short
                 if self.fallback is not None:
-                    wide = self._ask_fallback(points.seq, int(i), int(j), m.pose if m.ok else init)
+                    wide = self._ask_fallback(points.seq, int(i), int(j), m.pose if m.ok else init, near=short)
                     asked = True
                     if wide.ok[0]:
                         poses[n], cov[n], ok[n] = wide.poses[0], wide.cov[0], True
@@ -252,7 +264,7 @@ class HybridOdometry:
         """Pair (i, j), row ``n``: the fallback's answer replaces the row's where the scans agree with it more
         (or where the row has none); returns whether it did."""
         self.arbitrations += 1
-        wide = self._ask_fallback(seq, i, j, poses[n])
+        wide = self._ask_fallback(seq, i, j, poses[n], near=True)
         if not (wide.ok[0] and np.all(np.isfinite(wide.poses[0]))):
             return False
         candidates = np.stack([poses[n], wide.poses[0]])[:, None] if ok[n] else wide.poses[None]
@@ -263,11 +275,13 @@ class HybridOdometry:
         self.arbitration_swaps += 1
         return True
 
-    def _ask_fallback(self, seq: Sequence, i: int, j: int, guess: np.ndarray) -> Estimates:
+    def _ask_fallback(self, seq: Sequence, i: int, j: int, guess: np.ndarray, near: bool = False) -> Estimates:
         """The fallback's estimate of pair (i, j); a coarse-to-fine matcher's coarse search is seeded with
-        ``guess``, this pair's answer so far: the same answer, found sooner."""
+        ``guess``, this pair's answer so far: the same answer, found sooner. ``near`` (a short step, an unsure
+        proposal): its coarse search starts with the headings within ``fallback_turn_deg`` of ``guess``'s."""
         if isinstance(self.fallback, CoarseToFineCSM) and np.all(np.isfinite(guess)):
-            return self.fallback.estimate(seq, [i], [j], seeds=np.asarray(guess, np.float64)[None])
+            return self.fallback.estimate(seq, [i], [j], seeds=np.asarray(guess, np.float64)[None],
+                                          turn_deg=self.fallback_turn_deg if near else 0.0)
         return self.fallback.estimate(seq, [i], [j])
 
     def reset_counts(self) -> None:
@@ -275,6 +289,8 @@ class HybridOdometry:
         self.pairs = self.fallbacks = self.escalations = self.score_escalations = self.short_escalations = 0
         self.walks = self.walked_pairs = 0
         self.arbitrations = self.arbitration_swaps = 0
+        if isinstance(self.fallback, CoarseToFineCSM):
+            self.fallback.near_heading = self.fallback.widened = 0
 
     def counts_note(self) -> str:
         """The counters in words, for the comparison tables."""
@@ -285,7 +301,10 @@ class HybridOdometry:
                 + (f", {self.short_escalations} short step" if self.escalate_short_factor > 0 else "")
                 + f"), {self.fallbacks} kept the network's estimate"
                 + (f", {self.arbitrations} wide windows asked the fallback too ({self.arbitration_swaps} took its answer)"
-                   if self.arbitrate_window_m else ""))
+                   if self.arbitrate_window_m else "")
+                + (f"; {self.fallback.near_heading} fallback matches searched the headings within "
+                   f"{self.fallback_turn_deg:g} deg of the answer so far first ({self.fallback.widened} widened)"
+                   if self.fallback_turn_deg else ""))
 
     def _poor(self, score: float) -> bool:
         """A best mean likelihood below ``escalate_score_factor`` x the median of the recent pairs'."""

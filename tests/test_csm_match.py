@@ -231,6 +231,27 @@ def test_coarse_to_fine_seeded_with_any_guess_gives_the_same_estimates():
     assert seeded.lattice_index == bare.lattice_index and seeded.evaluated < bare.evaluated
 
 
+def test_coarse_to_fine_near_a_seeds_heading_gives_the_whole_windows_estimates():
+    from baselines.csm import CoarseToFineCSM
+
+    seq = make_sequence(n=4, beams=360, seed=5, step_m=0.6, turn_deg=15.0)
+    coarse = MatcherConfig(resolution_m=0.03, sigma_m=0.08, linear_window_m=1.0, angular_window_deg=30.0)
+    fine = MatcherConfig(linear_window_m=0.15, angular_window_deg=5.0)
+    est = CoarseToFineCSM(coarse, fine)
+    prev, cur = np.arange(3), np.arange(1, 4)
+    plain = est.estimate(seq, prev, cur)
+    near = plain.poses + [0.3, -0.2, np.radians(2.0)]  # right heading, the step off along the way
+    off = plain.poses - [0.0, 0.0, np.radians(12.0)]  # the answer's heading past the searched ones
+    edge = np.zeros((3, 3)) + [0.0, 0.0, np.radians(28.0)]  # too near the window's edge to narrow
+    for seeds, narrowed, widened in ((near, 3, 0), (off, 3, 3), (edge, 0, 0)):
+        est.near_heading = est.widened = 0
+        out = est.estimate(seq, prev, cur, seeds=seeds, turn_deg=5.0)
+        # the same lattice node, its heading summed in another order: equal to rounding
+        np.testing.assert_allclose(out.poses, plain.poses, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(out.cov, plain.cov, rtol=1e-9, atol=1e-15)
+        assert (est.near_heading, est.widened) == (narrowed, widened)
+
+
 @pytest.mark.parametrize("search", ["window", "neighbourhood"])
 def test_a_match_without_its_covariance_finds_the_same_pose(search):
     seq = make_sequence(n=2, beams=360, seed=5, step_m=0.6, turn_deg=15.0)

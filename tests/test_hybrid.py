@@ -292,6 +292,32 @@ def test_a_step_much_shorter_than_the_recent_ones_goes_to_the_fallback():
         HybridOdometry(NoisyProposal(), escalate_short_factor=1.0)
 
 
+def test_short_and_unsure_wide_matches_near_the_answers_heading_give_the_same_estimates():
+    """A coarse-to-fine fallback asked for short steps and unsure proposals: its coarse stage searching the headings
+    near the answer so far first (``fallback_turn_deg``) gives the estimates of the whole window, with fewer candidates."""
+    from baselines.csm import CoarseToFineCSM
+
+    seq = make_sequence(16, beams=360, seed=5, step_m=0.3, turn_deg=0.0, width=40.0, height=2.4, max_range=8.0)
+    coarse = MatcherConfig(resolution_m=0.03, sigma_m=0.08, linear_window_m=1.0, angular_window_deg=30.0)
+    fine = MatcherConfig(linear_window_m=0.15, angular_window_deg=5.0)
+    out, notes = {}, {}
+    for turn in (0.0, 5.0):
+        wide = CoarseToFineCSM(coarse, fine)
+        h = HybridOdometry(_OffAt(np.array([12, 14]), wrong=lambda p: 0.1 * p), MatcherConfig(resolution_m=0.03),
+                           fallback=wide, pipeline=False, escalate_short_factor=0.7, arbitrate_window_m=0.05,
+                           fallback_turn_deg=turn)
+        out[turn] = h.estimate(seq, np.arange(15), np.arange(1, 16))
+        notes[turn] = h.counts_note()
+        assert (wide.near_heading > 0) == (turn > 0) and h.short_escalations > 0 and h.arbitrations > 0
+    np.testing.assert_allclose(out[5.0].poses, out[0.0].poses, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(out[5.0].ok, out[0.0].ok)
+    assert "within 5 deg" in notes[5.0] and "within" not in notes[0.0]
+    with pytest.raises(ValueError, match="fallback_turn_deg"):
+        HybridOdometry(NoisyProposal(), fallback=_Recorder(), fallback_turn_deg=5.0)  # not a coarse-to-fine matcher
+    with pytest.raises(ValueError, match="fallback_turn_deg"):
+        HybridOdometry(NoisyProposal(), fallback=CoarseToFineCSM(coarse, fine), fallback_turn_deg=-1.0)
+
+
 def test_the_factory_gives_the_search_options_to_the_network(tmp_path):
     from baselines.hybrid import hybrid_from_checkpoint
     from gridodom.checkpoint import release_checkpoint

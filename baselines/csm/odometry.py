@@ -16,7 +16,7 @@ import dataclasses
 import numpy as np
 
 from baselines.csm.config import MatcherConfig
-from baselines.csm.matcher import Match, PosePrior, match
+from baselines.csm.matcher import Match, PosePrior, lattice_step, match, match_points, scan_points
 from baselines.fusion import odometry_covariance
 from gridodom import interrupt, se2
 from gridodom.evaluation import Estimates
@@ -85,11 +85,14 @@ class CoarseToFineCSM:
         self.coarse = CSMOdometry(coarse)
         self.fine = CSMOdometry(fine)
         self.name = name
+        self.near_heading = self.widened = 0  # coarse searches near a seed's heading (``turn_deg``); widened of them
 
-    def estimate(self, seq: Sequence, prev, cur, seeds=None) -> Estimates:
+    def estimate(self, seq: Sequence, prev, cur, seeds=None, turn_deg: float = 0.0) -> Estimates:
         """``PairEstimator.estimate``; ``seeds`` (N, 3): a pose per pair believed near its answer (another
         method's), which the coarse search prunes against from the start: the same answers, sooner
-        (``match_points``)."""
+        (``match_points``). ``turn_deg`` > 0 (with ``seeds``): the coarse search first scores only the headings
+        within that many degrees of the seed's, and searches the whole window where that best lies on their
+        border (``basin``)."""
         prev = np.asarray(prev, np.int64).reshape(-1)
         cur = np.asarray(cur, np.int64).reshape(-1)
         if seeds is not None:
@@ -99,19 +102,51 @@ class CoarseToFineCSM:
         ok = np.zeros(len(prev), bool)
         for n, (i, j) in enumerate(zip(prev, cur)):
             i, j = int(i), int(j)
-            first = self.basin(seq, i, j, None if seeds is None else seeds[n])
+            first = self.basin(seq, i, j, None if seeds is None else seeds[n], turn_deg)
             poses[n], cov[n], ok[n] = self.settle(seq, i, j, first)
         return Estimates(poses, cov, ok)
 
-    def basin(self, seq: Sequence, i: int, j: int, seed=None) -> Match:
+    def basin(self, seq: Sequence, i: int, j: int, seed=None, turn_deg: float = 0.0) -> Match:
         """The coarse match of pair (i, j) (no covariance): the basin the fine match searches; ``seed`` as in
-        ``estimate``."""
+        ``estimate``.
+
+        ``turn_deg`` > 0 (with a finite ``seed``): the headings of the coarse window within ``turn_deg`` of the
+        seed's are searched first, over the window's whole translation, exhaustively (a tenth of the
+        candidates: cheaper than branch and bound's max-pooled levels of the field); their best stands unless it
+        lies on their heading border or fails, where the whole window is searched as without it. The candidates
+        are a subset of the window's, so the answer is the window's wherever its optimum lies among them. For a
+        seed whose heading the scans already fix (a corridor aliases a step along its length, not its turn)."""
         coarse = self.coarse
-        first = match(seq.scan(i), seq.scan(j), coarse.initial_guess(seq, i, j), coarse.config,
-                      coarse.prior(seq, i, j), covariance=False, seed=seed)
+        ref, qry = seq.scan(i), seq.scan(j)
+        init, prior = coarse.initial_guess(seq, i, j), coarse.prior(seq, i, j)
+        first = None
+        if turn_deg > 0 and seed is not None and np.all(np.isfinite(seed)):
+            first = self._near_heading(ref, qry, init, prior, np.asarray(seed, np.float64).reshape(3), turn_deg)
+        if first is None:
+            first = match(ref, qry, init, coarse.config, prior, covariance=False, seed=seed)
         interrupt.check()
         coarse._remember(seq, i, j, first)
         return first
+
+    def _near_heading(self, reference, query, init, prior, seed: np.ndarray, turn_deg: float) -> Match | None:
+        """``basin``'s search of the headings near ``seed``'s; None where the whole window must decide."""
+        cfg = dataclasses.replace(self.coarse.config, method="exhaustive")
+        ref = scan_points(reference, cfg, query=False, name="reference")
+        qry = scan_points(query, cfg, query=True, name="query")
+        step = lattice_step(qry, cfg)
+        centre = np.zeros(3) if init is None else np.asarray(init, np.float64).reshape(3).copy()
+        k0 = round(float(se2.wrap_angle(seed[2] - centre[2])) / step)  # the seed's heading on the window's lattice
+        reach, whole = (int(np.ceil(np.radians(d) / step - 1e-9)) for d in (turn_deg, cfg.angular_window_deg))
+        if abs(k0) + reach >= whole:  # not a strict subset of the window's headings: search the window
+            return None
+        self.near_heading += 1
+        centre[2] += k0 * step
+        m = match_points(ref, qry, centre, cfg, size=(cfg.linear_window_m, reach * np.degrees(step)), prior=prior,
+                         covariance=False)
+        if not m.ok or abs(int(m.lattice_index[0]) - m.window.angular_steps) == m.window.angular_steps:
+            self.widened += 1
+            return None
+        return m
 
     def settle(self, seq: Sequence, i: int, j: int, first: Match) -> tuple[np.ndarray, np.ndarray, bool]:
         """(pose, covariance, ok) of pair (i, j) from its coarse match ``first``: the fine match around it; where
