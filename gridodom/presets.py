@@ -70,7 +70,7 @@ NETWORK_PRESETS: dict[str, dict] = {
 # translation and heading is re-matched by it (the corridor alias near zero motion); where the network's covariance
 # opens the small window to >= 0.2 m, the wide matcher matches the pair too and the answer more scan points agree
 # under stays; the wide matches of those two kinds search the headings within the wide fine stage's reach (+-5 deg) of
-# the answer so far first (their wide answers turned <= 3 deg from it on intel and aces: results/cost)
+# the answer so far first (where the wide matcher fixes such a step its answer barely turns: results/cost)
 _KEYFRAME_HYBRID = {"fallback_coarse": MATCHER_PRESETS["wide-coarse"], "fallback_fine": MATCHER_PRESETS["wide-fine"],
                     "escalate_short_factor": 0.85, "arbitrate_window_m": 0.2, "fallback_turn_deg": 5.0}
 # both keyframe hybrids of the shipped networks: two starts (zero motion and 0.7 m ahead), each turned by the pair's two

@@ -209,15 +209,19 @@ def test_coarse_to_fine_finds_a_large_motion_and_refines_it_with_the_fine_match(
     np.testing.assert_allclose(out.cov[0], again.covariance)
 
 
-def test_coarse_to_fine_seeded_with_any_guess_gives_the_same_estimates():
+def _keyframe_steps():
+    """Three keyframe-like steps, a coarse-to-fine matcher and its plain estimates of them."""
     from baselines.csm import CoarseToFineCSM
 
     seq = make_sequence(n=4, beams=360, seed=5, step_m=0.6, turn_deg=15.0)
     coarse = MatcherConfig(resolution_m=0.03, sigma_m=0.08, linear_window_m=1.0, angular_window_deg=30.0)
-    fine = MatcherConfig(linear_window_m=0.15, angular_window_deg=5.0)
-    est = CoarseToFineCSM(coarse, fine)
+    est = CoarseToFineCSM(coarse, MatcherConfig(linear_window_m=0.15, angular_window_deg=5.0))
     prev, cur = np.arange(3), np.arange(1, 4)
-    plain = est.estimate(seq, prev, cur)
+    return seq, coarse, est, prev, cur, est.estimate(seq, prev, cur)
+
+
+def test_coarse_to_fine_seeded_with_any_guess_gives_the_same_estimates():
+    seq, coarse, est, prev, cur, plain = _keyframe_steps()
     near = plain.poses + [0.02, -0.01, 0.005]  # another method's answer, close
     far = np.array([[0.9, -0.9, 0.5], [5.0, 0.0, 0.0], [np.nan, 0.0, 0.0]])  # wrong, outside, not finite
     for seeds in (near, far):
@@ -232,14 +236,7 @@ def test_coarse_to_fine_seeded_with_any_guess_gives_the_same_estimates():
 
 
 def test_coarse_to_fine_near_a_seeds_heading_gives_the_whole_windows_estimates():
-    from baselines.csm import CoarseToFineCSM
-
-    seq = make_sequence(n=4, beams=360, seed=5, step_m=0.6, turn_deg=15.0)
-    coarse = MatcherConfig(resolution_m=0.03, sigma_m=0.08, linear_window_m=1.0, angular_window_deg=30.0)
-    fine = MatcherConfig(linear_window_m=0.15, angular_window_deg=5.0)
-    est = CoarseToFineCSM(coarse, fine)
-    prev, cur = np.arange(3), np.arange(1, 4)
-    plain = est.estimate(seq, prev, cur)
+    seq, _, est, prev, cur, plain = _keyframe_steps()
     near = plain.poses + [0.3, -0.2, np.radians(2.0)]  # right heading, the step off along the way
     off = plain.poses - [0.0, 0.0, np.radians(12.0)]  # the answer's heading past the searched ones
     edge = np.zeros((3, 3)) + [0.0, 0.0, np.radians(28.0)]  # too near the window's edge to narrow

@@ -308,7 +308,7 @@ def test_short_and_unsure_wide_matches_near_the_answers_heading_give_the_same_es
                            fallback_turn_deg=turn)
         out[turn] = h.estimate(seq, np.arange(15), np.arange(1, 16))
         notes[turn] = h.counts_note()
-        assert (wide.near_heading > 0) == (turn > 0) and h.short_escalations > 0 and h.arbitrations > 0
+        assert (wide.near_heading > wide.widened) == (turn > 0) and h.short_escalations > 0 and h.arbitrations > 0
     np.testing.assert_allclose(out[5.0].poses, out[0.0].poses, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(out[5.0].ok, out[0.0].ok)
     assert "within 5 deg" in notes[5.0] and "within" not in notes[0.0]

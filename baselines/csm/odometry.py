@@ -111,28 +111,29 @@ class CoarseToFineCSM:
         ``estimate``.
 
         ``turn_deg`` > 0 (with a finite ``seed``): the headings of the coarse window within ``turn_deg`` of the
-        seed's are searched first, over the window's whole translation, exhaustively (a tenth of the
+        seed's are searched first, over the window's whole translation, exhaustively (a fraction of the
         candidates: cheaper than branch and bound's max-pooled levels of the field); their best stands unless it
         lies on their heading border or fails, where the whole window is searched as without it. The candidates
         are a subset of the window's, so the answer is the window's wherever its optimum lies among them. For a
         seed whose heading the scans already fix (a corridor aliases a step along its length, not its turn)."""
         coarse = self.coarse
-        ref, qry = seq.scan(i), seq.scan(j)
+        cfg = coarse.config
+        ref = scan_points(seq.scan(i), cfg, query=False, name="reference")  # prepared once for both searches
+        qry = scan_points(seq.scan(j), cfg, query=True, name="query")
         init, prior = coarse.initial_guess(seq, i, j), coarse.prior(seq, i, j)
         first = None
         if turn_deg > 0 and seed is not None and np.all(np.isfinite(seed)):
             first = self._near_heading(ref, qry, init, prior, np.asarray(seed, np.float64).reshape(3), turn_deg)
         if first is None:
-            first = match(ref, qry, init, coarse.config, prior, covariance=False, seed=seed)
+            first = match_points(ref, qry, init, cfg, prior=prior, covariance=False, seed=seed)
         interrupt.check()
         coarse._remember(seq, i, j, first)
         return first
 
-    def _near_heading(self, reference, query, init, prior, seed: np.ndarray, turn_deg: float) -> Match | None:
-        """``basin``'s search of the headings near ``seed``'s; None where the whole window must decide."""
+    def _near_heading(self, ref, qry, init, prior, seed: np.ndarray, turn_deg: float) -> Match | None:
+        """``basin``'s search of the headings near ``seed``'s (``ref``, ``qry``: the coarse config's prepared
+        points); None where the whole window must decide."""
         cfg = dataclasses.replace(self.coarse.config, method="exhaustive")
-        ref = scan_points(reference, cfg, query=False, name="reference")
-        qry = scan_points(query, cfg, query=True, name="query")
         step = lattice_step(qry, cfg)
         centre = np.zeros(3) if init is None else np.asarray(init, np.float64).reshape(3).copy()
         k0 = round(float(se2.wrap_angle(seed[2] - centre[2])) / step)  # the seed's heading on the window's lattice
