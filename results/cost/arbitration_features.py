@@ -21,8 +21,8 @@ cur: dict = {}
 rows = []  # (positional std m, heading std deg, score / median, fixed)
 
 
-def asking(seq, i, j, guess):
-    cur["wide"] = ask(seq, i, j, guess)
+def asking(seq, i, j, guess, **kw):
+    cur["wide"] = ask(seq, i, j, guess, **kw)
     return cur["wide"]
 
 

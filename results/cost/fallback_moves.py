@@ -16,8 +16,8 @@ moves = []
 ask = est._ask_fallback
 
 
-def recording(seq, i, j, guess):
-    wide = ask(seq, i, j, guess)
+def recording(seq, i, j, guess, **kw):
+    wide = ask(seq, i, j, guess, **kw)
     if wide.ok[0]:
         d = se2.relative(np.asarray(guess, np.float64), wide.poses[0])
         moves.append((np.hypot(d[0], d[1]), np.degrees(abs(d[2]))))

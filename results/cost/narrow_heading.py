@@ -24,7 +24,7 @@ seqs = load_sequences([data], "test")
 
 
 def run(narrow: bool):
-    est = hybrid("pretrained", preset="keyframe-wide", pipeline=False)
+    est = hybrid("pretrained", preset="keyframe-wide", pipeline=False, fallback_turn_deg=0.0)
     wide, ask, short = est.fallback, est._ask_fallback, est._short
     last = {"short": False}
     spent = {"s": 0.0, "narrowed": 0, "widened": 0}
@@ -49,14 +49,14 @@ def run(narrow: bool):
         pose, cov, ok = wide.settle(seq, i, j, first)
         return Estimates(pose[None], cov[None], np.array([ok]))
 
-    def asking(seq, i, j, guess):
+    def asking(seq, i, j, guess, **kw):
         t = time.perf_counter()
         caller = sys._getframe(1).f_code.co_name
         out = None
         if narrow and (caller == "_arbitrate" or last["short"]) and np.all(np.isfinite(guess)):
             out = narrowed(seq, i, j, np.asarray(guess, np.float64))
         if out is None:
-            out = ask(seq, i, j, guess)
+            out = ask(seq, i, j, guess, **kw)
         last["short"] = False
         spent["s"] += time.perf_counter() - t
         return out

@@ -38,7 +38,7 @@ def prototype():
         state["short"] = short(pose)
         return state["short"]
 
-    def asking(seq, i, j, guess):
+    def asking(seq, i, j, guess, **kw):
         if state["short"] and state["last"] is not None and np.all(np.isfinite(guess)):
             state["short"] = False
             points = hyb._PreparedScans(seq, est.matcher)
@@ -58,7 +58,7 @@ def prototype():
                     return Estimates(w.pose[None], w.covariance[None], np.ones(1, bool))
         state["short"] = False
         state["asked"] += 1
-        return ask(seq, i, j, guess)
+        return ask(seq, i, j, guess, **kw)
 
     est._short, est._ask_fallback = was_short, asking
     est.state = state
